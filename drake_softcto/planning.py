@@ -23,6 +23,7 @@ import pydrake
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.ocp import SoftContactProblem
 from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
+from drake_softcto.solvers.evaluation import evaluate_solution
 
 SCHEMA_VERSION = 1
 SOLVERS = ("admm", "ipopt", "snopt")
@@ -97,6 +98,20 @@ def admm_options(config: cfg.Config) -> ADMMOptions:
         second_order=s.second_order)
 
 
+def transcription_options(config: cfg.Config):
+    """IPOPT/SNOPT settings matched to the ADMM's (see
+    :mod:`drake_softcto.solvers.mathematical_program`)."""
+    from drake_softcto.solvers.mathematical_program import (
+        TranscriptionOptions,
+    )
+
+    s = config.solver
+    return TranscriptionOptions(
+        max_iterations=s.nlp_max_iterations, time_limit=s.time_limit,
+        optimality_tolerance=s.relative_tolerance,
+        feasibility_tolerance=1e-2 * s.coupling_tolerance)
+
+
 def plan(config: cfg.Config, solver: str = "admm", callback=None,
          problem: SoftContactProblem | None = None) -> PlanResult:
     """Solve the task of ``config`` (module docstring)."""
@@ -117,17 +132,19 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
             )
 
             result = solve_with_mathematical_program(
-                problem, solver, x_init, u_init, callback=callback)
+                problem, solver, x_init, u_init, callback=callback,
+                options=transcription_options(config))
             trace = result.trace
         x, u = result.x_trj, result.u_trj
         if x is None:
             x, u = x_init, u_init
+        quality = evaluate_solution(problem, x, u)
         return PlanResult(
             config, solver, result.status, result.message, x, u,
             problem.reference.times, result.iterations,
             getattr(result, "ddp_iterations", 0), result.solve_time,
-            result.cost, result.primal_residual, result.dual_residual,
-            result.max_constraint_violation, problem.violations(x, u),
+            quality.cost, result.primal_residual, result.dual_residual,
+            quality.max_constraint_violation, quality.violations,
             problem.metrics(x, u), problem.reference, trace)
     finally:
         if own:

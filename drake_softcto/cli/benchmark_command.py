@@ -7,8 +7,10 @@ import json
 from pathlib import Path
 
 from drake_softcto.cli.main import EXIT_OK, UsageError, command
+from drake_softcto.planning import SOLVERS
+from drake_softcto.problem.config import PATHS
 
-SECTIONS = ("derivatives",)
+SECTIONS = ("derivatives", "solvers")
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -20,6 +22,20 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="knots of the derivative benchmark trajectory")
     parser.add_argument("--workers", type=int, default=2,
                         help="processes for the arm derivatives")
+    parser.add_argument("--tasks", nargs="+", choices=PATHS,
+                        default=list(PATHS),
+                        help="tasks at the default horizon (solvers)")
+    parser.add_argument("--horizons", nargs="+", type=int,
+                        default=[50, 100, 200, 400],
+                        help="circle horizons N (solvers)")
+    parser.add_argument("--solvers", nargs="+", choices=SOLVERS,
+                        default=list(SOLVERS), help="solvers to compare")
+    parser.add_argument("--reaching-horizons", nargs="*", type=int,
+                        default=[100, 200],
+                        help="horizons of the Crocoddyl peer check "
+                             "(none to skip)")
+    parser.add_argument("--time-limit", type=float, default=600.0,
+                        help="seconds per solve (default 600)")
 
 
 def _merge(path: Path, name: str, section: dict) -> None:
@@ -33,6 +49,10 @@ def _merge(path: Path, name: str, section: dict) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.knots < 2:
         raise UsageError("--knots must be >= 2")
+    if any(n < 1 for n in args.horizons + args.reaching_horizons):
+        raise UsageError("--horizons and --reaching-horizons must be >= 1")
+    if not args.time_limit > 0.0:
+        raise UsageError("--time-limit must be > 0")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "benchmark.json"
     sections = [args.only] if args.only else list(SECTIONS)
@@ -42,5 +62,17 @@ def run(args: argparse.Namespace) -> int:
         section = derivatives.run(knots=args.knots, workers=args.workers)
         print(derivatives.format_table(section))
         _merge(path, "derivatives", section)
+    if "solvers" in sections:
+        from drake_softcto.benchmarks import solvers
+
+        section = solvers.run(args.tasks, args.horizons, args.solvers,
+                              args.reaching_horizons, args.time_limit)
+        _merge(path, "solvers", section)
+        table = solvers.markdown(section)
+        (args.out / "benchmark.md").write_text(table)
+        print(table)
+        figure = solvers.plot(section, args.out
+                              / "solve_time_vs_horizon.png")
+        print(f"wrote {args.out / 'benchmark.md'} and {figure}")
     print(f"wrote {path}")
     return EXIT_OK

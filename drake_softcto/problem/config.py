@@ -16,6 +16,7 @@ to the task's duration (:data:`DEFAULT_DURATIONS`) and N = 100.
 # the dataclass field types at run time.
 import dataclasses
 import math
+import re
 import types
 import typing
 from dataclasses import dataclass, field
@@ -41,6 +42,7 @@ from drake_softcto.validation import (
 
 PATHS = ("line", "circle", "eight")
 CONTACT_MODELS = ("hertz", "kelvin_voigt", "hunt_crossley")
+INITIAL_GUESSES = ("reference", "hold")
 #: Task durations [s] when neither task.duration nor two of the time keys
 #: are given (peak tip speeds ~0.07-0.12 m/s at the default sizes).
 DEFAULT_DURATIONS = {"line": 3.0, "circle": 4.0, "eight": 6.0}
@@ -144,15 +146,17 @@ class ConstraintConfig:
 
 @dataclass
 class SolverConfig:
-    """DDP-ADMM settings (solvers/admm.py documents each stopping rule)."""
+    """Planner settings. DDP-ADMM: solvers/admm.py documents each stopping
+    rule; ``time_limit`` caps every solver; ``nlp_max_iterations`` is
+    IPOPT's/SNOPT's (major) iteration limit."""
 
     horizon: typing.Optional[int] = None  # noqa: UP045
     dt: typing.Optional[float] = None  # noqa: UP045
     max_iterations: int = 200
-    ddp_iterations: int = 15
+    ddp_iterations: int = 5
     ddp_tolerance: float = 1e-6
-    absolute_tolerance: float = 5e-4
-    relative_tolerance: float = 1e-4
+    absolute_tolerance: float = 1e-4
+    relative_tolerance: float = 1e-5
     coupling_tolerance: float = 1e-3
     rho: float = 0.1
     coupling_penalty: float = 0.01
@@ -161,6 +165,8 @@ class SolverConfig:
     time_limit: float = 600.0
     workers: int = 2
     second_order: bool = False
+    nlp_max_iterations: int = 3000
+    initial_guess: str = "reference"
 
 
 @dataclass
@@ -195,6 +201,9 @@ def _field_types(cls) -> dict:
     return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
 
 
+_FLOAT_LITERAL = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
+
 def _accepts(annotation, value) -> bool:
     origin = typing.get_origin(annotation)
     if origin in (typing.Union, types.UnionType):
@@ -206,6 +215,8 @@ def _accepts(annotation, value) -> bool:
     if annotation is int:
         return isinstance(value, int) and not isinstance(value, bool)
     if annotation is float:
+        if isinstance(value, str):  # YAML 1.1 reads 1e-4 as a string
+            return _FLOAT_LITERAL.fullmatch(value.strip()) is not None
         return isinstance(value, (int, float)) and not isinstance(value,
                                                                   bool)
     if annotation is str:
@@ -307,7 +318,12 @@ def resolve(config: Config) -> Config:
     if k.size is not None:
         _check(lambda: require_in_range("task.size", k.size, 0.005, 0.12,
                                         low_inclusive=True))
-    for name in ("max_iterations", "ddp_iterations", "workers"):
+    if s.initial_guess not in INITIAL_GUESSES:
+        raise ConfigError("solver.initial_guess must be one of "
+                          f"{', '.join(INITIAL_GUESSES)} "
+                          f"(got {s.initial_guess!r})")
+    for name in ("max_iterations", "ddp_iterations", "workers",
+                 "nlp_max_iterations"):
         value = getattr(s, name)
         if value < 1:
             raise ConfigError(f"solver.{name} must be >= 1 (got {value})")

@@ -121,6 +121,26 @@ class ConstraintSets:
         F_new = F + np.outer(f - f0, N)
         return v_new, F_new
 
+    # -- as nonlinear constraints (for the NLP transcription) ---------------
+    def contact_constraints(self, v: np.ndarray, F: np.ndarray,
+                            kappa: np.ndarray) -> tuple:
+        """``g >= 0`` rows ``[N.F - F_min, mu N.F + G - m |kappa| |v_t|^2]``
+        per knot, with ``dg/dv`` and ``dg/dF``: (n, 2), (n, 2, 3) twice."""
+        N = self.normal
+        f = F @ N
+        P = np.eye(3) - np.outer(N, N)
+        v_t = v @ P
+        a = self.tool_mass * np.abs(kappa)
+        mu = self.friction_coefficient
+        g = np.stack([f - self.min_normal_force,
+                      mu * f + self.rolling_friction
+                      - a * np.sum(v_t * v_t, axis=1)], axis=1)
+        g_v = np.zeros((v.shape[0], 2, 3))
+        g_v[:, 1] = -2.0 * a[:, None] * v_t
+        g_F = np.zeros((v.shape[0], 2, 3))
+        g_F[:, 0], g_F[:, 1] = N, mu * N
+        return g, g_v, g_F
+
     # -- violations ---------------------------------------------------------
     def violation(self, x: np.ndarray, u: np.ndarray) -> dict:
         """Largest violation of each set over knots 1..N (inputs 0..N-1),

@@ -35,7 +35,7 @@ whose exact Hessian is positive semidefinite.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -67,6 +67,12 @@ class Kinematics:
                    arm.R_prev, arm.p_WE_x, arm.R_WT_x, arm.V_WE_x,
                    arm.J_prev)
 
+    def rows(self, index) -> Kinematics:
+        """The kinematics at a subset of the knots (slice or indices)."""
+        return Kinematics(*(None if value is None else value[index]
+                            for value in (getattr(self, f.name)
+                                          for f in fields(self))))
+
     def angular_jacobian(self) -> np.ndarray:
         """``J_w = d w_WT / d qdot`` (N+1, 3, 7)."""
         return self.V_WE_x[:, :3, 7:]
@@ -87,49 +93,75 @@ class TrackingCost:
                                  np.full(3, weights.wrench_force),
                                  np.full(7, weights.joint_torque)])
 
-    def _state_residuals(self, x: np.ndarray):
-        """(residual, weight, state slice) of the state terms."""
+    def _knots(self, x: np.ndarray, knots) -> np.ndarray:
+        if knots is None:
+            return np.arange(x.shape[0])
+        knots = np.atleast_1d(np.asarray(knots, dtype=int))
+        if knots.shape[0] != x.shape[0]:
+            raise ValueError(f"{knots.shape[0]} knots for {x.shape[0]} "
+                             "states")
+        return knots
+
+    def _state_residuals(self, x: np.ndarray, k: np.ndarray):
+        """(residual, weight, state slice) of the state terms at knots k."""
         ref, w = self.ref, self.w
         return [
-            (x[:, L.F] - ref.force, self.W_F, L.F),
-            (x[:, L.P_E] - ref.p_WE, w.tip_position, L.P_E),
-            (x[:, L.V_E] - ref.v_WE, w.tip_velocity, L.V_E),
+            (x[:, L.F] - ref.force[k], self.W_F, L.F),
+            (x[:, L.P_E] - ref.p_WE[k], w.tip_position, L.P_E),
+            (x[:, L.V_E] - ref.v_WE[k], w.tip_velocity, L.V_E),
             (x[:, L.RPY], w.tool_orientation, L.RPY),
             (x[:, L.RPY_DOT], w.tool_angular_velocity, L.RPY_DOT),
-            (x[:, L.Q] - ref.q, w.joint_posture, L.Q),
-            (x[:, L.V] - ref.qdot, w.joint_velocity, L.V),
+            (x[:, L.Q] - ref.q[k], w.joint_posture, L.Q),
+            (x[:, L.V] - ref.qdot[k], w.joint_velocity, L.V),
         ]
 
-    def calc(self, x: np.ndarray, u: np.ndarray, kin: Kinematics
-             ) -> np.ndarray:
-        """Cost per knot (N+1,); the inputs' cost is in knots 0..N-1."""
+    def _input_knots(self, k: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Positions in ``k`` of the knots that carry an input."""
+        rows = np.flatnonzero(k < self.ref.horizon)
+        if rows.shape[0] != u.shape[0]:
+            raise ValueError(f"{u.shape[0]} inputs for the {rows.shape[0]} "
+                             "non-terminal knots")
+        return rows
+
+    def calc(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
+             knots=None) -> np.ndarray:
+        """Cost per knot; the inputs' cost is in the knots before N.
+
+        By default ``x`` holds knots 0..N and ``u`` 0..N-1; with ``knots``
+        (indices), ``x`` holds those knots and ``u`` the inputs of the
+        ones before N, in order.
+        """
+        k = self._knots(x, knots)
         cost = np.zeros(x.shape[0])
-        for r, weight, _ in self._state_residuals(x):
+        for r, weight, _ in self._state_residuals(x, k):
             cost += 0.5 * np.sum(weight * r * r, axis=1)
-        e = kin.p_WE - self.ref.p_WE
+        e = kin.p_WE - self.ref.p_WE[k]
         delta = self.w.pose_tracking_smoothing
         cost += self.w.pose_tracking * (
             np.sqrt(np.sum(e * e, axis=1) + delta**2) - delta)
         theta = so3.log(kin.R_WT)
         cost += 0.5 * self.w.orientation_tracking * np.sum(theta * theta,
                                                            axis=1)
-        cost *= self.knot_weight
-        du = u - self.ref.u
-        cost[:-1] += 0.5 * np.sum(self.R * du * du, axis=1)
+        cost *= self.knot_weight[k]
+        rows = self._input_knots(k, u)
+        du = u - self.ref.u[k[rows]]
+        cost[rows] += 0.5 * np.sum(self.R * du * du, axis=1)
         return cost
 
-    def calc_diff(self, x: np.ndarray, u: np.ndarray, kin: Kinematics
-                  ) -> tuple:
-        """``(l_x, l_u, l_xx, l_uu)`` (l_ux is zero)."""
+    def calc_diff(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
+                  knots=None) -> tuple:
+        """``(l_x, l_u, l_xx, l_uu)`` (l_ux is zero); ``knots`` as in
+        :meth:`calc`."""
+        k = self._knots(x, knots)
         n1 = x.shape[0]
         l_x = np.zeros((n1, L.NX))
         l_xx = np.zeros((n1, L.NX, L.NX))
-        for r, weight, sl in self._state_residuals(x):
+        for r, weight, sl in self._state_residuals(x, k):
             l_x[:, sl] += weight * r
             idx = np.arange(sl.start, sl.stop)
             l_xx[:, idx, idx] += weight
         # Smooth pose-tracking norm (exact, PSD Hessian) through FK.
-        e = kin.p_WE - self.ref.p_WE
+        e = kin.p_WE - self.ref.p_WE[k]
         delta = self.w.pose_tracking_smoothing
         root = np.sqrt(np.sum(e * e, axis=1) + delta**2)
         g_e = self.w.pose_tracking * e / root[:, None]
@@ -147,9 +179,9 @@ class TrackingCost:
         l_x[:, L.Q] += w_R * np.einsum("kiq,ki->kq", J_theta, theta)
         l_xx[:, L.Q, L.Q] += w_R * np.einsum("kia,kib->kab", J_theta,
                                              J_theta)
-        l_x *= self.knot_weight[:, None]
-        l_xx *= self.knot_weight[:, None, None]
-        du = u - self.ref.u
+        l_x *= self.knot_weight[k, None]
+        l_xx *= self.knot_weight[k, None, None]
+        du = u - self.ref.u[k[self._input_knots(k, u)]]
         l_u = self.R * du
         l_uu = np.zeros((u.shape[0], L.NU, L.NU))
         idu = np.arange(L.NU)

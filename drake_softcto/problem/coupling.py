@@ -27,8 +27,10 @@ It is a nonconvex manifold, so it is enforced by an augmented Lagrangian
 in the DDP block rather than projected; its residual counts in the ADMM
 primal residual and in ``max_constraint_violation``. The solvers see
 ``c / s`` with :data:`COUPLING_SCALE` (1 mm, 1 mrad, 1 mrad/s, 1 mm/s:
-the 1e-3 of the constraint-violation target) and the tolerance band
-``|c| <= b``, :data:`COUPLING_BAND` (a tenth of that).
+the 1e-3 of the constraint-violation target) and the band ``|c| <= b``,
+:data:`COUPLING_BAND`, zero: an equality, as the NLP transcription states
+it too. (A band of 1e-4 let IPOPT trade coupling error for cost below the
+ADMM's stopping tolerance, so the two no longer solved the same problem.)
 
 Jacobians: ``d log(R_FK^T R_E) = J_r^-1 R_E^T (T drpy - J_w dq)`` (right
 perturbation of the relative rotation, :mod:`drake_softcto.problem.so3`),
@@ -51,7 +53,7 @@ from drake_softcto.robot.tool_dynamics import (
 
 NC = 12
 COUPLING_SCALE = np.full(NC, 1e-3)
-COUPLING_BAND = np.full(NC, 1e-4)
+COUPLING_BAND = np.full(NC, 0.0)
 
 
 def _tool_rotation(rpy: np.ndarray) -> np.ndarray:

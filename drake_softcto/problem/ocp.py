@@ -41,6 +41,9 @@ from drake_softcto.robot.discrete import DiscreteDynamics
 from drake_softcto.robot.models import joint_limits, make_arm_plant
 from drake_softcto.solvers.ddp import QuadraticModel
 
+#: Rows of the coupling a transcription states (see evaluate_block).
+NLP_COUPLING_ROWS = slice(6, 12)
+
 
 class SoftContactProblem:
     """The planning problem of one task (module docstring)."""
@@ -146,10 +149,108 @@ class SoftContactProblem:
     def constraint_violation(self, x: np.ndarray, u: np.ndarray) -> float:
         return float(max(self.violations(x, u).values()))
 
+    # -- the transcription protocol (solvers.mathematical_program) --------
+    def variable_bounds(self) -> tuple:
+        """Boxes ``(x_lower, x_upper, u_lower, u_upper)``, (N+1, 29) and
+        (N, 13), ``+-inf`` where free; ``x[0]`` is fixed to ``x0``."""
+        n, sets = self.horizon, self.sets
+        x_lower = np.full((n + 1, L.NX), -np.inf)
+        x_upper = np.full((n + 1, L.NX), np.inf)
+        x_lower[:, L.Q], x_upper[:, L.Q] = sets.q_lower, sets.q_upper
+        if sets.v_limit is not None:
+            x_lower[:, L.V], x_upper[:, L.V] = -sets.v_limit, sets.v_limit
+        x_lower[0] = x_upper[0] = self.x0
+        limit = np.concatenate([sets.wrench_limit, sets.effort_limit])
+        return (x_lower, x_upper, np.tile(-limit, (n, 1)),
+                np.tile(limit, (n, 1)))
+
+    def path_constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the rows of :meth:`evaluate_block`'s path constraints:
+        the coupling's rate and velocity rows within the band (6), the
+        contact set (2)."""
+        band = COUPLING_BAND[NLP_COUPLING_ROWS]
+        lower = np.concatenate([-band, np.zeros(2)])
+        upper = np.concatenate([band, np.full(2, np.inf)])
+        return lower, upper
+
+    def jacobian_structure(self) -> tuple[np.ndarray, np.ndarray,
+                                          np.ndarray]:
+        """Boolean masks of the structural nonzeros of ``F_x``, ``F_u`` and
+        ``g_x``: the arm block sees the arm and all inputs, the tool block
+        the tool and the wrench; the path rows are taken dense."""
+        F_x = np.zeros((L.NX, L.NX), dtype=bool)
+        F_x[L.ARM, L.ARM] = True
+        F_x[L.TOOL, L.TOOL] = True
+        F_u = np.zeros((L.NX, L.NU), dtype=bool)
+        F_u[L.ARM, :] = True
+        F_u[L.TOOL, L.W_U] = True
+        m = self.path_constraint_bounds()[0].shape[0]
+        return F_x, F_u, np.ones((m, L.NX), dtype=bool)
+
+    def evaluate_block(self, x: np.ndarray, u: np.ndarray,
+                       first_knot: int) -> dict:
+        """Everything a transcription needs on knots ``k0..k0+n``.
+
+        ``x`` (n+1, 29) and ``u`` (n, 13) start at ``k0 = first_knot``.
+        Returns ``cost`` (knots k0..k0+n-1 with their inputs, and knot N
+        when the block ends there) with ``cost_x`` (n+1, 29), ``cost_u``;
+        the steps ``x_next`` (n, 29) with ``F_x``, ``F_u``; and the path
+        constraints ``g`` (n, 8) at knots k0+1..k0+n with ``g_x`` (n, 8,
+        29), bounds in :meth:`path_constraint_bounds`. Natural units.
+
+        Only the coupling's rate and velocity rows are stated: with the
+        semi-implicit step and the secant rates, its position and
+        orientation rows at knot k+1 follow from those at knot k (and
+        hold at the fixed, consistent knot 0), so stating them would
+        make the constraint Jacobian rank-deficient (IPOPT's factorization
+        then lacked ~3 negative eigenvalues per knot and spent most of its
+        time in inertia correction). :func:`~drake_softcto.solvers.
+        evaluation.evaluate_solution` still checks all 12 rows.
+        """
+        n = u.shape[0]
+        lin = self.dynamics.linearize(x, u, first_knot=first_knot)
+        kin = Kinematics.from_linearization(lin.arm)
+        knots = first_knot + np.arange(n + 1)
+        last = first_knot + n == self.horizon
+        rows = np.arange(n + 1) if last else np.arange(n)
+        cost_x = np.zeros((n + 1, L.NX))
+        cost = self.cost.calc(x[rows], u, kin.rows(rows), knots[rows])
+        l_x, l_u, _, _ = self.cost.calc_diff(x[rows], u, kin.rows(rows),
+                                             knots[rows])
+        cost_x[rows] = l_x
+        c, c_x = coupling_jacobian(x[1:], kin.rows(slice(1, None)), self.dt)
+        c, c_x = c[:, NLP_COUPLING_ROWS], c_x[:, NLP_COUPLING_ROWS]
+        g_c, g_v, g_F = self.sets.contact_constraints(
+            x[1:, L.V_E], x[1:, L.F], self.reference.kappa[knots[1:]])
+        g_x = np.zeros((n, c.shape[1] + 2, L.NX))
+        g_x[:, :c.shape[1]] = c_x
+        g_x[:, c.shape[1]:, L.V_E] = g_v
+        g_x[:, c.shape[1]:, L.F] = g_F
+        return {"cost": float(np.sum(cost)), "cost_x": cost_x,
+                "cost_u": l_u, "x_next": lin.x_next, "F_x": lin.F_x,
+                "F_u": lin.F_u, "g": np.hstack([c, g_c]), "g_x": g_x}
+
     # -- starting point and reports ----------------------------------------
-    def initial_guess(self) -> tuple[np.ndarray, np.ndarray]:
-        """The reference ``(x_ref, u_ref)`` (not a rollout, see module)."""
-        return self.reference.x.copy(), self.reference.u.copy()
+    def initial_guess(self, kind: str | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """The solvers' starting trajectory (``solver.initial_guess``).
+
+        ``reference``: ``(x_ref, u_ref)`` (not a rollout, see module); for
+        the line and the circle it is a dynamically consistent solution
+        within every limit, so a solver started there has nothing to do.
+        ``hold``: the start state at every knot with its quasi-static
+        input, the arm holding the tool still on the pad; the solver must
+        find the motion (the benchmark's start).
+        """
+        kind = kind or self.config.solver.initial_guess
+        if kind == "reference":
+            return self.reference.x.copy(), self.reference.u.copy()
+        if kind == "hold":
+            n = self.horizon
+            return (np.tile(self.reference.x[0], (n + 1, 1)),
+                    np.tile(self.reference.u[0], (n, 1)))
+        raise ValueError("solver.initial_guess must be one of "
+                         f"{', '.join(cfg.INITIAL_GUESSES)} (got {kind!r})")
 
     def metrics(self, x: np.ndarray, u: np.ndarray) -> dict:
         """Tracking errors of a planned trajectory (natural units)."""

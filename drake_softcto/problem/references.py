@@ -33,7 +33,11 @@ import numpy as np
 
 from drake_softcto.contact.force_model import ContactParameters
 from drake_softcto.robot import state_layout as L
-from drake_softcto.robot.kinematics import consistent_state, solve_tip_ik
+from drake_softcto.robot.kinematics import (
+    consistent_state,
+    solve_tip_ik,
+    track_tip_path,
+)
 from drake_softcto.robot.models import PadParameters, RobotModel
 
 DEFAULT_SIZES = {"line": 0.12, "circle": 0.05, "eight": 0.06}
@@ -164,20 +168,22 @@ def _check_on_pad(path: str, size: float, pad: PadParameters,
 
 def _arm_reference(robot: RobotModel, p_WE: np.ndarray, dt: float
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """IK at every knot (warm-started) and backward-difference joint rates
-    ``qdot_i = (q_i - q_{i-1}) / dt`` (``qdot_0 = 0``: the path starts at
-    rest), so that the arm's reference is a rollout of the semi-implicit
-    step ``q+ = q + dt qdot+``."""
+    """Drake's IK at the first knot, exact minimum-norm tracking of the
+    path from there (:func:`~drake_softcto.robot.kinematics.
+    track_tip_path`), and backward-difference joint rates ``qdot_i = (q_i
+    - q_{i-1}) / dt`` (``qdot_0 = 0``: the path starts at rest), so that
+    the arm's reference is a rollout of the semi-implicit step ``q+ = q +
+    dt qdot+``."""
     context = robot.plant.CreateDefaultContext()
-    q = np.zeros((p_WE.shape[0], 7))
-    seed = None
-    for i, p in enumerate(p_WE):
-        q[i] = seed = solve_tip_ik(robot, p, q_seed=seed, context=context)
-        if i and np.max(np.abs(q[i] - q[i - 1])) > 0.2:
+    q_start = solve_tip_ik(robot, p_WE[0], context=context)
+    q = track_tip_path(robot, p_WE, q_start, context=context)
+    for i in range(1, q.shape[0]):
+        if np.max(np.abs(q[i] - q[i - 1])) > 0.2:
             raise ValueError(
                 f"the path is not reachable smoothly: the arm's posture "
                 f"jumps by {np.max(np.abs(q[i] - q[i - 1])):.2f} rad between "
-                f"knots {i - 1} and {i} (target {np.round(p, 3).tolist()})")
+                f"knots {i - 1} and {i} (target "
+                f"{np.round(p_WE[i], 3).tolist()})")
     qdot = np.zeros_like(q)
     qdot[1:] = np.diff(q, axis=0) / dt
     return q, qdot

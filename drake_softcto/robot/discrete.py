@@ -52,7 +52,10 @@ from drake_softcto.robot.arm_dynamics import (
     ParallelArmLinearizer,
 )
 from drake_softcto.robot.models import RobotModel
-from drake_softcto.robot.tool_contact_step import tool_contact_step
+from drake_softcto.robot.tool_contact_step import (
+    ContactStepError,
+    tool_contact_step,
+)
 from drake_softcto.robot.tool_dynamics import (
     ToolInertia,
     angular_velocity_from_rpy_rates,
@@ -81,14 +84,15 @@ class Linearization:
     """Stacked Jacobians of a trajectory.
 
     ``F_x`` (N, 29, 29) and ``F_u`` (N, 29, 13) of the step at knots
-    0..N-1, and ``arm``: the arm block with the tool-frame kinematics and
-    their derivatives at knots 0..N
-    (:class:`~drake_softcto.robot.arm_dynamics.ArmLinearization`).
+    0..N-1, ``x_next`` (N, 29) the steps' values, and ``arm``: the arm
+    block with the tool-frame kinematics and their derivatives at knots
+    0..N (:class:`~drake_softcto.robot.arm_dynamics.ArmLinearization`).
     """
 
     F_x: np.ndarray
     F_u: np.ndarray
     arm: ArmLinearization
+    x_next: np.ndarray | None = None
 
     def kinematics(self, i: int) -> ArmKinematics:
         return self.arm.kinematics(i)
@@ -265,9 +269,13 @@ class DiscreteDynamics:
         return self.arm.kinematics(knot)
 
     # -- derivatives ----------------------------------------------------------
-    def linearize(self, x_trj: np.ndarray, u_trj: np.ndarray
-                  ) -> Linearization:
-        """Jacobians of every step of a trajectory (module docstring)."""
+    def linearize(self, x_trj: np.ndarray, u_trj: np.ndarray,
+                  first_knot: int = 0) -> Linearization:
+        """Jacobians of every step of a trajectory (module docstring).
+
+        ``x_trj`` (n+1 knots) and ``u_trj`` (n) may be a window of the
+        horizon starting at ``first_knot`` (which selects the curvature).
+        """
         x_trj = L.check_state(x_trj, "x_trj")
         u_trj = L.check_input(u_trj, "u_trj")
         n = u_trj.shape[0]
@@ -278,8 +286,21 @@ class DiscreteDynamics:
         u_arm = np.vstack([u_trj, np.zeros((1, L.NU))])  # last: kinematics
         handle = self._parallel.submit(x_trj[:, L.Q], x_trj[:, L.V],
                                        u_arm[:, L.W_U], u_arm[:, L.TAU_U])
-        tool_jac = self._tool_jacobians(x_trj[:n, L.TOOL], u_trj[:, L.W_U])
+        tool_next, tool_jac = self._tool_jacobians(
+            x_trj[:n, L.TOOL], u_trj[:, L.W_U], first_knot + np.arange(n),
+            x_trj[1:, L.V_E])
         arm = self._parallel.collect(handle)
+        F_x, F_u = self._assemble(arm, tool_jac, n)
+        x_next = np.empty((n, L.NX))
+        x_next[:, L.V] = x_trj[:n, L.V] + dt * arm.qddot[:n]
+        x_next[:, L.Q] = x_trj[:n, L.Q] + dt * x_next[:, L.V]
+        x_next[:, L.TOOL] = tool_next
+        return Linearization(F_x, F_u, arm, x_next)
+
+    def _assemble(self, arm: ArmLinearization, tool_jac: np.ndarray, n: int
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """``F_x`` (n, 29, 29), ``F_u`` (n, 29, 13) from the blocks."""
+        dt = self.dt
         F_x = np.zeros((n, L.NX, L.NX))
         F_u = np.zeros((n, L.NX, L.NU))
         eye = np.eye(7)
@@ -295,7 +316,7 @@ class DiscreteDynamics:
         F_u[:, L.Q, L.TAU_U] = dt * dt * arm.qddot_tau[:n]
         F_x[:, L.TOOL, L.TOOL] = tool_jac[:, :, :15]
         F_u[:, L.TOOL, L.W_U] = tool_jac[:, :, 15:]
-        return Linearization(F_x, F_u, arm)
+        return F_x, F_u
 
     def hessians(self, x_trj: np.ndarray, u_trj: np.ndarray,
                  relative_step: float = 1e-6
@@ -340,18 +361,41 @@ class DiscreteDynamics:
         """Stop the worker processes, if any."""
         self._parallel.close()
 
-    def _tool_jacobians(self, y: np.ndarray, W: np.ndarray) -> np.ndarray:
-        """(n, 15, 21) Jacobians of the tool step w.r.t. (y, W)."""
+    def _tool_jacobians(self, y: np.ndarray, W: np.ndarray,
+                        knots: np.ndarray | None = None,
+                        v_next: np.ndarray | None = None
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """Values (n, 15) and Jacobians (n, 15, 21) w.r.t. (y, W) of the
+        tool step at knots (default 0..n-1).
+
+        ``v_next``: the next knots' tool velocities, the first guess of the
+        end-of-step velocity (exact on a rollout, whose step solved it);
+        then the last solution at each knot; then the start velocity.
+        """
         n = y.shape[0]
+        knots = np.arange(n) if knots is None else knots
         s = BatchDual.seed(np.hstack([y, W]))
-        warm = self._v_warm[:n]
-        guess = np.where(np.isnan(warm), y[:, 6:9], warm)
-        out = tool_contact_step(
-            tuple(s[0:3]), tuple(s[3:6]), tuple(s[6:9]), tuple(s[9:12]),
-            tuple(s[12:15]), tuple(s[15:18]), tuple(s[18:21]),
-            self.kappa[:n], self.kappa_rate[:n], self.dt, self.tool,
-            self.contact, self.N, v_guess=tuple(guess.T))
-        return BatchDual.jacobian([c for part in out for c in part])
+
+        def solve(guess):
+            return tool_contact_step(
+                tuple(s[0:3]), tuple(s[3:6]), tuple(s[6:9]),
+                tuple(s[9:12]), tuple(s[12:15]), tuple(s[15:18]),
+                tuple(s[18:21]), self.kappa[knots], self.kappa_rate[knots],
+                self.dt, self.tool, self.contact, self.N,
+                v_guess=tuple(guess.T))
+
+        warm = self._v_warm[knots]
+        warm = np.where(np.isnan(warm), y[:, 6:9], warm)
+        guesses = ([v_next] if v_next is not None else []) + [warm]
+        for attempt, guess in enumerate(guesses):
+            try:
+                out = solve(guess)
+                break
+            except ContactStepError:
+                if attempt == len(guesses) - 1:
+                    raise
+        outputs = [c for part in out for c in part]
+        return BatchDual.values(outputs), BatchDual.jacobian(outputs)
 
     def linearize_naive(self, x_trj: np.ndarray, u_trj: np.ndarray
                         ) -> tuple[np.ndarray, np.ndarray]:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import Solve
 
 from drake_softcto.autodiff import ops
@@ -63,6 +64,55 @@ def solve_tip_ik(robot: RobotModel, p_WE: np.ndarray,
             f"orientation rpy {np.round(RollPitchYaw(R_WT).vector(), 3)}) "
             "is unreachable for the iiwa14 within its joint limits")
     return result.GetSolution(q)
+
+
+def track_tip_path(robot: RobotModel, p_WE: np.ndarray, q_start: np.ndarray,
+                   R_WT: RotationMatrix | None = None,
+                   tolerance: float = 1e-12, max_steps: int = 20,
+                   context=None) -> np.ndarray:
+    """Joint angles along a tip path, each exact to ``tolerance``.
+
+    From ``q_start`` (e.g. :func:`solve_tip_ik` at the first point), each
+    knot starts at the previous one and takes Gauss-Newton steps ``dq =
+    J^+ e`` on the 6-D pose error (minimum-norm, so the arm's self-motion
+    does not wander): a posture sequence as smooth as the path, where
+    independent IK solutions within a tolerance box are not (their
+    differences, divided by ``dt^2``, made the reference accelerations and
+    torques noisy at fine time steps). Raises ``ValueError`` naming the
+    target when a knot does not converge or leaves the joint limits.
+    """
+    plant = robot.plant
+    context = context or plant.CreateDefaultContext()
+    R_WT = R_WT if R_WT is not None else RotationMatrix()
+    lower = plant.GetPositionLowerLimits()
+    upper = plant.GetPositionUpperLimits()
+    world = plant.world_frame()
+    q = np.array(q_start, dtype=float)
+    out = np.zeros((p_WE.shape[0], 7))
+    for i, p in enumerate(np.asarray(p_WE, dtype=float)):
+        for _ in range(max_steps):
+            plant.SetPositions(context, q)
+            X = robot.tip_frame.CalcPoseInWorld(context)
+            rotation = (R_WT @ X.rotation().inverse()).ToAngleAxis()
+            e = np.concatenate([rotation.angle() * rotation.axis(),
+                                p - X.translation()])
+            if np.max(np.abs(e)) <= tolerance:
+                break
+            J = plant.CalcJacobianSpatialVelocity(
+                context, JacobianWrtVariable.kQDot, robot.tip_frame,
+                np.zeros(3), world, world)
+            q = q + np.linalg.lstsq(J, e, rcond=None)[0]
+        else:
+            raise ValueError(
+                f"the tool tip target {np.round(p, 4).tolist()} m is not "
+                "reachable along the path (pose error "
+                f"{np.max(np.abs(e)):.2g} after {max_steps} steps)")
+        if np.any(q < lower) or np.any(q > upper):
+            raise ValueError(
+                f"the tool tip target {np.round(p, 4).tolist()} m needs a "
+                "posture beyond the iiwa14's joint limits")
+        out[i] = q
+    return out
 
 
 def consistent_state(robot: RobotModel, contact: ContactParameters,

@@ -192,14 +192,18 @@ def _newton_end_velocity(values: _StepProblem, v_start: tuple):
     return None
 
 
-def _solve_end_velocity(problem: _StepProblem, v_start: tuple
+def _solve_end_velocity(problem: _StepProblem, v_start: tuple,
+                        v_safe: tuple | None = None
                         ) -> tuple[tuple, bool]:
     """Values of ``v+`` solving the step equation (floats or arrays), and
     whether they are exact to round-off.
 
-    Plain Newton from ``v_start`` when it converges quadratically;
-    otherwise the globally convergent method below, to
-    :data:`SOLVER_TOLERANCE`.
+    Plain Newton from ``v_start`` (a warm start), then from ``v_safe``
+    (the start-of-step velocity), when it converges quadratically;
+    otherwise the globally convergent method below from ``v_safe``, to
+    :data:`SOLVER_TOLERANCE`. (From a warm start that lifts the tip off
+    the pad the outer fixed point can cycle between pressing and
+    released; from the start velocity, in contact, it does not.)
 
     Outer fixed point on the normal force ``F_bar`` and the lateral force;
     inner Newton on the strictly convex function (friction magnitude and
@@ -219,9 +223,11 @@ def _solve_end_velocity(problem: _StepProblem, v_start: tuple
     steep stick region instead of entering it.
     """
     values = _plain_problem(problem)
-    quick = _newton_end_velocity(values, v_start)
-    if quick is not None:
-        return quick, True
+    v_safe = v_start if v_safe is None else v_safe
+    for guess in ((v_start,) if v_safe is v_start else (v_start, v_safe)):
+        quick = _newton_end_velocity(values, guess)
+        if quick is not None:
+            return quick, True
     c = problem.contact
     N, H0, v_f, kappa = values.N, values.H0, values.v_f, values.kappa
     eps2 = c.speed_regularization**2
@@ -298,7 +304,7 @@ def _solve_end_velocity(problem: _StepProblem, v_start: tuple
 
     # Residuals are forces; their round-off floor is set by the largest
     # term of the equation, so the tolerance is relative to it.
-    v = tuple(_plain(e) for e in v_start)
+    v = tuple(_plain(e) for e in v_safe)
     if not ops.all_true(np.isfinite(_knot_max(v))):
         v = values.v_f
     F_start = values.normal_force(v)
@@ -360,7 +366,7 @@ def tool_contact_step(p_E: tuple, rpy: tuple, v_E: tuple, rpy_dot: tuple,
         tuple(tuple(e / dt for e in row) for row in _inverse3(A)), v_f,
         law.depth_from_force(F_s, rate_s), dt, N, kappa, contact)
     v_star, exact = _solve_end_velocity(
-        problem, v_E if v_guess is None else v_guess)
+        problem, v_E if v_guess is None else v_guess, v_E)
     keep = np.asarray(ops.value_of(active), dtype=bool) & (
         np.asarray(ops.value_of(problem.normal_force(v_star))) > 0.0)
     if keep.ndim == 0:

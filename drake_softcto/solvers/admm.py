@@ -48,10 +48,15 @@ w|, rho_c |y|)``.
 Penalty updates: residual balancing (Sec. 3.4.1) per block: a block's
 ``rho`` doubles when its ``r > mu s`` and halves when ``s > mu r`` (``mu =
 balancing_ratio``, 2 by default: Boyd's 10 reacts too late here), and its
-scaled duals are rescaled by the inverse factor; likewise ``rho_c`` (and
-``y``). Balancing each block on its own residuals lets the penalty of a
-block whose constraints are inactive fall away, so that its proximal term
-stops slowing the DDP block down.
+scaled duals are rescaled by the inverse factor. The coupling's
+``rho_c`` follows the method of multipliers instead (Nocedal and Wright,
+Alg. 17.4): it doubles (up to ``coupling_penalty_max``, ``y`` rescaled)
+when the coupling residual did not fall below ``coupling_decrease`` times
+its previous value while above ``eps_pri``; with a zero band its dual
+residual vanishes, so balancing would only ever grow it. Balancing each
+block on its own residuals lets the penalty of a block whose constraints
+are inactive fall away, so that its proximal term stops slowing the DDP
+block down.
 
 Stopping conditions (``ADMMResult.status``):
 
@@ -83,16 +88,17 @@ from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
 @dataclass
 class ADMMOptions:
     max_iterations: int = 200
-    ddp_iterations: int = 15
+    ddp_iterations: int = 5
     ddp_tolerance: float = 1e-6
-    absolute_tolerance: float = 5e-4
-    relative_tolerance: float = 1e-4
+    absolute_tolerance: float = 1e-4
+    relative_tolerance: float = 1e-5
     coupling_tolerance: float = 1e-3
-    rho: float = 1.0
+    rho: float = 0.1
     rho_min: float = 1e-8
     rho_max: float = 1e6
     coupling_penalty: float = 1e-2
     coupling_penalty_max: float = 1e8
+    coupling_decrease: float = 0.9
     residual_balancing: bool = True
     balancing_ratio: float = 2.0
     balancing_factor: float = 2.0
@@ -248,6 +254,7 @@ class ADMMSolver:
             c_hat, y = np.clip(c, -band, band), np.zeros_like(c)
         rho_c = o.coupling_penalty
         ddp_total, best_primal, stalled = 0, math.inf, 0
+        r_c_prev = math.inf
         status, message = "max_iterations", "ADMM iteration limit reached"
         r_pri = s_dual = math.inf
         iteration = 0
@@ -347,14 +354,18 @@ class ADMMSolver:
                                                          1.0 / factor, 1.0))
                 rho = rho * change
                 wx, wu = wx / change[bx], wu / change[bu]
-                if has_c:
-                    if r_c > o.balancing_ratio * s_c and (
-                            rho_c < o.coupling_penalty_max):
-                        rho_c *= factor
-                        y = y / factor
-                    elif s_c > o.balancing_ratio * r_c:
-                        rho_c /= factor
-                        y = y * factor
+            if has_c and r_c > 0.0:
+                # Method-of-multipliers rule for the coupling (its dual
+                # residual vanishes with a zero band, so balancing would
+                # only ever grow rho_c): grow when |c| did not shrink
+                # enough since the last iteration.
+                if (r_c > eps_pri and r_c > o.coupling_decrease * r_c_prev
+                        and rho_c < o.coupling_penalty_max):
+                    factor = min(o.balancing_factor,
+                                 o.coupling_penalty_max / rho_c)
+                    rho_c *= factor
+                    y = y / factor
+                r_c_prev = r_c
         return self._finish(x, u, status, message, iteration, ddp_total,
                             start, r_pri, s_dual, trace, rho)
 

@@ -26,11 +26,15 @@ Iteration (Tassa, Erez, Todorov 2012; Li, Todorov 2004):
 
 Stopping conditions (``DDPResult.status``):
 
-* ``converged``: the expected reduction is below ``tolerance * (1 +
-  |J|)``, or an accepted step changed the cost by less than that;
+* ``converged``: the expected reduction is below ``tolerance * |J| +
+  absolute_tolerance`` (relative: the soft-contact costs are ~1e-5, where
+  a ``1 + |J|`` form would stop at once), or an accepted step changed the
+  cost by less than that;
 * ``max_iterations``: ``max_iterations`` iterations done;
-* ``diverged``: the cost or the trajectory became non-finite, or ``mu``
-  exceeded ``max_regularization`` without an accepted step;
+* ``stalled``: ``mu`` exceeded ``max_regularization`` without a step
+  that reduced the cost (the iterate is kept);
+* ``diverged``: the cost or the trajectory became non-finite, or
+  ``Q_uu`` stayed indefinite up to ``max_regularization``;
 * ``numerical_failure``: no finite initial rollout;
 * ``time_limit``: ``time_limit`` seconds passed.
 """
@@ -63,6 +67,7 @@ class QuadraticModel:
 class DDPOptions:
     max_iterations: int = 50
     tolerance: float = 1e-6
+    absolute_tolerance: float = 1e-12
     initial_regularization: float = 1e-6
     min_regularization: float = 1e-9
     max_regularization: float = 1e10
@@ -240,7 +245,7 @@ class DDPSolver:
                                         K)
             k, K, dV1, dV2 = backward
             expected_full = -(dV1 + dV2)
-            if expected_full < o.tolerance * (1.0 + abs(cost)):
+            if expected_full < self._threshold(cost):
                 status, message = "converged", "expected reduction below " \
                     "tolerance"
                 self._record(trace, cost, 0.0, expected_full, 0.0, start)
@@ -261,7 +266,9 @@ class DDPSolver:
                 self._record(trace, cost, 0.0, expected_full, 0.0, start)
                 self._increase()
                 if self.regularization > o.max_regularization:
-                    status, message = "diverged", "no step reduced the cost"
+                    status, message = "stalled", (
+                        "no step reduced the cost (a minimum to round-off, "
+                        "or a wrong model)")
                     break
                 if callback is not None:
                     callback(iteration, cost, self.regularization, 0.0)
@@ -272,11 +279,15 @@ class DDPSolver:
             old_cost, cost = cost, new_cost
             if callback is not None:
                 callback(iteration, cost, self.regularization, alpha)
-            if abs(old_cost - cost) < o.tolerance * (1.0 + abs(cost)):
+            if abs(old_cost - cost) < self._threshold(cost):
                 status, message = "converged", "cost change below tolerance"
                 break
         return self._result(x, u, cost, status, iteration, message, trace, k,
                             K)
+
+    def _threshold(self, cost: float) -> float:
+        o = self.options
+        return o.tolerance * abs(cost) + o.absolute_tolerance
 
     def _stabilized_start(self, x_ref, u_ref):
         """First rollout closed around an (infeasible) reference.

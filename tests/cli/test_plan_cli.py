@@ -77,8 +77,10 @@ def test_plot_redraws_the_figures_without_solving(planned):
 def test_a_plan_that_does_not_converge_exits_1_and_says_why(planned):
     _, _, root = planned
     config = root / "one_iteration.yaml"
-    config.write_text(SMALL.replace("workers: 1",
-                                    "workers: 1, max_iterations: 1"))
+    # From the hold guess (the reference is already an optimum).
+    config.write_text(SMALL.replace(
+        "workers: 1",
+        "workers: 1, max_iterations: 1, initial_guess: hold"))
     out = root / "not_converged"
     code = main(["plan", "--task", "circle", "--config", str(config),
                  "--out", str(out), "--quiet"])

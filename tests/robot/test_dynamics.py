@@ -410,3 +410,26 @@ def test_second_derivatives_against_second_differences(dynamics):
                           + np.einsum("kab,a,b->k", F_uu[i], du, du))
         err = np.linalg.norm(quadratic_form - second_difference)
         assert err < 2e-3 * np.linalg.norm(second_difference), (i, err)
+
+
+def test_the_step_does_not_depend_on_its_warm_start():
+    rng = np.random.default_rng(5)
+    x, u = _states(rng, 4)
+    for i in range(4):
+        y, W = x[i, L.TOOL], u[i, L.W_U]
+
+        def step(guess, y=y, W=W):
+            out = tool_contact_step(
+                tuple(y[0:3]), tuple(y[3:6]), tuple(y[6:9]),
+                tuple(y[9:12]), tuple(y[12:15]), tuple(W[0:3]),
+                tuple(W[3:6]), 8.0, 0.0, 0.02, INERTIA, CONTACT,
+                v_guess=guess)
+            return np.concatenate([np.asarray(part, float) for part in out])
+
+        reference = step(None)
+        # Warm starts from other states, some lifting the tip off the pad.
+        for scale in (1e-3, 0.1, 1.0):
+            for _ in range(10):
+                guess = tuple(y[6:9] + rng.normal(size=3) * scale)
+                np.testing.assert_allclose(step(guess), reference,
+                                           rtol=1e-9, atol=1e-11)

@@ -1,0 +1,299 @@
+"""Peer check against Crocoddyl: iiwa14 end-effector reaching, arm only.
+
+A problem both libraries can state exactly:
+
+* dynamics: the iiwa14 of Drake's model library (joint damping 0.5 N m s,
+  reflected rotor inertia) with no tool mass; semi-implicit Euler with
+  ``dt = 0.01 s``: ``qdot+ = qdot + dt qddot``, ``q+ = q + dt qdot+``,
+  which is Crocoddyl's ``IntegratedActionModelEuler``. Ours:
+  :class:`~drake_softcto.robot.arm_dynamics.ArmDynamics` (Drake,
+  derivatives from one AutoDiffXd pass per knot). Crocoddyl's: Pinocchio
+  from the same URDF (resolved through Drake's package map), with the
+  model's ``armature`` set to Drake's reflected inertia; Pinocchio's ABA ignores
+  joint damping, so a small Python actuation model applies ``tau = u -
+  b qdot`` (its time is measured and reported);
+* cost (Crocoddyl's convention: running terms times ``dt``): running
+  ``1/2 w_p |p_E(q) - p*|^2 + 1/2 w_x |x - x0|^2 + 1/2 w_u |u - g(q0)|^2``
+  and terminal ``1/2 W_p |p_E(q_N) - p*|^2 + 1/2 w_x |x_N - x0|^2``, with
+  ``p_E`` the tool tip frame of our models (the same placement on link 7
+  in Pinocchio) and ``g(q0)`` the gravity torques at the start;
+* start: ``x0 = (q0, 0)``, inputs ``g(q0)``, the rollout as initial
+  trajectory for both.
+
+Our DDP (Gauss-Newton iLQR, :mod:`drake_softcto.solvers.ddp`) against
+Crocoddyl's FDDP, both to convergence; times exclude building the models.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.parsing import PackageMap
+
+from drake_softcto.robot.arm_dynamics import (
+    ArmDynamics,
+    ParallelArmLinearizer,
+)
+from drake_softcto.robot.models import make_arm_plant
+from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
+
+IIWA_URL = ("package://drake_models/iiwa_description/urdf/"
+            "iiwa14_no_collision.urdf")
+
+
+@dataclass
+class ReachingTask:
+    """The reaching problem (module docstring)."""
+
+    dt: float = 0.01
+    q0: tuple = (0.0, 0.6, 0.0, -1.4, 0.0, 0.9, 0.0)
+    goal_offset: tuple = (0.10, 0.15, 0.10)  # p* - p_E(q0) [m]
+    goal_weight: float = 1.0
+    terminal_goal_weight: float = 1e3
+    state_weight: float = 1e-2
+    input_weight: float = 1e-4
+
+
+class ArmReachingProblem:
+    """Our side: the DDP problem protocol on Drake's arm dynamics."""
+
+    nx, nu = 14, 7
+
+    def __init__(self, task: ReachingTask, horizon: int, workers: int = 2):
+        self.task, self.horizon = task, int(horizon)
+        self.robot = make_arm_plant()
+        self.arm = ArmDynamics(self.robot, self.horizon + 1, task.dt)
+        self.parallel = ParallelArmLinearizer(self.arm, workers)
+        plant = self.robot.plant
+        context = plant.CreateDefaultContext()
+        q0 = np.asarray(task.q0, dtype=float)
+        plant.SetPositions(context, q0)
+        self.u_ref = -plant.CalcGravityGeneralizedForces(context)
+        self.x0 = np.concatenate([q0, np.zeros(7)])
+        p0 = self.robot.tip_frame.CalcPoseInWorld(context).translation()
+        self.goal = p0 + np.asarray(task.goal_offset, dtype=float)
+        self.X_L7E = self.robot.tip_frame.CalcPose(
+            context, plant.GetFrameByName("iiwa_link_7", self.robot.iiwa))
+        self.damping = self.arm.damping.copy()
+        self.reflected_inertia = np.array([
+            plant.get_joint_actuator(a).default_reflected_inertia()
+            for a in plant.GetJointActuatorIndices(self.robot.iiwa)])
+
+    def close(self) -> None:
+        self.parallel.close()
+
+    def step(self, x, u, i):
+        qddot, _ = self.arm.accelerations(i, x[:7], x[7:], np.zeros(6), u)
+        v = x[7:] + self.task.dt * qddot
+        return np.concatenate([x[:7] + self.task.dt * v, v])
+
+    def _tip(self, x: np.ndarray) -> np.ndarray:
+        out = np.empty((x.shape[0], 3))
+        for k, xk in enumerate(x):
+            context = self.arm.set_state(k, xk[:7], xk[7:])
+            out[k] = self.robot.tip_frame.CalcPoseInWorld(
+                context).translation()
+        return out
+
+    def _weights(self):
+        t = self.task
+        n = self.horizon
+        w_p = np.full(n + 1, t.dt * t.goal_weight)
+        w_p[n] = t.terminal_goal_weight
+        w_x = np.full(n + 1, t.dt * t.state_weight)
+        w_x[n] = t.state_weight
+        return w_p, w_x, t.dt * t.input_weight
+
+    def calc(self, x: np.ndarray, u: np.ndarray) -> float:
+        w_p, w_x, w_u = self._weights()
+        e = self._tip(x) - self.goal
+        dx = x - self.x0
+        du = u - self.u_ref
+        return float(0.5 * (np.sum(w_p * np.sum(e * e, axis=1))
+                            + np.sum(w_x * np.sum(dx * dx, axis=1))
+                            + w_u * np.sum(du * du)))
+
+    def calc_diff(self, x: np.ndarray, u: np.ndarray) -> QuadraticModel:
+        n, dt = self.horizon, self.task.dt
+        W = np.zeros((n + 1, 6))
+        tau = np.vstack([u, np.zeros((1, 7))])
+        lin = self.parallel.linearize(x[:, :7], x[:, 7:], W, tau)
+        eye = np.eye(7)
+        Q_q, Q_v = lin.qddot_x[:n, :, :7], lin.qddot_x[:n, :, 7:]
+        F_x = np.zeros((n, 14, 14))
+        F_x[:, 7:, :7] = dt * Q_q
+        F_x[:, 7:, 7:] = eye + dt * Q_v
+        F_x[:, :7, :7] = eye + dt * dt * Q_q
+        F_x[:, :7, 7:] = dt * (eye + dt * Q_v)
+        F_u = np.zeros((n, 14, 7))
+        F_u[:, 7:] = dt * lin.qddot_tau[:n]
+        F_u[:, :7] = dt * dt * lin.qddot_tau[:n]
+        w_p, w_x, w_u = self._weights()
+        e = lin.p_WE - self.goal
+        J = lin.p_WE_x  # (n+1, 3, 14)
+        l_x = (w_p[:, None] * np.einsum("kij,ki->kj", J, e)
+               + w_x[:, None] * (x - self.x0))
+        l_xx = (w_p[:, None, None] * np.einsum("kia,kib->kab", J, J)
+                + w_x[:, None, None] * np.eye(14))
+        return QuadraticModel(F_x, F_u, l_x, w_u * (u - self.u_ref), l_xx,
+                              np.repeat(w_u * eye[None], n, axis=0),
+                              np.zeros((n, 7, 14)))
+
+    def initial_guess(self) -> tuple[np.ndarray, np.ndarray]:
+        u = np.tile(self.u_ref, (self.horizon, 1))
+        x = np.empty((self.horizon + 1, 14))
+        x[0] = self.x0
+        for k in range(self.horizon):
+            x[k + 1] = self.step(x[k], u[k], k)
+        return x, u
+
+
+def solve_ours(problem: ArmReachingProblem, tolerance: float = 1e-9,
+               max_iterations: int = 200) -> dict:
+    """Our DDP on the reaching problem (after one warm-up linearization,
+    which starts the worker processes)."""
+    x, u = problem.initial_guess()
+    problem.calc_diff(x, u)
+    start = time.perf_counter()
+    result = DDPSolver(problem, DDPOptions(
+        max_iterations=max_iterations, tolerance=tolerance)).solve(u, x)
+    elapsed = time.perf_counter() - start
+    return {"time_s": elapsed, "iterations": int(result.iterations),
+            "cost": float(result.cost), "status": result.status,
+            "x_trj": result.x_trj, "u_trj": result.u_trj}
+
+
+def crocoddyl_available() -> bool:
+    try:
+        import crocoddyl  # noqa: F401
+        import pinocchio  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _pinocchio_model(problem: ArmReachingProblem):
+    import pinocchio
+
+    model = pinocchio.buildModelFromUrdf(PackageMap().ResolveUrl(IIWA_URL))
+    model.armature = problem.reflected_inertia.copy()
+    joint = model.getJointId("iiwa_joint_7")
+    X = problem.X_L7E
+    placement = pinocchio.SE3(X.rotation().matrix(), X.translation())
+    frame = model.addFrame(pinocchio.Frame(
+        "tool_tip", joint, model.getFrameId("iiwa_link_7"), placement,
+        pinocchio.FrameType.OP_FRAME))
+    return model, frame
+
+
+def solve_crocoddyl(problem: ArmReachingProblem, max_iterations: int = 200,
+                    threshold: float = 1e-9) -> dict:
+    """Crocoddyl's FDDP on the same problem (module docstring)."""
+    import crocoddyl
+    import pinocchio  # noqa: F401
+
+    model, frame = _pinocchio_model(problem)
+    state = crocoddyl.StateMultibody(model)
+    damping = problem.damping
+    nv = 7
+    timer = {"s": 0.0}
+
+    class DampedActuation(crocoddyl.ActuationModelAbstract):
+        """``tau = u - b qdot`` (Pinocchio's ABA has no damping)."""
+
+        def __init__(self):
+            crocoddyl.ActuationModelAbstract.__init__(self, state, nv)
+
+        def calc(self, data, x, u):
+            t0 = time.perf_counter()
+            data.tau[:] = u - damping * x[nv:]
+            timer["s"] += time.perf_counter() - t0
+
+        def calcDiff(self, data, x, u):  # noqa: N802 (Crocoddyl's name)
+            t0 = time.perf_counter()
+            data.dtau_dx[:, nv:] = -np.diag(damping)
+            data.dtau_du[:, :] = np.eye(nv)
+            timer["s"] += time.perf_counter() - t0
+
+        def commands(self, data, x, tau):
+            data.u[:] = tau + damping * x[nv:]
+
+        def torqueTransform(self, data, x, u):  # noqa: N802
+            data.Mtau[:, :] = np.eye(nv)
+
+    actuation = DampedActuation()
+    t = problem.task
+
+    def costs(goal_weight: float, with_input: bool):
+        total = crocoddyl.CostModelSum(state, nv)
+        total.addCost("goal", crocoddyl.CostModelResidual(
+            state, crocoddyl.ResidualModelFrameTranslation(
+                state, frame, problem.goal, nv)), goal_weight)
+        total.addCost("state", crocoddyl.CostModelResidual(
+            state, crocoddyl.ResidualModelState(state, problem.x0, nv)),
+            t.state_weight)
+        if with_input:
+            total.addCost("input", crocoddyl.CostModelResidual(
+                state, crocoddyl.ResidualModelControl(state, problem.u_ref)),
+                t.input_weight)
+        return total
+
+    def action(cost_sum, dt):
+        # The armature is in the Pinocchio model (its ABA and CRBA use
+        # it); setting the action model's as well would count it twice.
+        dam = crocoddyl.DifferentialActionModelFreeFwdDynamics(
+            state, actuation, cost_sum)
+        return crocoddyl.IntegratedActionModelEuler(dam, dt)
+
+    running = action(costs(t.goal_weight, True), t.dt)
+    terminal = action(costs(t.terminal_goal_weight, False), 0.0)
+    shooting = crocoddyl.ShootingProblem(problem.x0,
+                                         [running] * problem.horizon,
+                                         terminal)
+    solver = crocoddyl.SolverFDDP(shooting)
+    solver.th_stop = threshold
+    x, u = problem.initial_guess()
+    start = time.perf_counter()
+    solver.solve(list(x), list(u), max_iterations, False)
+    elapsed = time.perf_counter() - start
+    return {"time_s": elapsed, "iterations": int(solver.iter),
+            "cost": float(solver.cost),
+            "python_actuation_time_s": timer["s"],
+            "x_trj": np.array(solver.xs), "u_trj": np.array(solver.us)}
+
+
+def run(horizons=(100, 200), workers: int = 2) -> dict:
+    """Both solvers at each horizon, in this process (one run)."""
+    rows = []
+    for n in horizons:
+        problem = ArmReachingProblem(ReachingTask(), n, workers)
+        try:
+            ours = solve_ours(problem)
+            row = {"horizon": int(n), "ours_time_s": ours["time_s"],
+                   "ours_iterations": ours["iterations"],
+                   "ours_cost": ours["cost"],
+                   "ours_final_error_m": float(np.linalg.norm(
+                       problem._tip(ours["x_trj"][-1:])[0] - problem.goal))}
+            if crocoddyl_available():
+                croc = solve_crocoddyl(problem)
+                x_c = croc["x_trj"]
+                row.update({
+                    "crocoddyl_time_s": croc["time_s"],
+                    "crocoddyl_iterations": croc["iterations"],
+                    "crocoddyl_cost": croc["cost"],
+                    "crocoddyl_python_actuation_time_s":
+                        croc["python_actuation_time_s"],
+                    "our_cost_of_crocoddyl_solution": problem.calc(
+                        x_c, croc["u_trj"]),
+                    "ours_over_crocoddyl_time":
+                        ours["time_s"] / croc["time_s"],
+                    "max_state_difference": float(np.max(np.abs(
+                        x_c - ours["x_trj"]))),
+                })
+            rows.append(row)
+        finally:
+            problem.close()
+    return {"task": "iiwa14 reaching, arm only, dt 0.01 s",
+            "crocoddyl": crocoddyl_available(), "cases": rows}

@@ -1,0 +1,491 @@
+"""The same optimal control problem through Drake's ``MathematicalProgram``.
+
+A direct transcription by hand, solved by IPOPT or SNOPT (both in the pip
+wheel), to answer "why not give this to a general NLP solver?":
+
+* decision variables ``x[0..N]`` (29 each) and ``u[0..N-1]`` (13);
+  ``x[0]`` is fixed to the problem's initial state by equal bounds;
+* the boxes (joint limits, wrench and effort limits, optional joint-rate
+  limits) as bounding-box constraints;
+* per window of ``knots_per_binding`` knots, one nonlinear constraint
+  binding holding the dynamics defects ``F(x[k], u[k]) - x[k+1] = 0``
+  and the path constraints at the window's knots (the coupling within
+  its band, ``N.F >= F_min``, the centripetal friction set), and one cost
+  binding holding the window's cost terms. Values and Jacobians come from
+  the problem's own step and derivatives (``evaluate_block``), returned as
+  ``AutoDiffXd`` built from them, so every solver sees the derivatives the
+  DDP-ADMM solver sees. Drake's ``DirectTranscription`` would instead
+  differentiate the diagram itself. The cost and constraint bindings of a
+  window share one evaluation (cached on the window's values); the
+  gradient sparsity of every binding is declared, so the solvers get the
+  structural zeros.
+
+Windows rather than single knots: Drake seeds each binding's input with a
+dense identity gradient, so a binding over all variables would cost
+``O((42 N)^2)`` per evaluation; a window of 10 knots costs about what the
+batch linearization does (1 ms per knot here, 5 ms for a single knot).
+
+Problem protocol (implemented by :class:`~drake_softcto.problem.ocp.
+SoftContactProblem`; the module knows nothing about robots): ``nx``,
+``nu``, ``horizon``, ``x0``, ``variable_bounds()``,
+``path_constraint_bounds()``, ``evaluate_block(x, u, first_knot)``, and
+``calc``/``step``/``violations`` for :func:`~.evaluation.
+evaluate_solution`, which judges the answer by the same measure as the
+ADMM's.
+
+Solver settings (:class:`TranscriptionOptions`), matched to the ADMM's
+tolerances (``solver.relative_tolerance`` on optimality, a tenth of the
+coupling band on feasibility). The objective is divided by its value at
+the initial guess (``normalize_cost``), so that the optimality tolerances
+are relative to the problem's cost: the soft-contact cost is ~1e-5 and,
+unscaled, IPOPT's dual-infeasibility tolerance stopped it at twice the
+ADMM's cost. Reported costs are unscaled.
+
+* IPOPT: ``mu_strategy = adaptive`` (the monotone default stalled on arm
+  problems), ``tol``, ``constr_viol_tol``, ``max_iter``, ``max_wall_time``
+  (the 600 s cap); Drake gives IPOPT a limited-memory quasi-Newton
+  Hessian (no second derivatives of Python functions);
+* SNOPT: ``Major optimality tolerance``, ``Major feasibility tolerance``,
+  ``Major iterations limit``, ``Time limit``, and ``Superbasics limit``
+  raised to the number of variables (the default 500 is far below the
+  ~13 N degrees of freedom and stops SNOPT early).
+
+Status (the ADMM's vocabulary, with the native one in ``message``):
+``converged`` (IPOPT: solved, or solved to its acceptable level; SNOPT:
+optimality conditions satisfied), ``max_iterations``, ``time_limit``,
+``infeasible`` (local infeasibility, infeasible constraints minimized),
+``diverged``, ``numerical_failure`` (everything else, e.g. restoration
+failure or "requested accuracy could not be achieved"). A failed solve
+is a result, not an exception.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.autodiffutils import (
+    ExtractGradient,
+    ExtractValue,
+    InitializeAutoDiff,
+)
+from pydrake.solvers import (
+    CommonSolverOption,
+    IpoptSolver,
+    MathematicalProgram,
+    SnoptSolver,
+    SolverOptions,
+)
+
+from drake_softcto.solvers.evaluation import evaluate_solution
+
+SOLVER_NAMES = ("ipopt", "snopt")
+
+# IPOPT's SolverReturn (IpAlgTypes.hpp, 3.14 order: SUCCESS,
+# MAXITER_EXCEEDED, CPUTIME_EXCEEDED, WALLTIME_EXCEEDED, STOP_AT_TINY_STEP,
+# STOP_AT_ACCEPTABLE_POINT, LOCAL_INFEASIBILITY, USER_REQUESTED_STOP,
+# FEASIBLE_POINT_FOUND, DIVERGING_ITERATES, ...) -> our statuses.
+_IPOPT_STATUS = {0: "converged", 1: "max_iterations", 2: "time_limit",
+                 3: "time_limit", 5: "converged", 6: "infeasible",
+                 9: "diverged"}
+_SNOPT_INFO = {1: "converged", 11: "infeasible", 12: "infeasible",
+               13: "infeasible", 14: "infeasible", 15: "infeasible",
+               16: "infeasible", 21: "diverged", 31: "max_iterations",
+               32: "max_iterations", 34: "time_limit"}
+_SNOPT_MESSAGES = {
+    1: "optimality conditions satisfied",
+    3: "requested accuracy could not be achieved",
+    13: "nonlinear infeasibilities minimized",
+    14: "infeasibilities minimized", 31: "iteration limit reached",
+    32: "major iteration limit reached", 34: "time limit reached",
+    41: "current point cannot be improved",
+    42: "singular basis", 43: "cannot satisfy the general constraints",
+    44: "ill-conditioned null-space basis"}
+
+
+@dataclass
+class TranscriptionOptions:
+    """Settings of the transcription and its solvers (module docstring)."""
+
+    knots_per_binding: int = 10
+    max_iterations: int = 3000
+    time_limit: float = 600.0
+    optimality_tolerance: float = 1e-4
+    feasibility_tolerance: float = 1e-5
+    normalize_cost: bool = False
+
+
+@dataclass
+class NLPResult:
+    """What a transcription solve returned (the ADMMResult fields)."""
+
+    x_trj: np.ndarray
+    u_trj: np.ndarray
+    status: str
+    message: str
+    iterations: int
+    solve_time: float
+    cost: float
+    primal_residual: float
+    dual_residual: float
+    max_constraint_violation: float
+    violations: dict
+    trace: dict = field(default_factory=dict)
+    solver: str = ""
+
+
+class _TimeCapReached(Exception):
+    """Raised inside an evaluation when the solve's time cap has passed
+    (SNOPT 7.4 in the wheel does not honour its own ``Time limit``)."""
+
+
+class _Window:
+    """Knots ``k0..k0+n``: its variables, bindings and shared cache.
+
+    Variables ``z = [x[k0], ..., x[k0+n], u[k0], ..., u[k0+n-1]]``;
+    constraint rows: the ``n`` defects, then the path constraints at knots
+    ``k0+1..k0+n``.
+    """
+
+    def __init__(self, problem, k0: int, n: int, cost_scale: float = 1.0):
+        self.problem, self.k0, self.n = problem, k0, n
+        self.nx, self.nu = problem.nx, problem.nu
+        self.n_x, self.n_u = (n + 1) * self.nx, n * self.nu
+        self.cost_scale = cost_scale
+        self.deadline = math.inf
+        self._key = None
+        self._value = None
+        self._outputs: dict = {}
+
+    def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = z[:self.n_x].reshape(self.n + 1, self.nx)
+        return x, z[self.n_x:].reshape(self.n, self.nu)
+
+    def evaluate(self, z: np.ndarray) -> dict:
+        key = z.tobytes()
+        if key != self._key:
+            if time.perf_counter() > self.deadline:
+                raise _TimeCapReached
+            x, u = self.split(z)
+            self._value = self.problem.evaluate_block(x, u, self.k0)
+            self._key = key
+            self._outputs = {}
+        return self._value
+
+    def cost(self, z):
+        if z.dtype != object:
+            e = self.evaluate(np.asarray(z, dtype=float))
+            return e["cost"] / self.cost_scale
+        e = self.evaluate(ExtractValue(z).reshape(-1))
+        if "cost" not in self._outputs:
+            gradient = np.concatenate([e["cost_x"].reshape(-1),
+                                       e["cost_u"].reshape(-1)])
+            self._outputs["cost"] = InitializeAutoDiff(
+                np.array([e["cost"]]) / self.cost_scale,
+                _chain(gradient[None, :] / self.cost_scale, z))[0, 0]
+        return self._outputs["cost"]
+
+    def constraints(self, z):
+        autodiff = z.dtype == object
+        values = (ExtractValue(z).reshape(-1) if autodiff
+                  else np.asarray(z, dtype=float))
+        e = self.evaluate(values)
+        if not autodiff or "g" not in self._outputs:
+            x = self.split(values)[0]
+            g = np.concatenate([(e["x_next"] - x[1:]).reshape(-1),
+                                e["g"].reshape(-1)])
+            if not autodiff:
+                return g
+            self._outputs["g"] = InitializeAutoDiff(
+                g, _chain(self._jacobian(e), z)).reshape(-1)
+        return self._outputs["g"]
+
+    def _jacobian(self, e: dict) -> np.ndarray:
+        n, nx, nu = self.n, self.nx, self.nu
+        m = e["g"].shape[1]
+        J = np.zeros((n * (nx + m), self.n_x + self.n_u))
+        minus_eye = -np.eye(nx)
+        for j in range(n):
+            rows = slice(j * nx, (j + 1) * nx)
+            J[rows, j * nx:(j + 1) * nx] = e["F_x"][j]
+            J[rows, (j + 1) * nx:(j + 2) * nx] = minus_eye
+            J[rows, self.n_x + j * nu:self.n_x + (j + 1) * nu] = e["F_u"][j]
+            rows = slice(n * nx + j * m, n * nx + (j + 1) * m)
+            J[rows, (j + 1) * nx:(j + 2) * nx] = e["g_x"][j]
+        return J
+
+    def sparsity(self, F_x_mask: np.ndarray, F_u_mask: np.ndarray,
+                 g_x_mask: np.ndarray) -> list[tuple[int, int]]:
+        """Structural nonzeros of the constraint Jacobian."""
+        n, nx, nu = self.n, self.nx, self.nu
+        m = g_x_mask.shape[0]
+        mask = np.zeros((n * (nx + m), self.n_x + self.n_u), dtype=bool)
+        for j in range(n):
+            rows = slice(j * nx, (j + 1) * nx)
+            mask[rows, j * nx:(j + 1) * nx] = F_x_mask
+            mask[rows, (j + 1) * nx:(j + 2) * nx] |= np.eye(nx, dtype=bool)
+            mask[rows, self.n_x + j * nu:self.n_x + (j + 1) * nu] = F_u_mask
+            rows = slice(n * nx + j * m, n * nx + (j + 1) * m)
+            mask[rows, (j + 1) * nx:(j + 2) * nx] = g_x_mask
+        rows, cols = np.nonzero(mask)
+        return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True)]
+
+
+def _chain(jacobian: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``J dz/dvars``; Drake seeds bindings with the identity, skip it."""
+    dz = ExtractGradient(z)
+    if dz.shape[0] == dz.shape[1] and np.array_equal(
+            dz, np.eye(dz.shape[0])):
+        return jacobian
+    return jacobian @ dz
+
+
+class Transcription:
+    """The ``MathematicalProgram`` of a problem (module docstring)."""
+
+    def __init__(self, problem, options: TranscriptionOptions | None = None,
+                 cost_scale: float = 1.0):
+        if not (cost_scale > 0.0 and math.isfinite(cost_scale)):
+            raise ValueError(f"cost_scale must be > 0 (got {cost_scale})")
+        self.problem = problem
+        self.options = options or TranscriptionOptions()
+        b = int(self.options.knots_per_binding)
+        if b < 1:
+            raise ValueError("knots_per_binding must be >= 1 (got "
+                             f"{self.options.knots_per_binding})")
+        N, nx, nu = problem.horizon, problem.nx, problem.nu
+        prog = MathematicalProgram()
+        self.prog = prog
+        self.x = prog.NewContinuousVariables(N + 1, nx, "x")
+        self.u = prog.NewContinuousVariables(N, nu, "u")
+        x_lower, x_upper, u_lower, u_upper = problem.variable_bounds()
+        prog.AddBoundingBoxConstraint(x_lower.reshape(-1),
+                                      x_upper.reshape(-1),
+                                      self.x.reshape(-1))
+        prog.AddBoundingBoxConstraint(u_lower.reshape(-1),
+                                      u_upper.reshape(-1),
+                                      self.u.reshape(-1))
+        g_lower, g_upper = problem.path_constraint_bounds()
+        masks = problem.jacobian_structure()
+        self.cost_scale = float(cost_scale)
+        self.windows = []
+        for k0 in range(0, N, b):
+            n = min(b, N - k0)
+            window = _Window(problem, k0, n, self.cost_scale)
+            variables = np.concatenate([self.x[k0:k0 + n + 1].reshape(-1),
+                                        self.u[k0:k0 + n].reshape(-1)])
+            cost = prog.AddCost(window.cost, variables)
+            cost.evaluator().set_description(f"cost {k0}-{k0 + n}")
+            zeros = np.zeros(n * nx)
+            binding = prog.AddConstraint(
+                window.constraints,
+                np.concatenate([zeros, np.tile(g_lower, n)]),
+                np.concatenate([zeros, np.tile(g_upper, n)]), variables,
+                description=f"dynamics and path {k0}-{k0 + n}")
+            binding.evaluator().SetGradientSparsityPattern(
+                window.sparsity(*masks))
+            self.windows.append(window)
+
+    @property
+    def num_variables(self) -> int:
+        return self.prog.num_vars()
+
+    def initial_guess(self, x_init: np.ndarray, u_init: np.ndarray
+                      ) -> np.ndarray:
+        guess = np.zeros(self.prog.num_vars())
+        guess[self.prog.FindDecisionVariableIndices(self.x.reshape(-1))] = (
+            np.asarray(x_init, dtype=float).reshape(-1))
+        guess[self.prog.FindDecisionVariableIndices(self.u.reshape(-1))] = (
+            np.asarray(u_init, dtype=float).reshape(-1))
+        return guess
+
+
+def _solver_options(name: str, o: TranscriptionOptions, n_vars: int,
+                    log: Path) -> tuple:
+    options = SolverOptions()
+    if name == "ipopt":
+        solver = IpoptSolver()
+        sid = solver.solver_id()
+        for key, value in (("mu_strategy", "adaptive"),
+                           ("tol", o.optimality_tolerance),
+                           ("constr_viol_tol", o.feasibility_tolerance),
+                           ("max_iter", int(o.max_iterations)),
+                           ("max_wall_time", float(o.time_limit)),
+                           ("print_level", 0), ("file_print_level", 5),
+                           ("output_file", str(log))):
+            options.SetOption(sid, key, value)
+    else:
+        solver = SnoptSolver()
+        sid = solver.solver_id()
+        options.SetOption(CommonSolverOption.kPrintFileName, str(log))
+        for key, value in (
+                ("Major optimality tolerance", o.optimality_tolerance),
+                ("Major feasibility tolerance", o.feasibility_tolerance),
+                ("Major iterations limit", int(o.max_iterations)),
+                ("Iterations limit", int(1e7)),
+                ("Superbasics limit", int(n_vars + 1)),
+                ("Time limit", float(o.time_limit)),
+                ("Major print level", 1)):
+            options.SetOption(sid, key, value)
+    if not solver.available() or not solver.enabled():
+        raise RuntimeError(f"{name} is not available in this Drake build")
+    return solver, options
+
+
+_FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][-+]?\d+)?"
+
+
+def _ipopt_trace(text: str) -> dict:
+    """The iteration table of IPOPT's output file."""
+    trace = {"cost": [], "primal_residual": [], "dual_residual": []}
+    row = re.compile(rf"^\s*(\d+)r?\s+({_FLOAT})\s+({_FLOAT})\s+"
+                     rf"({_FLOAT})\s+")
+    for line in text.splitlines():
+        match = row.match(line)
+        if match:
+            trace["cost"].append(float(match.group(2)))
+            trace["primal_residual"].append(float(match.group(3)))
+            trace["dual_residual"].append(float(match.group(4)))
+    return trace
+
+
+def _snopt_trace(text: str) -> tuple[dict, int]:
+    """The major-iteration table of SNOPT's print file, and its count."""
+    trace = {"cost": [], "primal_residual": [], "dual_residual": []}
+    major = 0
+    in_table = False
+    for line in text.splitlines():
+        if "Itns Major Minors" in line:
+            in_table = True
+            continue
+        if in_table:
+            parts = line.replace("(", " ").replace(")", " ").split()
+            if len(parts) >= 7 and parts[0].isdigit() and parts[1].isdigit():
+                floats = [p for p in parts[3:] if re.fullmatch(_FLOAT, p)]
+                if len(floats) >= 4:
+                    # Step (absent on the first row), nCon, Feasible,
+                    # Optimal, MeritFunction.
+                    off = 1 if len(floats) >= 5 else 0
+                    trace["primal_residual"].append(float(floats[off + 1]))
+                    trace["dual_residual"].append(float(floats[off + 2]))
+                    trace["cost"].append(float(floats[off + 3]))
+                    major = int(parts[1])
+    match = re.search(r"No\. of major iterations\s+(\d+)", text)
+    if match:
+        major = int(match.group(1))
+    return trace, major
+
+
+def _status(name: str, result) -> tuple[str, str]:
+    details = result.get_solver_details()
+    if name == "ipopt":
+        code = int(details.status)
+        return (_IPOPT_STATUS.get(code, "numerical_failure"),
+                f"IPOPT: {details.ConvertStatusToString()}")
+    info = int(details.info)
+    return (_SNOPT_INFO.get(info, "numerical_failure"),
+            f"SNOPT info {info}: "
+            f"{_SNOPT_MESSAGES.get(info, 'see the SNOPT manual')}")
+
+
+def solve_with_mathematical_program(
+        problem, solver: str, x_init: np.ndarray, u_init: np.ndarray,
+        callback: Callable | None = None,
+        options: TranscriptionOptions | None = None) -> NLPResult:
+    """Transcribe ``problem`` and solve it with IPOPT or SNOPT.
+
+    ``(x_init, u_init)`` is the initial guess (every solver of a
+    comparison gets the same). ``callback(iteration, cost, violation,
+    elapsed)``, if given, is called at each IPOPT iteration and about
+    every 2 s of a SNOPT solve (Drake calls SNOPT's callbacks per function
+    evaluation) with the iterate's cost and coupling violation.
+    """
+    if solver not in SOLVER_NAMES:
+        raise ValueError(f"solver must be one of {', '.join(SOLVER_NAMES)} "
+                         f"(got {solver!r})")
+    o = options or TranscriptionOptions()
+    initial_cost = problem.calc(np.asarray(x_init, dtype=float),
+                                np.asarray(u_init, dtype=float))[0]
+    cost_scale = abs(float(initial_cost)) if (
+        o.normalize_cost and math.isfinite(initial_cost)
+        and initial_cost != 0.0) else 1.0
+    transcription = Transcription(problem, o, cost_scale)
+    prog = transcription.prog
+    start = time.perf_counter()
+    times: list[float] = []
+    last_report = [-math.inf]
+    n_x = transcription.x.size
+
+    def on_iterate(z: np.ndarray) -> None:
+        now = time.perf_counter() - start
+        times.append(now)
+        if callback is None:
+            return
+        if solver == "snopt" and now - last_report[0] < 2.0:
+            return
+        last_report[0] = now
+        x = z[:n_x].reshape(transcription.x.shape)
+        u = z[n_x:].reshape(transcription.u.shape)
+        cost, c = problem.calc(x, u)
+        violation = (problem.path_constraint_violation(x, c)
+                     if hasattr(problem, "path_constraint_violation")
+                     else float("nan"))
+        callback(len(times), float(cost), violation, now)
+
+    latest = {"z": None}
+
+    def remember(z: np.ndarray) -> None:
+        latest["z"] = np.array(z)
+        on_iterate(z)
+
+    prog.AddVisualizationCallback(
+        remember, np.concatenate([transcription.x.reshape(-1),
+                                  transcription.u.reshape(-1)]))
+    for window in transcription.windows:  # a little after IPOPT's own cap
+        window.deadline = start + o.time_limit + 1.0
+    with tempfile.TemporaryDirectory() as tmp:
+        log = Path(tmp) / f"{solver}.out"
+        nlp_solver, solver_options = _solver_options(
+            solver, o, prog.num_vars(), log)
+        guess = transcription.initial_guess(x_init, u_init)
+        try:
+            result = nlp_solver.Solve(prog, guess, solver_options)
+        except (_TimeCapReached, RuntimeError) as error:
+            if not isinstance(error, _TimeCapReached) and (
+                    "_TimeCapReached" not in str(error)):
+                raise
+            result = None
+        solve_time = time.perf_counter() - start
+        text = log.read_text(errors="replace") if log.exists() else ""
+    if result is None:
+        status = "time_limit"
+        message = (f"{solver}: stopped at the {o.time_limit:g} s cap; the "
+                   "last iterate is returned")
+        z = latest["z"] if latest["z"] is not None else guess
+        x = z[:n_x].reshape(transcription.x.shape)
+        u = z[n_x:].reshape(transcription.u.shape)
+    else:
+        status, message = _status(solver, result)
+        x = np.asarray(result.GetSolution(transcription.x), dtype=float)
+        u = np.asarray(result.GetSolution(transcription.u), dtype=float)
+    if solver == "ipopt":
+        trace = _ipopt_trace(text)
+        iterations = max(len(trace["cost"]) - 1, 0)
+    else:
+        trace, iterations = _snopt_trace(text)
+    quality = evaluate_solution(problem, x, u)
+    primal = trace["primal_residual"][-1] if trace["primal_residual"] else (
+        quality.max_constraint_violation)
+    dual = trace["dual_residual"][-1] if trace["dual_residual"] else (
+        float("nan"))
+    trace["time"] = times[:]
+    return NLPResult(x, u, status, message, iterations, solve_time,
+                     quality.cost, float(primal), float(dual),
+                     quality.max_constraint_violation, quality.violations,
+                     trace, solver)
