@@ -180,6 +180,10 @@ class ControllerConfig:
     nullspace_stiffness: float = 20.0
     nullspace_damping: float = 5.0
     rate: float = 1000.0
+    inertia_feedforward: bool = True
+    settle_time: float = 0.5
+    stiffness_sweep: typing.List[float] = field(  # noqa: UP006
+        default_factory=lambda: [250.0, 500.0, 1000.0, 2000.0])
 
 
 @dataclass

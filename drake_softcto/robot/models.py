@@ -186,14 +186,17 @@ def pad_sdf(pad: PadParameters) -> str:
 <sdf version="1.7" xmlns:drake="http://drake.mit.edu">
   <model name="softcto_pad">
     <link name="pad">
-      <pose>{cx:.6g} {cy:.6g} {cz:.6g} 0 0 0</pose>
+      <!-- Geometry poses, not a link pose: the link is welded to world at
+           the identity, which would override a link pose. -->
       <inertial><mass>{mass:.6g}</mass></inertial>
       <visual name="pad">
+        <pose>{cx:.6g} {cy:.6g} {cz:.6g} 0 0 0</pose>
         <geometry><box><size>{sx:.6g} {sy:.6g} {pad.thickness:.6g}</size>
         </box></geometry>
         <material><diffuse>0.55 0.75 0.95 0.8</diffuse></material>
       </visual>
       <collision name="pad">
+        <pose>{cx:.6g} {cy:.6g} {cz:.6g} 0 0 0</pose>
         <geometry><box><size>{sx:.6g} {sy:.6g} {pad.thickness:.6g}</size>
         </box></geometry>
         <drake:proximity_properties>

@@ -96,3 +96,104 @@ def plan_figures(out: str | Path) -> list[Path]:
     fig.savefig(written[-1], dpi=120)
     plt.close(fig)
     return written
+
+
+def _load_rollout(path: Path) -> dict:
+    if not path.is_file():
+        raise FileNotFoundError(f"no executed rollout at {path}")
+    with np.load(path, allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+def validation_figure(task_directories: list[str | Path],
+                      path: str | Path) -> Path:
+    """The paper's results-figure layout from saved validation runs.
+
+    One column per task directory (each with ``trajectory.npz``,
+    ``position_wrench.npz``, ``position_only.npz``); rows: paths seen from
+    above (desired, planned, both executed), planned vs simulated normal
+    and tangential forces with the feedforward, and the position-only
+    forces against the desired normal force.
+    """
+    dirs = [Path(d) for d in task_directories]
+    fig, axes = plt.subplots(3, len(dirs), figsize=(4.2 * len(dirs), 10),
+                             squeeze=False)
+    for col, d in enumerate(dirs):
+        traj = read_trajectory(d)
+        wrench = _load_rollout(d / "position_wrench.npz")
+        position = _load_rollout(d / "position_only.npz")
+        t, x = traj["times"], traj["states"]
+        p_ref, F_ref = traj["reference_tip_position"], traj["reference_force"]
+        name = d.name
+        ax = axes[0, col]
+        ax.plot(1e3 * p_ref[:, 0], 1e3 * p_ref[:, 1], "k--", lw=1.5,
+                label="desired")
+        ax.plot(1e3 * x[:, L.P_E][:, 0], 1e3 * x[:, L.P_E][:, 1], "C0",
+                lw=1.0, label="planned")
+        for r, color, label in ((wrench, "C1", "position + wrench"),
+                                (position, "C2", "position only")):
+            m = r["times"] >= 0.0
+            ax.plot(1e3 * r["p_WE"][m, 0], 1e3 * r["p_WE"][m, 1], color,
+                    lw=0.8, label=label)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("y [mm]")
+        ax.set_title(name)
+        ax.legend(fontsize=7, loc="best")
+        ax = axes[1, col]
+        m = wrench["times"] >= 0.0
+        ax.plot(t, F_ref[:, 2], "k--", lw=1.2, label="desired $F_z$")
+        ax.plot(t, x[:, L.F][:, 2], "C0", lw=1.2, label="predicted $F_z$")
+        ax.plot(wrench["times"][m], wrench["F_W"][m, 2], "C1", lw=0.8,
+                label="simulated $F_z$")
+        F_t_plan = np.linalg.norm(x[:, L.F][:, :2], axis=1)
+        F_t_sim = np.linalg.norm(wrench["F_W"][m, :2], axis=1)
+        ax.plot(t, F_t_plan, "C0:", lw=1.2, label="predicted $|F_{xy}|$")
+        ax.plot(wrench["times"][m], F_t_sim, "C3", lw=0.6, alpha=0.8,
+                label="simulated $|F_{xy}|$")
+        ax.set_title("position + wrench")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("force [N]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+        ax = axes[2, col]
+        m = position["times"] >= 0.0
+        ax.plot(t, F_ref[:, 2], "k--", lw=1.2, label="desired $F_z$")
+        ax.plot(position["times"][m], position["F_W"][m, 2], "C2", lw=0.8,
+                label="simulated $F_z$")
+        ax.set_title("position only")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("force [N]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def stiffness_sweep_figure(summaries: list[dict], path: str | Path) -> Path:
+    """Normal-force RMSE of both modes against the stiffness, per task."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for i, s in enumerate(summaries):
+        rows = s.get("stiffness_sweep", [])
+        if not rows:
+            continue
+        k = [r["translational_stiffness"] for r in rows]
+        for mode, style in (("position_wrench", "-o"),
+                            ("position_only", "--s")):
+            ax.semilogx(k, [r[mode]["normal_force_rmse_N"] for r in rows],
+                        style, color=f"C{i}",
+                        label=f"{s['task']} {mode.replace('_', ' + ', 1)}"
+                        if mode == "position_wrench"
+                        else f"{s['task']} position only")
+    ax.set_xlabel("translational stiffness K [N/m]")
+    ax.set_ylabel("normal-force RMSE [N]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
