@@ -95,7 +95,8 @@ def admm_options(config: cfg.Config) -> ADMMOptions:
         coupling_penalty=s.coupling_penalty,
         residual_balancing=s.residual_balancing,
         balancing_ratio=s.balancing_ratio, time_limit=s.time_limit,
-        second_order=s.second_order)
+        second_order=s.second_order, polish=s.polish,
+        polish_iterations=s.polish_iterations)
 
 
 def transcription_options(config: cfg.Config):

@@ -12,8 +12,11 @@ In one process and one run:
   :meth:`~drake_softcto.problem.ocp.SoftContactProblem.initial_guess`):
   the line's and the circle's references are themselves dynamically
   consistent optima, from which every solver stops at once;
-* ``ratios``: solve time of IPOPT and SNOPT over the ADMM's, and the cost
-  gap ``(J_solver - J_admm) / |J_admm| * 100`` per case;
+* ``ratios``: solve time of IPOPT and SNOPT over the ADMM's, the cost
+  gap ``(J_solver - J_admm) / |J_admm| * 100`` per case, the ADMM's gap
+  to the best solver (with violation <= 1e-3) relative and absolute, and
+  that gap as a percentage of the initial guess's cost (the line's and
+  circle's optima are ~0, where relative gaps compare round-off);
 * ``scaling_exponent``: per solver, the slope of log(time) against log(N)
   over the circle horizons (all runs, converged or not; ``converged`` in
   the cases says which);
@@ -44,6 +47,8 @@ def _case(config_text: str, solvers, log) -> list[dict]:
     problem = SoftContactProblem(config)
     rows = []
     try:
+        x_init, u_init = problem.initial_guess()
+        initial_cost = float(problem.calc(x_init, u_init)[0])
         for solver in solvers:
             log(f"  {config.task.path} N={config.solver.horizon} {solver} "
                 "...")
@@ -59,6 +64,7 @@ def _case(config_text: str, solvers, log) -> list[dict]:
                 "solve_time_s": float(result.solve_time),
                 "iterations": int(result.iterations),
                 "cost": float(result.cost),
+                "initial_cost": initial_cost,
                 "max_constraint_violation":
                     float(result.max_constraint_violation),
                 "normal_force_rmse_N": summary["normal_force_rmse_N"],
@@ -92,6 +98,12 @@ def _ratios(cases: list[dict]) -> list[dict]:
         best = min(c["cost"] for c in by.values()
                    if c["max_constraint_violation"] <= 1e-3)
         row["cost_gap_pct"] = (admm["cost"] - best) / abs(best) * 100.0
+        # Where the optimum is ~0 (an exactly trackable reference) the
+        # relative gaps are ratios of round-off; the gap as a fraction of
+        # the initial guess's cost says how close to the optimum each got.
+        row["cost_gap_abs"] = admm["cost"] - best
+        row["cost_gap_of_initial_pct"] = ((admm["cost"] - best)
+                                          / abs(admm["initial_cost"]) * 100.0)
         out.append(row)
     return out
 

@@ -165,6 +165,8 @@ class SolverConfig:
     time_limit: float = 600.0
     workers: int = 2
     second_order: bool = False
+    polish: bool = True
+    polish_iterations: int = 30
     nlp_max_iterations: int = 3000
     initial_guess: str = "reference"
 

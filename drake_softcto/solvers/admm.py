@@ -62,7 +62,10 @@ Stopping conditions (``ADMMResult.status``):
 
 * ``converged``: ``r <= eps_pri``, ``s <= eps_dual``, and the largest
   path-constraint violation (natural units) is below
-  ``coupling_tolerance``;
+  ``coupling_tolerance``; then, with ``polish`` (default), the iterate is
+  polished (:meth:`ADMMSolver._polish`: DDP without the proximal terms of
+  the inactive constraints, kept only if it lowers the cost within the
+  constraint sets);
 * ``max_iterations``: ``max_iterations`` ADMM iterations done;
 * ``infeasible``: some block's ``rho`` is at its maximum, ``r`` has not
   decreased for ``stall_iterations`` iterations and is above ``1000
@@ -106,6 +109,10 @@ class ADMMOptions:
     over_relaxation: float = 1.6
     time_limit: float = 600.0
     second_order: bool = False
+    polish: bool = True
+    polish_iterations: int = 30
+    polish_tolerance: float = 1e-9
+    polish_violation: float = 1e-6
 
 
 @dataclass
@@ -335,6 +342,13 @@ class ADMMSolver:
                     and c_max <= o.coupling_tolerance):
                 status, message = "converged", "primal and dual residuals " \
                     "below tolerance"
+                if o.polish:
+                    x, u, polished = self._polish(
+                        aug, ddp, x, u, zx_hat, zu_hat, wx, wu, rho, bx, bu,
+                        start)
+                    ddp_total += polished
+                    if polished:
+                        message += f"; polished ({polished} DDP iterations)"
                 break
             if r_pri < 0.999 * best_primal:
                 best_primal, stalled = r_pri, 0
@@ -368,6 +382,51 @@ class ADMMSolver:
                 r_c_prev = r_c
         return self._finish(x, u, status, message, iteration, ddp_total,
                             start, r_pri, s_dual, trace, rho)
+
+    def _polish(self, aug, ddp, x, u, zx_hat, zu_hat, wx, wu, rho, bx, bu,
+                start) -> tuple[np.ndarray, np.ndarray, int]:
+        """Polishing (as OSQP polishes): at convergence, drop the proximal
+        term wherever the projection is inactive (scaled dual ``w = 0`` at
+        that knot and component), keep it on the active ones and
+        keep the coupling's augmented Lagrangian, then run DDP to
+        ``polish_tolerance``. ADMM's tail is slow (its cost is accurate
+        only to the residual tolerances); the polished iterate is kept
+        only if it lowers the cost and its ``constraint_violation`` is not
+        above the ADMM iterate's or ``polish_violation`` (1e-6, natural
+        units), with the path violation within ``coupling_tolerance``.
+        Returns the iterate and the DDP iterations spent (0 if
+        rejected)."""
+        o, p = self.options, self.problem
+        # An inactive projection leaves its scaled dual at exactly zero
+        # (w + r - Proj(r + w) = 0); rounding leaves ~1e-17.
+        tiny = 1e-12
+        active_x = (np.abs(wx) * aug.dx > tiny)[1:]
+        active_u = np.abs(wu) * aug.du > tiny
+        aug.wx = np.where(active_x, rho[bx] * aug.dx**2, 0.0)
+        aug.wu = np.where(active_u, rho[bu] * aug.du**2, 0.0)
+        options = ddp.options
+        saved = (options.max_iterations, options.tolerance)
+        options.max_iterations = o.polish_iterations
+        options.tolerance = o.polish_tolerance
+        options.time_limit = o.time_limit - (time.perf_counter() - start)
+        try:
+            result = ddp.solve(u, x, initial_is_rollout=True)
+        finally:
+            options.max_iterations, options.tolerance = saved
+        if result.status in ("diverged", "numerical_failure"):
+            return x, u, 0
+        cost_before = p.calc(x, u)[0]
+        cost_after, c = p.calc(result.x_trj, result.u_trj)
+        box_before = float(p.constraint_violation(x, u))
+        box_after = float(p.constraint_violation(result.x_trj,
+                                                 result.u_trj))
+        path_after = (float(p.path_constraint_violation(result.x_trj, c))
+                      if c is not None else 0.0)
+        if (cost_after < cost_before
+                and box_after <= max(box_before, o.polish_violation)
+                and path_after <= o.coupling_tolerance):
+            return result.x_trj, result.u_trj, result.iterations
+        return x, u, 0
 
     def _finish(self, x, u, status, message, iterations, ddp_total, start,
                 r_pri, s_dual, trace, rho) -> ADMMResult:

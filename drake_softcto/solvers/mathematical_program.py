@@ -119,6 +119,7 @@ class TranscriptionOptions:
     optimality_tolerance: float = 1e-4
     feasibility_tolerance: float = 1e-5
     normalize_cost: bool = False
+    ipopt_scaling: str = "none"
 
 
 @dataclass
@@ -313,6 +314,7 @@ def _solver_options(name: str, o: TranscriptionOptions, n_vars: int,
         solver = IpoptSolver()
         sid = solver.solver_id()
         for key, value in (("mu_strategy", "adaptive"),
+                           ("nlp_scaling_method", o.ipopt_scaling),
                            ("tol", o.optimality_tolerance),
                            ("constr_viol_tol", o.feasibility_tolerance),
                            ("max_iter", int(o.max_iterations)),

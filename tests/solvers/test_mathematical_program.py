@@ -1,0 +1,130 @@
+"""The MathematicalProgram transcription against the DDP-ADMM solver."""
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import (
+    ExtractGradient,
+    ExtractValue,
+    InitializeAutoDiff,
+)
+
+from drake_softcto.planning import admm_options
+from drake_softcto.problem.config import load_config
+from drake_softcto.problem.ocp import SoftContactProblem
+from drake_softcto.robot import state_layout as L
+from drake_softcto.solvers.admm import ADMMSolver
+from drake_softcto.solvers.evaluation import evaluate_solution
+from drake_softcto.solvers.mathematical_program import (
+    Transcription,
+    TranscriptionOptions,
+    solve_with_mathematical_program,
+)
+
+# A short line (N = 4): small enough for the general NLP solvers.
+SMALL = ("task: {path: line, duration: 0.32, size: 0.005}\n"
+         "solver: {horizon: 4, workers: 1, initial_guess: hold}\n")
+
+
+@pytest.fixture(scope="module")
+def small():
+    config = load_config(text=SMALL)
+    problem = SoftContactProblem(config)
+    x, u = problem.initial_guess()
+    admm = ADMMSolver(problem, admm_options(config)).solve(
+        u, x, initial_is_rollout=False)
+    yield problem, x, u, admm
+    problem.close()
+
+
+def test_window_derivatives_match_finite_differences_and_sparsity():
+    config = load_config(text="task: {path: circle, duration: 0.4, "
+                              "size: 0.01}\nsolver: {horizon: 5, "
+                              "workers: 1}\n")
+    problem = SoftContactProblem(config)
+    try:
+        x, u = problem.initial_guess("hold")
+        transcription = Transcription(problem, TranscriptionOptions(
+            knots_per_binding=3))
+        assert len(transcription.windows) == 2
+        window = transcription.windows[1]
+        rng = np.random.default_rng(0)
+        z = np.concatenate([x[3:6].reshape(-1), u[3:5].reshape(-1)])
+        z = z + 1e-3 * rng.standard_normal(z.size) * (np.abs(z) + 0.1)
+        g = window.constraints(InitializeAutoDiff(z).reshape(-1))
+        J, g0 = ExtractGradient(g), ExtractValue(g).reshape(-1)
+        np.testing.assert_allclose(g0, window.constraints(z), rtol=0,
+                                   atol=1e-14)
+        grad = ExtractGradient(np.array([window.cost(
+            InitializeAutoDiff(z).reshape(-1))]))[0]
+        h = 1e-6
+        J_fd = np.zeros_like(J)
+        grad_fd = np.zeros(z.size)
+        for i in range(z.size):
+            e = np.zeros(z.size)
+            e[i] = h
+            J_fd[:, i] = (window.constraints(z + e)
+                          - window.constraints(z - e)) / (2 * h)
+            grad_fd[i] = (window.cost(z + e) - window.cost(z - e)) / (2 * h)
+        assert np.linalg.norm(J - J_fd) / np.linalg.norm(J_fd) < 1e-6
+        assert np.linalg.norm(grad - grad_fd) / np.linalg.norm(grad_fd) < 1e-6
+        declared = np.zeros(J.shape, dtype=bool)
+        rows, cols = zip(*window.sparsity(*problem.jacobian_structure()),
+                         strict=True)
+        declared[list(rows), list(cols)] = True
+        assert np.all(J[~declared] == 0.0)
+        assert declared.mean() < 0.6  # the structural zeros are declared
+    finally:
+        problem.close()
+
+
+def test_snopt_and_admm_reach_the_same_optimum_from_the_same_guess(small):
+    problem, x, u, admm = small
+    assert admm.status == "converged"
+    snopt = solve_with_mathematical_program(
+        problem, "snopt", x, u, options=TranscriptionOptions(
+            optimality_tolerance=1e-5, feasibility_tolerance=1e-7,
+            time_limit=120.0))
+    assert snopt.status == "converged", snopt.message
+    # The optimum tracks the reference exactly (cost ~0 against 94 at the
+    # guess); both get there, and to the same states.
+    initial = problem.calc(x, u)[0]
+    assert admm.cost < 1e-9 * initial and snopt.cost < 1e-9 * initial
+    for result in (admm, snopt):
+        quality = evaluate_solution(problem, result.x_trj, result.u_trj)
+        assert quality.max_constraint_violation < 1e-6
+        assert quality.violations["dynamics"] < 1e-9
+    dx = np.abs(snopt.x_trj - admm.x_trj)
+    assert dx[:, L.P_E].max() < 1e-6  # m
+    assert dx[:, L.F].max() < 1e-3  # N
+    assert dx[:, L.Q].max() < 1e-3  # rad
+
+
+def test_admm_optimum_is_a_kkt_point_of_the_nlp_for_ipopt(small):
+    """IPOPT started at the ADMM solution stays there: the two
+    formulations (costs, constraints, derivatives) agree."""
+    problem, _, _, admm = small
+    ipopt = solve_with_mathematical_program(
+        problem, "ipopt", admm.x_trj, admm.u_trj,
+        options=TranscriptionOptions(optimality_tolerance=1e-6,
+                                     feasibility_tolerance=1e-7,
+                                     time_limit=120.0))
+    assert ipopt.status == "converged", ipopt.message
+    assert ipopt.cost <= admm.cost + 1e-9
+    assert ipopt.iterations < 100
+    dx = np.abs(ipopt.x_trj - admm.x_trj)
+    assert dx[:, L.P_E].max() < 1e-6
+    assert dx[:, L.F].max() < 1e-3
+    assert set(ipopt.trace) >= {"cost", "primal_residual", "dual_residual"}
+    assert len(ipopt.trace["cost"]) == ipopt.iterations + 1
+
+
+def test_a_time_cap_gives_status_time_limit_and_the_last_iterate(small):
+    problem, x, u, _ = small
+    for solver in ("ipopt", "snopt"):
+        result = solve_with_mathematical_program(
+            problem, solver, x, u, options=TranscriptionOptions(
+                optimality_tolerance=1e-12, time_limit=0.5))
+        assert result.status == "time_limit", (solver, result.message)
+        assert result.solve_time < 10.0
+        assert np.all(np.isfinite(result.x_trj))
+        assert np.isfinite(result.cost)
