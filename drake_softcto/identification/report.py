@@ -75,6 +75,8 @@ def identify(config: cfg.Config, indentation: IndentationData | None,
             "youngs_modulus_Pa": hertz.extra["youngs_modulus_Pa"],
             "youngs_modulus_Pa_std": hertz.extra["youngs_modulus_Pa_std"],
             "r_squared_indentation": hertz.r_squared,
+            "r_squared_indentation_power_law": ind["power_law"].r_squared,
+            "normal_exponent": ind["power_law"].params["normal_exponent"],
             "youngs_modulus_Pa_plain": plain["hertz"].extra[
                 "youngs_modulus_Pa"],
             "normal_model": chosen,

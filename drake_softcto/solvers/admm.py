@@ -65,7 +65,13 @@ Stopping conditions (``ADMMResult.status``):
   ``coupling_tolerance``; then, with ``polish`` (default), the iterate is
   polished (:meth:`ADMMSolver._polish`: DDP without the proximal terms of
   the inactive constraints, kept only if it lowers the cost within the
-  constraint sets);
+  constraint sets). Early polish: while no projection is active and the
+  residuals are within ``early_polish_factor`` (100) of their tolerances,
+  a polish is tried every ``early_polish_interval`` iterations; if its DDP
+  converges to a feasible iterate of lower cost whose own primal residual
+  is below ``eps_pri``, that iterate is a local optimum (no inequality
+  active, the coupling within tolerance) and the status is
+  ``converged``;
 * ``max_iterations``: ``max_iterations`` ADMM iterations done;
 * ``infeasible``: some block's ``rho`` is at its maximum, ``r`` has not
   decreased for ``stall_iterations`` iterations and is above ``1000
@@ -113,6 +119,8 @@ class ADMMOptions:
     polish_iterations: int = 30
     polish_tolerance: float = 1e-9
     polish_violation: float = 1e-6
+    early_polish_factor: float = 100.0
+    early_polish_interval: int = 5
 
 
 @dataclass
@@ -261,6 +269,7 @@ class ADMMSolver:
             c_hat, y = np.clip(c, -band, band), np.zeros_like(c)
         rho_c = o.coupling_penalty
         ddp_total, best_primal, stalled = 0, math.inf, 0
+        next_polish = 1
         r_c_prev = math.inf
         status, message = "max_iterations", "ADMM iteration limit reached"
         r_pri = s_dual = math.inf
@@ -343,13 +352,33 @@ class ADMMSolver:
                 status, message = "converged", "primal and dual residuals " \
                     "below tolerance"
                 if o.polish:
-                    x, u, polished = self._polish(
-                        aug, ddp, x, u, zx_hat, zu_hat, wx, wu, rho, bx, bu,
-                        start)
-                    ddp_total += polished
-                    if polished:
-                        message += f"; polished ({polished} DDP iterations)"
+                    x, u, spent, accepted = self._polish(
+                        aug, ddp, x, u, wx, wu, rho, bx, bu, start)
+                    ddp_total += spent
+                    if accepted:
+                        r_pri = self._primal_residual(aug, x, u)
+                        message += f"; polished ({spent} DDP iterations)"
                 break
+            if (o.polish and o.early_polish_factor > 0.0
+                    and iteration >= next_polish
+                    and r_pri <= o.early_polish_factor * eps_pri
+                    and s_dual <= o.early_polish_factor * eps_dual
+                    and c_max <= o.early_polish_factor
+                    * o.coupling_tolerance
+                    and not self._any_active(aug, wx, wu)):
+                next_polish = iteration + o.early_polish_interval
+                xp, up, spent, accepted = self._polish(
+                    aug, ddp, x, u, wx, wu, rho, bx, bu, start,
+                    require_converged=True)
+                ddp_total += spent
+                r_polished = (self._primal_residual(aug, xp, up)
+                              if accepted else math.inf)
+                if r_polished <= eps_pri:
+                    x, u, r_pri = xp, up, r_polished
+                    status, message = "converged", (
+                        "no constraint set active; the polished DDP "
+                        f"iterate is optimal ({spent} DDP iterations)")
+                    break
             if r_pri < 0.999 * best_primal:
                 best_primal, stalled = r_pri, 0
             else:
@@ -383,8 +412,30 @@ class ADMMSolver:
         return self._finish(x, u, status, message, iteration, ddp_total,
                             start, r_pri, s_dual, trace, rho)
 
-    def _polish(self, aug, ddp, x, u, zx_hat, zu_hat, wx, wu, rho, bx, bu,
-                start) -> tuple[np.ndarray, np.ndarray, int]:
+    def _primal_residual(self, aug, x, u) -> float:
+        """``r`` of an iterate against its own projection (polished
+        iterates have no ADMM splitting of their own)."""
+        p = self.problem
+        zx, zu = x[:, aug.sx], u[:, aug.su]
+        px, pu = p.project(zx, zu)
+        r = max(float(np.max(np.abs((zx[1:] - px[1:]) * aug.dx))),
+                float(np.max(np.abs((zu - pu) * aug.du))))
+        _, c = p.calc(x, u)
+        if c is not None:
+            band = np.asarray(p.path_band, dtype=float)
+            r = max(r, float(np.max(np.abs(c[1:] - np.clip(c[1:], -band,
+                                                           band)))))
+        return r
+
+    @staticmethod
+    def _any_active(aug, wx, wu) -> bool:
+        """Whether some projection is active (a nonzero scaled dual)."""
+        return bool(np.any(np.abs(wx[1:]) * aug.dx > 1e-12)
+                    or np.any(np.abs(wu) * aug.du > 1e-12))
+
+    def _polish(self, aug, ddp, x, u, wx, wu, rho, bx, bu, start,
+                require_converged: bool = False
+                ) -> tuple[np.ndarray, np.ndarray, int, bool]:
         """Polishing (as OSQP polishes): at convergence, drop the proximal
         term wherever the projection is inactive (scaled dual ``w = 0`` at
         that knot and component), keep it on the active ones and
@@ -394,8 +445,11 @@ class ADMMSolver:
         only if it lowers the cost and its ``constraint_violation`` is not
         above the ADMM iterate's or ``polish_violation`` (1e-6, natural
         units), with the path violation within ``coupling_tolerance``.
-        Returns the iterate and the DDP iterations spent (0 if
-        rejected)."""
+        Returns the iterate, the DDP iterations spent and whether it was
+        accepted; ``require_converged`` also requires the DDP to have
+        converged (the early polish: with no set active, a converged,
+        feasible polished iterate is a local optimum, so ADMM may stop).
+        """
         o, p = self.options, self.problem
         # An inactive projection leaves its scaled dual at exactly zero
         # (w + r - Proj(r + w) = 0); rounding leaves ~1e-17.
@@ -413,8 +467,10 @@ class ADMMSolver:
             result = ddp.solve(u, x, initial_is_rollout=True)
         finally:
             options.max_iterations, options.tolerance = saved
-        if result.status in ("diverged", "numerical_failure"):
-            return x, u, 0
+        spent = result.iterations
+        if result.status in ("diverged", "numerical_failure") or (
+                require_converged and result.status != "converged"):
+            return x, u, spent, False
         cost_before = p.calc(x, u)[0]
         cost_after, c = p.calc(result.x_trj, result.u_trj)
         box_before = float(p.constraint_violation(x, u))
@@ -425,8 +481,8 @@ class ADMMSolver:
         if (cost_after < cost_before
                 and box_after <= max(box_before, o.polish_violation)
                 and path_after <= o.coupling_tolerance):
-            return result.x_trj, result.u_trj, result.iterations
-        return x, u, 0
+            return result.x_trj, result.u_trj, spent, True
+        return x, u, spent, False
 
     def _finish(self, x, u, status, message, iterations, ddp_total, start,
                 r_pri, s_dual, trace, rho) -> ADMMResult:
