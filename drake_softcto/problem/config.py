@@ -176,7 +176,10 @@ class ControllerConfig:
     """Cartesian wrench controller of the validation station (issue 6)."""
 
     translational_stiffness: float = 1000.0
-    translational_damping: float = 60.0
+    # About half of critical damping of the closed-loop normal mode (the
+    # arm's ~20 kg effective mass at the tool on the pad's ~3 kN/m plus
+    # the controller's spring): 60 Ns/m left it ringing at ~1.7 Hz.
+    translational_damping: float = 200.0
     rotational_stiffness: float = 40.0
     rotational_damping: float = 2.0
     nullspace_stiffness: float = 20.0

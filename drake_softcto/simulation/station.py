@@ -68,7 +68,7 @@ class ControllerGains:
     """Gains of :class:`CartesianWrenchController` (``controller.*``)."""
 
     translational_stiffness: float = 1000.0
-    translational_damping: float = 60.0
+    translational_damping: float = 200.0
     rotational_stiffness: float = 40.0
     rotational_damping: float = 2.0
     nullspace_stiffness: float = 20.0
@@ -370,11 +370,29 @@ def _sources(builder: DiagramBuilder, desired: DesiredTrajectory):
     return tool_source, joint_source, wrench_source, accel_source
 
 
-def make_station(config: cfg.Config, desired: DesiredTrajectory,
+def rest_trajectory(config: cfg.Config, height: float = 0.05,
+                    duration: float = 1.0) -> DesiredTrajectory:
+    """Hold the tool, pointing down, ``height`` above the pad's centre
+    (the tool's weight fed forward): the station's default target."""
+    pad = cfg.pad_parameters(config)
+    robot = make_arm_plant(cfg.tool_parameters(config))
+    from drake_softcto.robot.kinematics import solve_tip_ik
+
+    p = pad.p_WS + np.array([0.0, 0.0, height])
+    q = solve_tip_ik(robot, p)
+    W = np.zeros((1, 6))
+    W[0, 3:] = -config.tool.mass * GRAVITY
+    zero = np.zeros((2, 3))
+    return DesiredTrajectory(np.array([0.0, duration]), np.tile(p, (2, 1)),
+                             zero, zero, zero, np.tile(q, (2, 1)), W)
+
+
+def make_station(config: cfg.Config, desired: DesiredTrajectory | None = None,
                  mode: str = "position_wrench",
                  translational_stiffness: float | None = None,
                  meshcat=None) -> Station:
-    """Build the validation station for ``desired`` (module docstring).
+    """Build the validation station for ``desired`` (module docstring;
+    default :func:`rest_trajectory`).
 
     ``mode`` is ``position_wrench`` (the plan's feedforward wrench plus
     feedback) or ``position_only`` (feedback alone). The controller runs
@@ -390,6 +408,7 @@ def make_station(config: cfg.Config, desired: DesiredTrajectory,
         raise ValueError("controller.rate must be in [100, 1e5] Hz "
                          f"(got {rate})")
     time_step = 1.0 / rate
+    desired = desired if desired is not None else rest_trajectory(config)
     gains = ControllerGains.from_config(config, translational_stiffness)
     tool = cfg.tool_parameters(config)
     builder = DiagramBuilder()

@@ -115,3 +115,23 @@ def test_metrics_split_the_prediction_error_into_components():
     assert e["lateral"] == pytest.approx(0.1)
     assert m["normal_force_rmse_N"] == pytest.approx(0.3)
     assert m["path_rmse_m"] == pytest.approx(0.001)
+
+
+def test_default_station_rests_above_the_pad():
+    from pydrake.systems.analysis import Simulator
+
+    from drake_softcto.simulation.station import make_station
+
+    station = make_station(CONFIG)
+    context = station.diagram.CreateDefaultContext()
+    plant_context = station.plant.GetMyMutableContextFromRoot(context)
+    station.plant.SetPositions(plant_context, station.robot.iiwa,
+                               station.desired.q[0])
+    simulator = Simulator(station.diagram, context)
+    simulator.AdvanceTo(0.3)
+    force = station.force_log.FindLog(context).data()
+    assert force.shape[0] == 6 and np.all(force == 0.0)
+    assert {"estimated_state", "desired_tool", "desired_joints",
+            "feedforward_wrench", "desired_accelerations"} == {
+        station.controller.get_input_port(i).get_name()
+        for i in range(station.controller.num_input_ports())}
