@@ -1,0 +1,29 @@
+"""The example scripts run as users run them (small settings)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _run(script, *args, cwd):
+    done = subprocess.run([sys.executable, str(EXAMPLES / script), *args],
+                          capture_output=True, text=True, cwd=cwd,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done.stdout
+
+
+def test_plan_execute_playback(tmp_path):
+    out = _run("plan_execute_playback.py", "--task", "line", "--horizon",
+               "20", "--duration", "1.0", "--out", str(tmp_path), cwd=tmp_path)
+    assert "executed (position + wrench)" in out
+    for name in ("planned.html", "executed.html"):
+        assert (tmp_path / name).stat().st_size > 100_000
+
+
+def test_compare_with_drake_solvers(tmp_path):
+    out = _run("compare_with_drake_solvers.py", "--solvers", "snopt",
+               cwd=tmp_path)
+    assert "admm" in out and "snopt" in out and "converged" in out
