@@ -332,7 +332,7 @@ def resolve(config: Config) -> Config:
                           f"{', '.join(INITIAL_GUESSES)} "
                           f"(got {s.initial_guess!r})")
     for name in ("max_iterations", "ddp_iterations", "workers",
-                 "nlp_max_iterations"):
+                 "nlp_max_iterations", "polish_iterations"):
         value = getattr(s, name)
         if value < 1:
             raise ConfigError(f"solver.{name} must be >= 1 (got {value})")

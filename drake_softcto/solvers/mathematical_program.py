@@ -34,21 +34,27 @@ evaluate_solution`, which judges the answer by the same measure as the
 ADMM's.
 
 Solver settings (:class:`TranscriptionOptions`), matched to the ADMM's
-tolerances (``solver.relative_tolerance`` on optimality, a tenth of the
-coupling band on feasibility). The objective is divided by its value at
-the initial guess (``normalize_cost``), so that the optimality tolerances
-are relative to the problem's cost: the soft-contact cost is ~1e-5 and,
-unscaled, IPOPT's dual-infeasibility tolerance stopped it at twice the
-ADMM's cost. Reported costs are unscaled.
+tolerances (``solver.relative_tolerance`` on optimality, a hundredth of
+``solver.coupling_tolerance`` on feasibility), costs unscaled by default
+(``normalize_cost`` divides the objective by its value at the guess:
+from a far guess that loosened the optimality test and IPOPT stopped at
+3500 times the ADMM's cost).
 
 * IPOPT: ``mu_strategy = adaptive`` (the monotone default stalled on arm
-  problems), ``tol``, ``constr_viol_tol``, ``max_iter``, ``max_wall_time``
-  (the 600 s cap); Drake gives IPOPT a limited-memory quasi-Newton
-  Hessian (no second derivatives of Python functions);
+  problems), ``nlp_scaling_method = none`` (its gradient-based scaling
+  divides the objective by the large gradient of a far guess, so that
+  ``tol`` applies to a shrunken objective: on a short line it reported
+  success at 1300 times the optimum's cost), ``tol``,
+  ``constr_viol_tol``, ``max_iter``, ``max_wall_time`` (the 600 s cap);
+  Drake gives IPOPT a limited-memory quasi-Newton Hessian (no second
+  derivatives of Python functions), which is what makes it slow here: a
+  larger ``limited_memory_max_history`` (50) did not help;
 * SNOPT: ``Major optimality tolerance``, ``Major feasibility tolerance``,
   ``Major iterations limit``, ``Time limit``, and ``Superbasics limit``
   raised to the number of variables (the default 500 is far below the
-  ~13 N degrees of freedom and stops SNOPT early).
+  ~13 N degrees of freedom and stops SNOPT early). The wheel's SNOPT
+  ignores ``Time limit``; past the cap an evaluation raises, and the last
+  iterate is returned with status ``time_limit``.
 
 Status (the ADMM's vocabulary, with the native one in ``message``):
 ``converged`` (IPOPT: solved, or solved to its acceptable level; SNOPT:
