@@ -119,3 +119,32 @@ def test_bad_config_exits_2_in_one_line(tmp_path, text, field):
              if line.startswith("error:")]
     assert len(error) == 1 and field in error[0], done.stderr
     assert not (tmp_path / "out").exists()
+
+
+TINY = ("task: {duration: 0.32, size: 0.005}\n"
+        "solver: {horizon: 4, workers: 1, initial_guess: hold}\n")
+
+
+def test_nlp_solvers_share_the_cli_and_the_summary_schema(planned):
+    _, admm_out, root = planned
+    config = root / "tiny.yaml"
+    config.write_text(TINY)
+    out = root / "snopt"
+    code = main(["plan", "--task", "line", "--config", str(config),
+                 "--solver", "snopt", "--out", str(out), "--quiet"])
+    assert code == 0
+    snopt = json.loads((out / "summary.json").read_text())
+    admm = json.loads((admm_out / "summary.json").read_text())
+    assert set(snopt) == set(admm)
+    assert snopt["solver"] == "snopt" and snopt["status"] == "converged"
+    assert snopt["max_constraint_violation"] < 1e-3
+    capped = root / "tiny_capped.yaml"
+    capped.write_text(TINY.replace("initial_guess: hold",
+                                   "initial_guess: hold, time_limit: 0.5"))
+    out = root / "ipopt"
+    code = main(["plan", "--task", "line", "--config", str(capped),
+                 "--solver", "ipopt", "--out", str(out), "--quiet"])
+    assert code == 1
+    ipopt = json.loads((out / "summary.json").read_text())
+    assert ipopt["status"] == "time_limit" and ipopt["solver"] == "ipopt"
+    assert (out / "trajectory.npz").is_file()
