@@ -188,6 +188,11 @@ def stiffness_sweep_figure(summaries: list[dict], path: str | Path) -> Path:
                         label=f"{s['task']} {mode.replace('_', ' + ', 1)}"
                         if mode == "position_wrench"
                         else f"{s['task']} position only")
+    ks = sorted({r["translational_stiffness"] for s in summaries
+                 for r in s.get("stiffness_sweep", [])})
+    if ks:
+        ax.set_xticks(ks, [f"{k:g}" for k in ks])
+        ax.minorticks_off()
     ax.set_xlabel("translational stiffness K [N/m]")
     ax.set_ylabel("normal-force RMSE [N]")
     ax.grid(alpha=0.3, which="both")
