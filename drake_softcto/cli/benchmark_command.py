@@ -22,9 +22,10 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="knots of the derivative benchmark trajectory")
     parser.add_argument("--workers", type=int, default=2,
                         help="processes for the arm derivatives")
-    parser.add_argument("--tasks", nargs="+", choices=PATHS,
+    parser.add_argument("--tasks", nargs="*", choices=PATHS,
                         default=list(PATHS),
-                        help="tasks at the default horizon (solvers)")
+                        help="tasks at the default horizon (solvers; "
+                             "give none for the horizon sweep only)")
     parser.add_argument("--horizons", nargs="+", type=int,
                         default=[50, 100, 200, 400],
                         help="circle horizons N (solvers)")
