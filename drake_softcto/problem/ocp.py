@@ -39,6 +39,7 @@ from drake_softcto.problem.references import (
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.discrete import DiscreteDynamics
 from drake_softcto.robot.models import joint_limits, make_arm_plant
+from drake_softcto.robot.tool_contact_step import ContactStepError
 from drake_softcto.solvers.ddp import QuadraticModel
 
 #: Rows of the coupling a transcription states (see evaluate_block).
@@ -49,6 +50,9 @@ class SoftContactProblem:
     """The planning problem of one task (module docstring)."""
 
     nx, nu = L.NX, L.NU
+    #: Exceptions meaning "the model is undefined at this point", which a
+    #: general NLP solver may meet at its trial points.
+    evaluation_errors = (ContactStepError,)
 
     def __init__(self, config: cfg.Config, workers: int | None = None):
         self.config = config

@@ -286,9 +286,13 @@ class DiscreteDynamics:
         u_arm = np.vstack([u_trj, np.zeros((1, L.NU))])  # last: kinematics
         handle = self._parallel.submit(x_trj[:, L.Q], x_trj[:, L.V],
                                        u_arm[:, L.W_U], u_arm[:, L.TAU_U])
-        tool_next, tool_jac = self._tool_jacobians(
-            x_trj[:n, L.TOOL], u_trj[:, L.W_U], first_knot + np.arange(n),
-            x_trj[1:, L.V_E])
+        try:
+            tool_next, tool_jac = self._tool_jacobians(
+                x_trj[:n, L.TOOL], u_trj[:, L.W_U],
+                first_knot + np.arange(n), x_trj[1:, L.V_E])
+        except BaseException:
+            self._parallel.collect(handle)  # drain the workers' pipes
+            raise
         arm = self._parallel.collect(handle)
         F_x, F_u = self._assemble(arm, tool_jac, n)
         x_next = np.empty((n, L.NX))

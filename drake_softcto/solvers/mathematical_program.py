@@ -61,8 +61,12 @@ Status (the ADMM's vocabulary, with the native one in ``message``):
 optimality conditions satisfied), ``max_iterations``, ``time_limit``,
 ``infeasible`` (local infeasibility, infeasible constraints minimized),
 ``diverged``, ``numerical_failure`` (everything else, e.g. restoration
-failure or "requested accuracy could not be achieved"). A failed solve
-is a result, not an exception.
+failure, "requested accuracy could not be achieved", or an exception
+raised through the solver). A failed solve is a result, not an
+exception. Where the model is undefined (the problem's
+``evaluation_errors``, e.g. an implicit contact step without solution at
+a trial point far from contact), the evaluation returns NaN, which makes
+IPOPT cut its step back; the count is in ``message``.
 """
 
 from __future__ import annotations
@@ -166,6 +170,7 @@ class _Window:
         self.n_x, self.n_u = (n + 1) * self.nx, n * self.nu
         self.cost_scale = cost_scale
         self.deadline = math.inf
+        self.failed_evaluations = 0
         self._key = None
         self._value = None
         self._outputs: dict = {}
@@ -180,10 +185,27 @@ class _Window:
             if time.perf_counter() > self.deadline:
                 raise _TimeCapReached
             x, u = self.split(z)
-            self._value = self.problem.evaluate_block(x, u, self.k0)
+            try:
+                self._value = self.problem.evaluate_block(x, u, self.k0)
+            except getattr(self.problem, "evaluation_errors", ()):
+                # The model is undefined there (e.g. the implicit contact
+                # step has no solution): NaN tells IPOPT to cut its step.
+                self.failed_evaluations += 1
+                self._value = self._undefined()
             self._key = key
             self._outputs = {}
         return self._value
+
+    def _undefined(self) -> dict:
+        n, nx, nu = self.n, self.nx, self.nu
+        m = self.problem.path_constraint_bounds()[0].size
+        nan = np.nan
+        return {"cost": nan, "cost_x": np.full((n + 1, nx), nan),
+                "cost_u": np.full((n, nu), nan),
+                "x_next": np.full((n, nx), nan),
+                "F_x": np.full((n, nx, nx), nan),
+                "F_u": np.full((n, nx, nu), nan),
+                "g": np.full((n, m), nan), "g_x": np.full((n, m, nx), nan)}
 
     def cost(self, z):
         if z.dtype != object:
@@ -462,19 +484,24 @@ def solve_with_mathematical_program(
         nlp_solver, solver_options = _solver_options(
             solver, o, prog.num_vars(), log)
         guess = transcription.initial_guess(x_init, u_init)
+        failure = None
         try:
             result = nlp_solver.Solve(prog, guess, solver_options)
-        except (_TimeCapReached, RuntimeError) as error:
-            if not isinstance(error, _TimeCapReached) and (
-                    "_TimeCapReached" not in str(error)):
-                raise
+        except _TimeCapReached:
             result = None
+        except RuntimeError as error:  # raised through the solver
+            result = None
+            if "_TimeCapReached" not in str(error):
+                failure = str(error).strip().splitlines()[0]
         solve_time = time.perf_counter() - start
         text = log.read_text(errors="replace") if log.exists() else ""
+    failed = sum(w.failed_evaluations for w in transcription.windows)
     if result is None:
-        status = "time_limit"
+        status = "time_limit" if failure is None else "numerical_failure"
         message = (f"{solver}: stopped at the {o.time_limit:g} s cap; the "
-                   "last iterate is returned")
+                   "last iterate is returned" if failure is None else
+                   f"{solver} failed ({failure}); the last iterate is "
+                   "returned")
         z = latest["z"] if latest["z"] is not None else guess
         x = z[:n_x].reshape(transcription.x.shape)
         u = z[n_x:].reshape(transcription.u.shape)
@@ -493,6 +520,9 @@ def solve_with_mathematical_program(
     dual = trace["dual_residual"][-1] if trace["dual_residual"] else (
         float("nan"))
     trace["time"] = times[:]
+    if failed:
+        message += (f"; {failed} evaluation(s) where the model is undefined"
+                    " were returned as NaN")
     return NLPResult(x, u, status, message, iterations, solve_time,
                      quality.cost, float(primal), float(dual),
                      quality.max_constraint_violation, quality.violations,

@@ -128,3 +128,29 @@ def test_a_time_cap_gives_status_time_limit_and_the_last_iterate(small):
         assert result.solve_time < 10.0
         assert np.all(np.isfinite(result.x_trj))
         assert np.isfinite(result.cost)
+
+
+def test_undefined_model_points_become_nan_not_a_crash(small):
+    """An evaluation where the contact step fails returns NaN values (a
+    trial point of the solver), and the window recovers afterwards."""
+    problem, x, u, _ = small
+    transcription = Transcription(problem)
+    window = transcription.windows[0]
+    z = np.concatenate([x.reshape(-1), u.reshape(-1)])
+    calls = []
+    original = problem.evaluate_block
+
+    def failing(*args):
+        calls.append(1)
+        if len(calls) == 1:
+            raise problem.evaluation_errors[0]("no solution here")
+        return original(*args)
+
+    problem.evaluate_block = failing
+    try:
+        assert np.all(np.isnan(window.constraints(z)))
+        assert np.isnan(window.cost(z))
+        assert window.failed_evaluations == 1
+        assert np.all(np.isfinite(window.constraints(z + 1e-9)))
+    finally:
+        del problem.evaluate_block
