@@ -163,16 +163,21 @@ def markdown(section: dict) -> str:
             f"{_fmt(c['max_constraint_violation'], '.1e')} | "
             f"{_fmt(c['normal_force_rmse_N'], '.2e')} |")
     lines += ["", "| task | N | IPOPT / ADMM time | SNOPT / ADMM time | "
-              "IPOPT cost gap % | SNOPT cost gap % | ADMM gap to best % |",
-              "|---|---|---|---|---|---|---|"]
+              "IPOPT cost gap % | SNOPT cost gap % | ADMM gap to best % | "
+              "ADMM gap to best, % of initial cost |",
+              "|---|---|---|---|---|---|---|---|"]
     for r in section["ratios"]:
         lines.append(
             f"| {r['task']} | {r['horizon']} | "
             f"{_fmt(r.get('ipopt_over_admm'), '.1f')} | "
             f"{_fmt(r.get('snopt_over_admm'), '.1f')} | "
-            f"{_fmt(r.get('ipopt_cost_gap_pct'), '.2f')} | "
-            f"{_fmt(r.get('snopt_cost_gap_pct'), '.2f')} | "
-            f"{_fmt(r.get('cost_gap_pct'), '.2f')} |")
+            f"{_fmt(r.get('ipopt_cost_gap_pct'), '.3g')} | "
+            f"{_fmt(r.get('snopt_cost_gap_pct'), '.3g')} | "
+            f"{_fmt(r.get('cost_gap_pct'), '.3g')} | "
+            f"{_fmt(r.get('cost_gap_of_initial_pct'), '.2g')} |")
+    lines += ["", "Time ratios count a solve stopped at the time cap at the "
+              "cap (a lower bound); a cost gap of a solver that did not "
+              "converge compares an unfinished iterate."]
     lines += ["", "Scaling exponent (slope of log time vs log N, circle): "
               + ", ".join(f"{k} {v:.2f}" for k, v in
                           section["scaling_exponent"].items())]
