@@ -119,10 +119,21 @@ def _scaling(cases: list[dict], task: str = "circle") -> dict:
     return out
 
 
+def _section(cases: list[dict], initial_guess: str,
+             time_limit: float) -> dict:
+    return {"initial_guess": initial_guess, "time_limit_s": time_limit,
+            "cases": cases, "ratios": _ratios(cases),
+            "scaling_exponent": _scaling(cases)}
+
+
 def run(tasks=PATHS, horizons=HORIZONS, solvers=SOLVERS,
         reaching_horizons=(100, 200), time_limit: float = 600.0,
-        initial_guess: str = "hold", log=None) -> dict:
-    """Run the benchmark (module docstring) and return its section."""
+        initial_guess: str = "hold", log=None, on_progress=None) -> dict:
+    """Run the benchmark (module docstring) and return its section.
+
+    ``on_progress(section)``, if given, receives the partial section after
+    every case (the CLI writes it, so an interrupted run keeps its cases).
+    """
     log = log or (lambda text: print(text, file=sys.stderr, flush=True))
     pairs = [(task, DEFAULT_HORIZON) for task in tasks]
     pairs += [("circle", int(n)) for n in horizons]
@@ -131,9 +142,9 @@ def run(tasks=PATHS, horizons=HORIZONS, solvers=SOLVERS,
         cases += _case(f"task: {{path: {task}}}\nsolver: {{horizon: {n}, "
                        f"time_limit: {time_limit}, initial_guess: "
                        f"{initial_guess}}}\n", solvers, log)
-    section = {"initial_guess": initial_guess, "time_limit_s": time_limit,
-               "cases": cases, "ratios": _ratios(cases),
-               "scaling_exponent": _scaling(cases)}
+        if on_progress is not None:
+            on_progress(_section(cases, initial_guess, time_limit))
+    section = _section(cases, initial_guess, time_limit)
     if reaching_horizons:
         from drake_softcto.benchmarks import reaching
 

@@ -66,8 +66,10 @@ def run(args: argparse.Namespace) -> int:
     if "solvers" in sections:
         from drake_softcto.benchmarks import solvers
 
-        section = solvers.run(args.tasks, args.horizons, args.solvers,
-                              args.reaching_horizons, args.time_limit)
+        section = solvers.run(
+            args.tasks, args.horizons, args.solvers, args.reaching_horizons,
+            args.time_limit,
+            on_progress=lambda partial: _merge(path, "solvers", partial))
         _merge(path, "solvers", section)
         table = solvers.markdown(section)
         (args.out / "benchmark.md").write_text(table)
