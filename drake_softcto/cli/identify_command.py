@@ -97,13 +97,8 @@ def run_identify(args: argparse.Namespace) -> int:
               f"{s['r_squared_indentation']:.4f}; normal model: "
               f"{s['normal_model']}")
     if result.friction_fits is not None:
-        from drake_softcto.contact.hertz import reduced_modulus
-
-        E_star = s.get("reduced_modulus_Pa") or float(reduced_modulus(
-            config.material.youngs_modulus, config.material.poisson_ratio))
         friction_figure(sliding, result.friction_fits["robust"], config,
-                        E_star,
-                        out / "friction_fit.png")
+                        result.reduced_modulus, out / "friction_fit.png")
         print(f"mu = {s['friction_coefficient']:.4f} +- "
               f"{s['friction_coefficient_std']:.2g}, k_d = "
               f"{s['damping_Ns_per_m']:.4g} +- "

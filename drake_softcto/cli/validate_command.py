@@ -115,8 +115,6 @@ def run_validate(args: argparse.Namespace) -> int:
     tasks = args.task or [None]
     if args.plan is not None and len(tasks) > 1:
         raise UsageError("--plan takes one task")
-    if args.config is not None and not args.config.is_file():
-        raise UsageError(f"--config: no such file: {args.config}")
     if len(tasks) == 1:
         dirs = [args.out]
     else:

@@ -24,10 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_softcto.contact.hertz import (  # noqa: E402
-    friction_factor,
-    reduced_modulus,
-)
+from drake_softcto.contact.hertz import friction_factor  # noqa: E402
 from drake_softcto.identification.data import (  # noqa: E402
     IndentationData,
     SlidingData,
@@ -49,6 +46,8 @@ class Identification:
     partial_config: dict
     indentation_fits: dict[str, Fit] | None
     friction_fits: dict[str, Fit] | None
+    #: E* behind the friction fit's depths (identified, else configured).
+    reduced_modulus: float
 
 
 def identify(config: cfg.Config, indentation: IndentationData | None,
@@ -62,7 +61,7 @@ def identify(config: cfg.Config, indentation: IndentationData | None,
     summary: dict = {"poisson_ratio": nu, "tool_radius_m": R, "loss": loss}
     material: dict = {}
     ind = fri = None
-    E_star = float(reduced_modulus(config.material.youngs_modulus, nu))
+    E_star = cfg.material_parameters(config).reduced_modulus
     if indentation is not None:
         ind = fit_indentation(indentation, R, nu, loss)
         plain = fit_indentation(indentation, R, nu, "linear")
@@ -114,7 +113,8 @@ def identify(config: cfg.Config, indentation: IndentationData | None,
                 f"identified damping {p['damping_Ns_per_m']:.4g} Ns/m is "
                 "negative (not physical); material.damping left unchanged")
     summary["partial_config"] = {"material": material}
-    return Identification(summary, {"material": material}, ind, fri)
+    return Identification(summary, {"material": material}, ind, fri,
+                          E_star)
 
 
 def partial_config_yaml(partial: dict) -> str:

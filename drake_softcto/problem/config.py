@@ -346,11 +346,7 @@ def resolve(config: Config) -> Config:
             f"cost.{n}", getattr(config.cost, n)))
     _check(lambda: require_finite_positive(
         "cost.pose_tracking_smoothing", config.cost.pose_tracking_smoothing))
-    for f in dataclasses.fields(ControllerConfig):
-        _check(lambda n=f.name: require_nonnegative(
-            f"controller.{n}", getattr(config.controller, n)))
-    _check(lambda: require_finite_positive("controller.rate",
-                                           config.controller.rate))
+    _check(lambda: check_controller(config.controller))
     c = config.constraints
     _check(lambda: require_finite_positive("constraints.wrench_force_limit",
                                            c.wrench_force_limit))
@@ -362,6 +358,15 @@ def resolve(config: Config) -> Config:
     return dataclasses.replace(
         config, task=dataclasses.replace(k, duration=duration),
         solver=dataclasses.replace(s, horizon=horizon, dt=dt))
+
+
+def check_controller(controller: ControllerConfig) -> None:
+    """Every ``controller.*`` value >= 0 and the rate > 0 (``ValueError``
+    naming the key); also checked by the controller it configures."""
+    for f in dataclasses.fields(ControllerConfig):
+        require_nonnegative(f"controller.{f.name}",
+                            getattr(controller, f.name))
+    require_finite_positive("controller.rate", controller.rate)
 
 
 def _check(call) -> None:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.math import RotationMatrix
 
+from drake_softcto.contact.hertz import indentation_depth
 from drake_softcto.problem import config as cfg
 from drake_softcto.robot.kinematics import solve_tip_ik, track_tip_path
 from drake_softcto.robot.models import make_arm_plant
@@ -118,17 +119,14 @@ def sliding_experiment(config: cfg.Config,
     pad = cfg.pad_parameters(config)
     robot = make_arm_plant(cfg.tool_parameters(config))
     m_tool = config.tool.mass
+    reduced = cfg.material_parameters(config).reduced_modulus
     columns: dict[str, list] = {k: [] for k in (
         "pass", "speed", "normal_force", "friction_force", "depth")}
     number = 0
     for F_n in p.normal_forces:
         # Preload depth guess from the planner's Hertz law; the normal
         # force itself is fed forward, the depth is measured.
-        from drake_softcto.contact.hertz import indentation_depth
-
-        d0 = float(indentation_depth(
-            F_n, cfg.material_parameters(config).reduced_modulus,
-            config.tool.radius))
+        d0 = float(indentation_depth(F_n, reduced, config.tool.radius))
         for speed in p.speeds:
             number += 1
             if progress:

@@ -34,10 +34,11 @@ planned joint positions (null-space posture) and the feedforward wrench
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import (
@@ -53,6 +54,7 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_softcto.problem import config as cfg
+from drake_softcto.robot.kinematics import solve_tip_ik
 from drake_softcto.robot.models import (
     RobotModel,
     add_arm_with_tool,
@@ -61,38 +63,6 @@ from drake_softcto.robot.models import (
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 MODES = ("position_wrench", "position_only")
-
-
-@dataclass(frozen=True)
-class ControllerGains:
-    """Gains of :class:`CartesianWrenchController` (``controller.*``)."""
-
-    translational_stiffness: float = 1000.0
-    translational_damping: float = 200.0
-    rotational_stiffness: float = 40.0
-    rotational_damping: float = 2.0
-    nullspace_stiffness: float = 20.0
-    nullspace_damping: float = 5.0
-
-    def __post_init__(self) -> None:
-        for name in ("translational_stiffness", "translational_damping",
-                     "rotational_stiffness", "rotational_damping",
-                     "nullspace_stiffness", "nullspace_damping"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0.0):
-                raise ValueError(f"controller.{name} must be finite and "
-                                 f">= 0 (valid range [0, inf)); got {value}")
-
-    @classmethod
-    def from_config(cls, config: cfg.Config,
-                    translational_stiffness: float | None = None
-                    ) -> ControllerGains:
-        c = config.controller
-        k = (c.translational_stiffness if translational_stiffness is None
-             else translational_stiffness)
-        return cls(k, c.translational_damping, c.rotational_stiffness,
-                   c.rotational_damping, c.nullspace_stiffness,
-                   c.nullspace_damping)
 
 
 @dataclass
@@ -195,12 +165,13 @@ class CartesianWrenchController(LeafSystem):
     ``joint_torques`` (7).
     """
 
-    def __init__(self, tool_parameters, gains: ControllerGains,
-                 feedforward: bool = True, inertia_feedforward: bool = True):
+    def __init__(self, tool_parameters, gains: cfg.ControllerConfig,
+                 feedforward: bool = True):
         super().__init__()
+        cfg.check_controller(gains)
         self.gains = gains
         self.feedforward = bool(feedforward)
-        self.inertia_feedforward = bool(inertia_feedforward)
+        self.inertia_feedforward = bool(gains.inertia_feedforward)
         self._arm: RobotModel = make_arm_plant(tool_parameters)
         self._arm_context = self._arm.plant.CreateDefaultContext()
         self._p_TC = np.asarray(tool_parameters.p_TC, dtype=float)
@@ -210,11 +181,11 @@ class CartesianWrenchController(LeafSystem):
         self._joints = self.DeclareVectorInputPort("desired_joints", 7)
         self._wrench = self.DeclareVectorInputPort("feedforward_wrench", 6)
         self._accel = self.DeclareVectorInputPort("desired_accelerations", 7)
-        self._damping = np.array([
-            plant_joint.default_damping() for plant_joint in (
-                self._arm.plant.get_joint(i) for i in
-                self._arm.plant.GetJointIndices(self._arm.iiwa))
-            if plant_joint.num_velocities() == 1])
+        plant = self._arm.plant
+        joints = [plant.get_joint(i)
+                  for i in plant.GetJointIndices(self._arm.iiwa)]
+        self._damping = np.array([j.default_damping() for j in joints
+                                  if j.num_velocities() == 1])
         self.DeclareVectorOutputPort("joint_torques", 7, self._calc_torques)
 
     def torques(self, q: np.ndarray, v: np.ndarray, desired_tool: np.ndarray,
@@ -376,8 +347,6 @@ def rest_trajectory(config: cfg.Config, height: float = 0.05,
     (the tool's weight fed forward): the station's default target."""
     pad = cfg.pad_parameters(config)
     robot = make_arm_plant(cfg.tool_parameters(config))
-    from drake_softcto.robot.kinematics import solve_tip_ik
-
     p = pad.p_WS + np.array([0.0, 0.0, height])
     q = solve_tip_ik(robot, p)
     W = np.zeros((1, 6))
@@ -409,15 +378,16 @@ def make_station(config: cfg.Config, desired: DesiredTrajectory | None = None,
                          f"(got {rate})")
     time_step = 1.0 / rate
     desired = desired if desired is not None else rest_trajectory(config)
-    gains = ControllerGains.from_config(config, translational_stiffness)
+    gains = config.controller if translational_stiffness is None else (
+        dataclasses.replace(config.controller,
+                            translational_stiffness=translational_stiffness))
     tool = cfg.tool_parameters(config)
     builder = DiagramBuilder()
     robot = add_arm_with_tool(builder, tool, cfg.pad_parameters(config),
                               time_step=time_step)
     plant = robot.plant
     controller = builder.AddSystem(CartesianWrenchController(
-        tool, gains, feedforward=mode == "position_wrench",
-        inertia_feedforward=config.controller.inertia_feedforward))
+        tool, gains, feedforward=mode == "position_wrench"))
     controller.set_name("cartesian_wrench_controller")
     tool_body = robot.tip_frame.body().index()
     sensor = builder.AddSystem(ContactForceSensor(plant, tool_body))
@@ -453,8 +423,3 @@ def make_station(config: cfg.Config, desired: DesiredTrajectory | None = None,
     return Station(diagram, robot, controller, sensor, state_log, force_log,
                    torque_log, desired, time_step)
 
-
-def tip_pose(robot: RobotModel, context, q: np.ndarray) -> RigidTransform:
-    """``X_WE`` for joint positions ``q`` in a context of ``robot.plant``."""
-    robot.plant.SetPositions(context, robot.iiwa, q)
-    return robot.tip_frame.CalcPoseInWorld(context)

@@ -365,7 +365,8 @@ class ADMMSolver:
                     and s_dual <= o.early_polish_factor * eps_dual
                     and c_max <= o.early_polish_factor
                     * o.coupling_tolerance
-                    and not self._any_active(aug, wx, wu)):
+                    and not any(m.any() for m in self._active(aug, wx,
+                                                              wu))):
                 next_polish = iteration + o.early_polish_interval
                 xp, up, spent, accepted = self._polish(
                     aug, ddp, x, u, wx, wu, rho, bx, bu, start,
@@ -428,10 +429,12 @@ class ADMMSolver:
         return r
 
     @staticmethod
-    def _any_active(aug, wx, wu) -> bool:
-        """Whether some projection is active (a nonzero scaled dual)."""
-        return bool(np.any(np.abs(wx[1:]) * aug.dx > 1e-12)
-                    or np.any(np.abs(wu) * aug.du > 1e-12))
+    def _active(aug, wx, wu) -> tuple[np.ndarray, np.ndarray]:
+        """Masks of the active projections (knots 1..N and inputs): an
+        inactive one leaves its scaled dual at exactly zero (``w + r -
+        Proj(r + w) = 0``; rounding leaves ~1e-17)."""
+        tiny = 1e-12
+        return (np.abs(wx[1:]) * aug.dx > tiny, np.abs(wu) * aug.du > tiny)
 
     def _polish(self, aug, ddp, x, u, wx, wu, rho, bx, bu, start,
                 require_converged: bool = False
@@ -451,11 +454,7 @@ class ADMMSolver:
         feasible polished iterate is a local optimum, so ADMM may stop).
         """
         o, p = self.options, self.problem
-        # An inactive projection leaves its scaled dual at exactly zero
-        # (w + r - Proj(r + w) = 0); rounding leaves ~1e-17.
-        tiny = 1e-12
-        active_x = (np.abs(wx) * aug.dx > tiny)[1:]
-        active_u = np.abs(wu) * aug.du > tiny
+        active_x, active_u = self._active(aug, wx, wu)
         aug.wx = np.where(active_x, rho[bx] * aug.dx**2, 0.0)
         aug.wu = np.where(active_u, rho[bu] * aug.du**2, 0.0)
         options = ddp.options

@@ -440,11 +440,12 @@ def solve_with_mathematical_program(
         raise ValueError(f"solver must be one of {', '.join(SOLVER_NAMES)} "
                          f"(got {solver!r})")
     o = options or TranscriptionOptions()
-    initial_cost = problem.calc(np.asarray(x_init, dtype=float),
-                                np.asarray(u_init, dtype=float))[0]
-    cost_scale = abs(float(initial_cost)) if (
-        o.normalize_cost and math.isfinite(initial_cost)
-        and initial_cost != 0.0) else 1.0
+    cost_scale = 1.0
+    if o.normalize_cost:
+        initial_cost = float(problem.calc(np.asarray(x_init, dtype=float),
+                                          np.asarray(u_init, dtype=float))[0])
+        if math.isfinite(initial_cost) and initial_cost != 0.0:
+            cost_scale = abs(initial_cost)
     transcription = Transcription(problem, o, cost_scale)
     prog = transcription.prog
     start = time.perf_counter()

@@ -5,14 +5,13 @@ import pytest
 from pydrake.math import RollPitchYaw
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_softcto.problem.config import load_config
+from drake_softcto.problem.config import ControllerConfig, load_config
 from drake_softcto.robot.kinematics import solve_tip_ik
 from drake_softcto.robot.models import make_arm_plant
 from drake_softcto.simulation.execute import ExecutedRollout, execute
 from drake_softcto.simulation.station import (
     GRAVITY,
     CartesianWrenchController,
-    ControllerGains,
     DesiredTrajectory,
 )
 from drake_softcto.simulation.validation import rollout_metrics
@@ -34,7 +33,7 @@ def _hold(p_WE, force_z, duration=0.6, mass=CONFIG.tool.mass):
 
 def test_control_law_terms_are_the_documented_ones():
     tool = make_arm_plant().tool
-    gains = ControllerGains(translational_stiffness=800.0)
+    gains = ControllerConfig(translational_stiffness=800.0)
     controller = CartesianWrenchController(tool, gains)
     robot = make_arm_plant(tool)
     p = np.array([0.55, 0.02, 0.1])
