@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from importlib import metadata
 
 import numpy as np
-import pydrake
 
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.ocp import SoftContactProblem
@@ -51,6 +51,9 @@ class PlanResult:
     metrics: dict
     reference: object
     trace: dict = field(default_factory=dict)
+    stopping_rule: str = ""
+    ddp_statuses: dict = field(default_factory=dict)
+    active_constraints: dict = field(default_factory=dict)
 
     @property
     def converged(self) -> bool:
@@ -60,14 +63,17 @@ class PlanResult:
         """The ``summary.json`` content (schema version 1)."""
         return {
             "schema_version": SCHEMA_VERSION,
-            "drake_version": getattr(pydrake, "__version__", "unknown"),
+            "drake_version": drake_version(),
             "config": cfg.config_to_dict(self.config),
             "task": self.config.task.path,
             "solver": self.solver,
             "status": self.status,
             "message": self.message,
+            "stopping_rule": self.stopping_rule,
             "iterations": int(self.iterations),
             "ddp_iterations": int(self.ddp_iterations),
+            "ddp_statuses": dict(self.ddp_statuses),
+            "active_constraints": dict(self.active_constraints),
             "solve_time_s": float(self.solve_time),
             "cost": float(self.cost),
             "primal_residual": float(self.primal_residual),
@@ -82,6 +88,15 @@ class PlanResult:
             "horizon": int(self.config.solver.horizon),
             "dt": float(self.config.solver.dt),
         }
+
+
+def drake_version() -> str:
+    """The installed drake wheel's version (pydrake has no
+    ``__version__``)."""
+    try:
+        return metadata.version("drake")
+    except metadata.PackageNotFoundError:
+        return "unknown"
 
 
 def admm_options(config: cfg.Config) -> ADMMOptions:
@@ -114,15 +129,26 @@ def transcription_options(config: cfg.Config):
 
 
 def plan(config: cfg.Config, solver: str = "admm", callback=None,
-         problem: SoftContactProblem | None = None) -> PlanResult:
-    """Solve the task of ``config`` (module docstring)."""
+         problem: SoftContactProblem | None = None,
+         warm_start: tuple[np.ndarray, np.ndarray] | None = None
+         ) -> PlanResult:
+    """Solve the task of ``config`` (module docstring).
+
+    ``warm_start = (x_trj, u_trj)`` (e.g. a saved plan's, same task and
+    horizon) replaces the configured initial guess: started at another
+    solver's answer, IPOPT or SNOPT certifies it (or finds a lower
+    cost).
+    """
     if solver not in SOLVERS:
         raise ValueError(f"--solver must be one of {', '.join(SOLVERS)} "
                          f"(got {solver!r})")
     own = problem is None
     problem = problem or SoftContactProblem(config)
     try:
-        x_init, u_init = problem.initial_guess()
+        if warm_start is not None:
+            x_init, u_init = check_warm_start(problem, *warm_start)
+        else:
+            x_init, u_init = problem.initial_guess()
         if solver == "admm":
             result = ADMMSolver(problem, admm_options(config)).solve(
                 u_init, x_init, callback=callback, initial_is_rollout=False)
@@ -146,7 +172,31 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
             getattr(result, "ddp_iterations", 0), result.solve_time,
             quality.cost, result.primal_residual, result.dual_residual,
             quality.max_constraint_violation, quality.violations,
-            problem.metrics(x, u), problem.reference, trace)
+            problem.metrics(x, u), problem.reference, trace,
+            getattr(result, "stopping_rule", "") or result.status,
+            getattr(result, "ddp_statuses", {}),
+            problem.sets.active_counts(x, u))
     finally:
         if own:
             problem.close()
+
+
+def check_warm_start(problem: SoftContactProblem, x_trj: np.ndarray,
+                     u_trj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A warm start's arrays, checked against the problem's shapes and
+    initial state (``ValueError`` naming what differs)."""
+    x_trj = np.asarray(x_trj, dtype=float)
+    u_trj = np.asarray(u_trj, dtype=float)
+    n = problem.horizon
+    if x_trj.shape != (n + 1, problem.nx) or u_trj.shape != (n,
+                                                             problem.nu):
+        raise ValueError(
+            f"--warm-start: the plan has states {x_trj.shape} and inputs "
+            f"{u_trj.shape}, the problem needs ({n + 1}, {problem.nx}) and "
+            f"({n}, {problem.nu}) (same task.path, horizon and duration)")
+    gap = float(np.max(np.abs(x_trj[0] - problem.x0)))
+    if gap > 1e-6:
+        raise ValueError(
+            f"--warm-start: the plan starts {gap:.2g} away from this "
+            "problem's initial state (a plan of another task or config)")
+    return x_trj, u_trj

@@ -15,6 +15,7 @@ A plan directory holds:
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -72,11 +73,18 @@ def read_trajectory(path: str | Path) -> dict:
         path = path / "trajectory.npz"
     if not path.is_file():
         raise FileNotFoundError(f"no trajectory file at {path}")
-    with np.load(path, allow_pickle=False) as data:
-        out = {k: data[k] for k in data.files}
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if not hasattr(data, "files"):
+                raise ValueError("a single array")
+            out = {k: data[k] for k in data.files}
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as error:
+        raise ValueError(f"{path} is not a plan (a trajectory.npz written "
+                         f"by softcto plan): {error}") from None
     for key in ("times", "states", "inputs"):
         if key not in out:
-            raise ValueError(f"{path} has no '{key}' array")
+            raise ValueError(f"{path} is not a plan: it has no '{key}' "
+                             "array")
     if out["states"].shape[1] != L.NX or out["inputs"].shape[1] != L.NU:
         raise ValueError(f"{path}: states must be (N+1, {L.NX}) and inputs "
                          f"(N, {L.NU})")

@@ -31,14 +31,29 @@ def _add_plan_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also write plan.html (Meshcat recording)")
     parser.add_argument("--quiet", action="store_true",
                         help="no iteration log")
+    parser.add_argument(
+        "--warm-start", type=Path, default=None, metavar="NPZ",
+        help="start at a saved plan (DIR/trajectory.npz of the same task "
+             "and horizon) instead of solver.initial_guess: with --solver "
+             "ipopt or snopt, a certificate of another solver's answer")
+
+
+def check_output_directory(out: Path) -> None:
+    """Refuse, before any work, an output path that cannot be a
+    directory."""
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} exists and is not a directory")
 
 
 def resolve_config(args: argparse.Namespace):
+    """The config of a command: the ``--config`` file validated whole
+    (before any flag overrides it), then ``--task`` merged over it."""
     text = None
     if args.config is not None:
         if not args.config.is_file():
             raise UsageError(f"--config: no such file: {args.config}")
         text = args.config.read_text()
+        load_config(text=text)  # names a bad key or YAML error of the file
     if args.task is not None:
         extra = f"\ntask: {{path: {args.task}}}\n"
         text = _merge_task(text, args.task) if text else extra
@@ -81,20 +96,31 @@ def run_plan(args: argparse.Namespace) -> int:
     from drake_softcto.planning import plan
     from drake_softcto.solvers.callbacks import ADMMLog
 
+    check_output_directory(args.out)
     config = resolve_config(args)
+    warm_start = None
+    if args.warm_start is not None:
+        from drake_softcto.results import read_trajectory
+
+        saved = read_trajectory(args.warm_start)
+        warm_start = (saved["states"], saved["inputs"])
     print(f"planning '{config.task.path}' with {args.solver}: N = "
           f"{config.solver.horizon}, dt = {config.solver.dt:g} s, F_d = "
           f"{config.task.desired_normal_force:g} N", file=sys.stderr)
     callback = None if args.quiet or args.solver != "admm" else ADMMLog(
         sys.stderr)
-    result = plan(config, args.solver, callback=callback)
+    result = plan(config, args.solver, callback=callback,
+                  warm_start=warm_start)
     write_outputs(result, args.out, args.html)
     summary = result.summary()
-    print(f"status: {result.status} ({result.message}); "
+    active = {k: v for k, v in summary["active_constraints"].items() if v}
+    print(f"status: {result.status} ({result.message}); stopping rule "
+          f"{result.stopping_rule}; "
           f"{result.iterations} iterations, {result.solve_time:.2f} s; "
           f"normal-force RMSE {summary['normal_force_rmse_N']:.3e} N, "
           f"path RMSE {1e3 * summary['path_rmse_m']:.3f} mm, "
-          f"max violation {result.max_constraint_violation:.2e}")
+          f"max violation {result.max_constraint_violation:.2e}; active "
+          f"constraints: {active or 'none'}")
     print(f"wrote {args.out}")
     return EXIT_OK if result.converged else EXIT_NOT_CONVERGED
 

@@ -42,7 +42,9 @@ from drake_softcto.validation import (
 
 PATHS = ("line", "circle", "eight")
 CONTACT_MODELS = ("hertz", "kelvin_voigt", "hunt_crossley")
-INITIAL_GUESSES = ("reference", "hold")
+INITIAL_GUESSES = ("hold", "ik")
+OBJECTIVES = ("task_space", "trajectory")
+FORCE_PROFILES = ("constant", "ramp", "sine")
 #: Task durations [s] when neither task.duration nor two of the time keys
 #: are given (peak tip speeds ~0.07-0.12 m/s at the default sizes).
 DEFAULT_DURATIONS = {"line": 3.0, "circle": 4.0, "eight": 6.0}
@@ -102,31 +104,54 @@ class TaskConfig:
     """The reference: a path on the pad with a desired normal force.
 
     ``size`` is the line's length, the circle's radius or the
-    figure-eight's half-width [m]; the path is centred on the pad.
+    figure-eight's half-width [m]; the path is centred on the pad
+    (``null``: :data:`~.references.DEFAULT_SIZES`, line 0.12 m, circle
+    0.05 m, eight 0.06 m). ``duration`` ``null``: line 3 s, circle 4 s,
+    eight 6 s (:data:`DEFAULT_DURATIONS`).
+
+    ``force_profile`` shapes the desired normal force ``F_d(t)``:
+    ``constant`` (``desired_normal_force``), ``ramp`` (linear from
+    ``desired_normal_force`` to ``desired_normal_force +
+    force_amplitude`` over the motion) or ``sine``
+    (``desired_normal_force + force_amplitude sin(2 pi t /
+    force_period)``). A profile may leave ``[min_normal_force,
+    max_normal_force]`` (the force bounds then bind); one that asks for a
+    negative force is refused.
     """
 
     path: str = "circle"
     desired_normal_force: float = 5.0
     min_normal_force: float = 0.5
     max_normal_force: float = 6.0
+    force_profile: str = "constant"
+    force_amplitude: float = 0.0
+    force_period: float = 1.0
     duration: typing.Optional[float] = None  # noqa: UP045
     size: typing.Optional[float] = None  # noqa: UP045
 
 
 @dataclass
 class CostConfig:
-    """Weights of the optimal control problem (see problem/costs.py)."""
+    """Weights of the optimal control problem (see problem/costs.py).
 
+    ``objective``: ``task_space`` (default, the paper's: tip path, force
+    profile, tool orientation, effort, a weak posture regularization
+    toward one nominal posture) or ``trajectory`` (every term tracks the
+    per-knot IK trajectory and its inverse-dynamics inputs, a rollout of
+    the model: the optimum is known in advance; kept for comparison).
+    """
+
+    objective: str = "task_space"
     normal_force: float = 20.0
     tangential_force: float = 2.0
     tip_position: float = 2.0e4
     tip_velocity: float = 20.0
     tool_orientation: float = 50.0
     tool_angular_velocity: float = 0.5
-    pose_tracking: float = 20.0
+    pose_tracking: float = 200.0
     pose_tracking_smoothing: float = 1e-3
     orientation_tracking: float = 20.0
-    joint_posture: float = 1.0
+    joint_posture: float = 0.1
     joint_velocity: float = 1e-2
     wrench_force: float = 1e-3
     wrench_torque: float = 1e-1
@@ -168,7 +193,7 @@ class SolverConfig:
     polish: bool = True
     polish_iterations: int = 30
     nlp_max_iterations: int = 3000
-    initial_guess: str = "reference"
+    initial_guess: str = "hold"
 
 
 @dataclass
@@ -318,12 +343,15 @@ def resolve(config: Config) -> Config:
                                            k.desired_normal_force))
     _check(lambda: require_finite_positive("task.min_normal_force",
                                            k.min_normal_force))
-    if not k.min_normal_force < k.desired_normal_force < (
-            k.max_normal_force):
+    if not k.min_normal_force < k.max_normal_force:
         raise ConfigError(
-            "need task.min_normal_force < task.desired_normal_force < "
-            f"task.max_normal_force (got {k.min_normal_force:g}, "
-            f"{k.desired_normal_force:g}, {k.max_normal_force:g})")
+            "need task.min_normal_force < task.max_normal_force (got "
+            f"{k.min_normal_force:g}, {k.max_normal_force:g})")
+    _check_force_profile(k)
+    if config.cost.objective not in OBJECTIVES:
+        raise ConfigError("cost.objective must be one of "
+                          f"{', '.join(OBJECTIVES)} "
+                          f"(got {config.cost.objective!r})")
     if k.size is not None:
         _check(lambda: require_in_range("task.size", k.size, 0.005, 0.12,
                                         low_inclusive=True))
@@ -342,6 +370,8 @@ def resolve(config: Config) -> Config:
         _check(lambda n=name: require_finite_positive(
             f"solver.{n}", getattr(s, n)))
     for f in dataclasses.fields(CostConfig):
+        if f.name == "objective":
+            continue
         _check(lambda n=f.name: require_nonnegative(
             f"cost.{n}", getattr(config.cost, n)))
     _check(lambda: require_finite_positive(
@@ -358,6 +388,30 @@ def resolve(config: Config) -> Config:
     return dataclasses.replace(
         config, task=dataclasses.replace(k, duration=duration),
         solver=dataclasses.replace(s, horizon=horizon, dt=dt))
+
+
+def _check_force_profile(task: TaskConfig) -> None:
+    """The profile's keys, and a positive force throughout."""
+    if task.force_profile not in FORCE_PROFILES:
+        raise ConfigError("task.force_profile must be one of "
+                          f"{', '.join(FORCE_PROFILES)} "
+                          f"(got {task.force_profile!r})")
+    if not math.isfinite(task.force_amplitude):
+        raise ConfigError("task.force_amplitude must be a finite number "
+                          f"(got {task.force_amplitude})")
+    _check(lambda: require_finite_positive("task.force_period",
+                                           task.force_period))
+    lowest = task.desired_normal_force
+    if task.force_profile == "ramp":
+        lowest += min(task.force_amplitude, 0.0)
+    elif task.force_profile == "sine":
+        lowest -= abs(task.force_amplitude)
+    if task.force_profile != "constant" and not lowest > 0.0:
+        raise ConfigError(
+            f"task.force_amplitude = {task.force_amplitude:g} N makes the "
+            f"{task.force_profile} profile reach {lowest:g} N: the desired "
+            "normal force must stay > 0 (the pad cannot pull); need "
+            f"|task.force_amplitude| < {task.desired_normal_force:g} N")
 
 
 def check_controller(controller: ControllerConfig) -> None:

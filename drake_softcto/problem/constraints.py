@@ -10,8 +10,8 @@ Constrained components (``z = (S_x x, S_u u)``, :data:`STATE_COMPONENTS`,
   the joint torques ``tau_u`` in the effort limits: boxes;
 * the contact set on ``(v_E, F_e)``::
 
-      N.F >= F_min                                    (contact kept)
-      m |kappa| |v_t|^2 <= mu N.F + G                 (centripetal friction)
+      F_min <= N.F <= F_max                  (contact kept, force bounded)
+      m |kappa| |v_t|^2 <= mu N.F + G        (centripetal friction)
 
   with ``v_t`` the tangential tip velocity, ``kappa`` the path's signed
   curvature at the knot (straight segments give ``mu N.F + G >= 0``) and
@@ -21,8 +21,9 @@ Projections are exact and in the scaled norm of the ADMM (each component
 divided by its scale): saturation onto the boxes; onto the contact set, a
 2-D problem in ``(s, f) = (|v_t|, N.F)`` (the other components do not
 move) whose solution lies on the friction boundary ``a s^2 = mu f + G``
-(a 1-D monotone root solve for the multiplier), on ``f = F_min``, or at
-their corner.
+(a 1-D monotone root solve for the multiplier), on ``f = F_min`` or ``f
+= F_max``, or at a corner of the friction boundary with either: the
+nearest feasible candidate of these (the set is convex).
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ class ConstraintSets:
     tool_mass: float
     kappa: np.ndarray  # (N+1,)
     normal: np.ndarray = None
+    max_normal_force: float = np.inf
 
     def __post_init__(self) -> None:
         if self.normal is None:
@@ -115,31 +117,79 @@ class ConstraintSets:
         mu, G, f_min = (self.friction_coefficient, self.rolling_friction,
                         self.min_normal_force)
         w_s, w_f = 1.0 / v_scale**2, 1.0 / f_scale**2
-        s, f = _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f)
+        s, f = _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f,
+                                     self.max_normal_force)
         ratio = np.divide(s, s0, out=np.ones_like(s), where=s0 > 0.0)
         v_new = np.outer(v_n, N) + v_t * ratio[:, None]
         F_new = F + np.outer(f - f0, N)
         return v_new, F_new
 
     # -- as nonlinear constraints (for the NLP transcription) ---------------
+    def contact_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the rows of :meth:`contact_constraints`."""
+        return (np.array([self.min_normal_force, 0.0]),
+                np.array([self.max_normal_force, np.inf]))
+
     def contact_constraints(self, v: np.ndarray, F: np.ndarray,
                             kappa: np.ndarray) -> tuple:
-        """``g >= 0`` rows ``[N.F - F_min, mu N.F + G - m |kappa| |v_t|^2]``
-        per knot, with ``dg/dv`` and ``dg/dF``: (n, 2), (n, 2, 3) twice."""
+        """Rows ``[N.F, mu N.F + G - m |kappa| |v_t|^2]`` per knot, within
+        :meth:`contact_bounds` (``[F_min, F_max]`` and ``>= 0``), with
+        ``dg/dv`` and ``dg/dF``: (n, 2), (n, 2, 3) twice."""
         N = self.normal
         f = F @ N
         P = np.eye(3) - np.outer(N, N)
         v_t = v @ P
         a = self.tool_mass * np.abs(kappa)
         mu = self.friction_coefficient
-        g = np.stack([f - self.min_normal_force,
-                      mu * f + self.rolling_friction
+        g = np.stack([f, mu * f + self.rolling_friction
                       - a * np.sum(v_t * v_t, axis=1)], axis=1)
         g_v = np.zeros((v.shape[0], 2, 3))
         g_v[:, 1] = -2.0 * a[:, None] * v_t
         g_F = np.zeros((v.shape[0], 2, 3))
         g_F[:, 0], g_F[:, 1] = N, mu * N
         return g, g_v, g_F
+
+    # -- activity -------------------------------------------------------------
+    #: Names of the sets in :meth:`active_counts`.
+    SET_NAMES = ("joint_positions", "joint_velocities", "effort",
+                 "wrench_torque", "wrench_force", "min_normal_force",
+                 "max_normal_force", "centripetal_friction")
+
+    def active_counts(self, x: np.ndarray, u: np.ndarray,
+                      tolerance: float = 1e-3) -> dict:
+        """Active components of each set at a trajectory (knots 1..N,
+        inputs 0..N-1): at or beyond a bound, or within ``tolerance``
+        times the component's unit (:meth:`state_scale`,
+        :meth:`input_scale`: 1 mrad, 1 mN, 0.1 mN m, ...) of it."""
+        def near(value, lower, upper, scale):
+            margin = np.minimum(value - lower, upper - value) / scale
+            return int(np.count_nonzero(margin <= tolerance))
+
+        q, v = x[1:, L.Q], x[1:, L.V]
+        counts = {"joint_positions": near(q, self.q_lower, self.q_upper,
+                                          1.0)}
+        counts["joint_velocities"] = (
+            near(v, -self.v_limit, self.v_limit, 1.0)
+            if self.v_limit is not None else 0)
+        units = self.input_scale()
+        limit = self._u_limit
+        for name, sl in (("wrench_torque", L.W_TAU),
+                         ("wrench_force", L.W_FORCE),
+                         ("effort", L.TAU_U)):
+            counts[name] = near(u[:, sl], -limit[sl], limit[sl], units[sl])
+        f = x[1:, L.F] @ self.normal
+        counts["min_normal_force"] = int(np.count_nonzero(
+            f - self.min_normal_force <= tolerance))
+        counts["max_normal_force"] = int(np.count_nonzero(
+            self.max_normal_force - f <= tolerance))
+        v_E = x[1:, L.V_E]
+        v_t = v_E - np.outer(v_E @ self.normal, self.normal)
+        a = self.tool_mass * np.abs(self.kappa[1:x.shape[0]])
+        margin = (self.friction_coefficient * f + self.rolling_friction
+                  - a * np.sum(v_t * v_t, axis=1))
+        counts["centripetal_friction"] = int(np.count_nonzero(
+            (a > 0.0) & (margin <= tolerance)))
+        return counts
 
     # -- violations ---------------------------------------------------------
     def violation(self, x: np.ndarray, u: np.ndarray) -> dict:
@@ -162,16 +212,21 @@ class ConstraintSets:
             "input_limits": float(max(np.max(inputs), 0.0)),
             "min_normal_force": float(max(np.max(self.min_normal_force - f),
                                           0.0)),
+            "max_normal_force": float(max(np.max(f - self.max_normal_force),
+                                          0.0)),
             "centripetal_friction": float(max(np.max(friction), 0.0)),
         }
 
 
-def _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f):
-    """Weighted projection onto ``{s >= 0, f >= f_min, a s^2 <= mu f + G}``.
+def _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f,
+                          f_max=np.inf):
+    """Weighted projection onto ``{s >= 0, f_min <= f <= f_max, a s^2 <=
+    mu f + G}``.
 
     Vectorized over knots. Candidates: the point itself, the friction
-    boundary alone (multiplier root), ``f = f_min`` alone, the corner; the
-    nearest feasible one is the projection (the set is convex).
+    boundary alone (multiplier root), ``f = f_min`` or ``f = f_max``
+    alone, the corners of the friction boundary with both; the nearest
+    feasible one is the projection (the set is convex).
     """
     s0 = np.asarray(s0, dtype=float)
     f0 = np.asarray(f0, dtype=float)
@@ -179,7 +234,8 @@ def _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f):
     tol = 1e-12
 
     def feasible(s, f):
-        return (f >= f_min - tol) & (a * s * s <= mu * f + G + tol)
+        return ((f >= f_min - tol) & (f <= f_max + tol)
+                & (a * s * s <= mu * f + G + tol))
 
     def distance(s, f):
         return w_s * (s - s0) ** 2 + w_f * (f - f0) ** 2
@@ -220,24 +276,31 @@ def _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f):
             s_cap = np.where(a > 0.0, np.sqrt(max(G, 0.0)
                                               / np.where(a > 0.0, a, 1.0)),
                              np.inf)
-        s_m, f_m = np.minimum(s0, s_cap), np.maximum(f0, f_min)
+        s_m, f_m = np.minimum(s0, s_cap), np.clip(f0, f_min, f_max)
         d_m = np.where(feasible(s_m, f_m), distance(s_m, f_m), np.inf)
         take = d_m < best_d
         best_s = np.where(take, s_m, best_s)
         best_f = np.where(take, f_m, best_f)
         best_d = np.where(take, d_m, best_d)
-    # f = f_min alone.
-    f_b = np.full_like(s0, f_min)
-    d_b = np.where(feasible(s0, f_b), distance(s0, f_b), np.inf)
-    take = d_b < best_d
-    best_s, best_f = np.where(take, s0, best_s), np.where(take, f_b, best_f)
-    best_d = np.where(take, d_b, best_d)
-    # Corner (a > 0).
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s_c = np.where(a > 0.0, np.sqrt(np.maximum(mu * f_min + G, 0.0)
-                                        / np.where(a > 0.0, a, 1.0)), s0)
-    d_c = np.where((a > 0.0) & feasible(s_c, f_b), distance(s_c, f_b),
-                   np.inf)
-    take = d_c < best_d
-    best_s, best_f = np.where(take, s_c, best_s), np.where(take, f_b, best_f)
+    for bound in (f_min, f_max):
+        if not np.isfinite(bound):
+            continue
+        # f = bound alone, then its corner with the friction boundary.
+        f_b = np.full_like(s0, bound)
+        d_b = np.where(feasible(s0, f_b), distance(s0, f_b), np.inf)
+        take = d_b < best_d
+        best_s = np.where(take, s0, best_s)
+        best_f = np.where(take, f_b, best_f)
+        best_d = np.where(take, d_b, best_d)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s_c = np.where(a > 0.0, np.sqrt(np.maximum(mu * bound + G, 0.0)
+                                            / np.where(a > 0.0, a, 1.0)),
+                           s0)
+        s_c = np.minimum(s_c, s0)  # the corner never lengthens v_t
+        d_c = np.where((a > 0.0) & feasible(s_c, f_b), distance(s_c, f_b),
+                       np.inf)
+        take = d_c < best_d
+        best_s = np.where(take, s_c, best_s)
+        best_f = np.where(take, f_b, best_f)
+        best_d = np.where(take, d_c, best_d)
     return best_s, best_f

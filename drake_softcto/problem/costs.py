@@ -2,20 +2,35 @@
 
 Per knot ``k`` (inputs at ``k < N``; the terminal knot ``N`` carries the
 state terms times ``cost.terminal_factor``), with ``1/2 r' W r`` for each
-residual ``r``:
+residual ``r``. The targets depend on ``cost.objective``
+(:class:`CostTargets`):
+
+``task_space`` (default, the paper's objective)
+    force ``F_e - F_ref`` with ``F_ref = [friction of the desired motion;
+    F_d(t)]``, the tip ``p_E - p_d``, ``v_E - v_d`` (the path and its
+    analytic velocity), the tool pointing down, effort ``u - u_hold``
+    (the input that holds the start state still: the paper's ``u' R u``
+    would fight the torques that hold the arm up), and a weak posture
+    regularization ``q - q_nom`` toward one nominal posture (the start
+    posture) with ``qdot`` toward 0: nothing here is a rollout of the
+    model, so the optimum is not known in advance;
+``trajectory``
+    every term tracks the per-knot IK trajectory (``x_ref``, and the
+    inputs ``u_ref`` that realize it step by step): a rollout of the
+    model, whose optimum the reference itself nearly is; an explicit
+    option, for comparison.
+
+Terms:
 
 force tracking
-    ``r = F_e - F_ref`` with weights ``(w_t, w_t, w_n)`` on the tangential
-    and normal components. ``F_ref`` is not the paper's ``[0, 0, F_d]``:
-    that would penalize the very friction the motion causes, so that an
-    optimizer meets it by not moving. The tangential reference is the
-    friction the reference motion must produce (the contact model at the
-    reference velocity and curvature), the normal one ``F_d``.
+    weights ``(w_t, w_t, w_n)`` on the tangential and normal components.
+    The tangential target is not the paper's 0: that would penalize the
+    very friction the motion causes, so that an optimizer meets it by not
+    moving;
 tool tracking
-    ``p_E - p_d``, ``v_E - v_d``, ``rpy`` and ``rpy_dot`` of the free tool:
-    in the paper the tool's own state never enters the cost (only
-    ``FK(x_M)`` does), which leaves it free to drift while the coupling is
-    being met.
+    ``p_E``, ``v_E``, ``rpy`` and ``rpy_dot`` of the free tool: in the
+    paper the tool's own state never enters the cost (only ``FK(x_M)``
+    does), which leaves it free to drift while the coupling is being met;
 pose tracking
     the paper's ``W_p |FK(x_M) - x_e^d|`` for the arm's tool tip, with the
     smooth norm ``W_p (sqrt(|e|^2 + delta^2) - delta)`` (``delta =
@@ -23,11 +38,9 @@ pose tracking
     convex), and ``1/2 w_R |log(R_FK R_d^T)|^2`` for its orientation
     (``R_d = I``: tool pointing down);
 regularization
-    ``1/2 w_q |q - q_ref|^2`` toward the IK posture (the 7-dof arm would
-    otherwise drift in its self-motion, which no pose term sees),
-    ``1/2 w |qdot - qdot_ref|^2`` and ``1/2 (u - u_ref)' R (u - u_ref)``
-    around the quasi-static input along the reference (the paper's
-    ``u' R u`` would fight the torques that hold the arm up).
+    ``1/2 w_q |q - q_target|^2`` (the 7-dof arm would otherwise drift in
+    its self-motion, which no pose term sees), ``1/2 w |qdot -
+    qdot_target|^2`` and ``1/2 (u - u_target)' R (u - u_target)``.
 
 Derivatives are Gauss-Newton (``J' W J``) except for the smooth norm,
 whose exact Hessian is positive semidefinite.
@@ -78,13 +91,43 @@ class Kinematics:
         return self.V_WE_x[:, :3, 7:]
 
 
+@dataclass
+class CostTargets:
+    """Per-knot targets of the cost terms (module docstring)."""
+
+    force: np.ndarray  # (N+1, 3)
+    p_WE: np.ndarray  # (N+1, 3)
+    v_WE: np.ndarray  # (N+1, 3)
+    q: np.ndarray  # (N+1, 7)
+    qdot: np.ndarray  # (N+1, 7)
+    u: np.ndarray  # (N, 13)
+
+    @classmethod
+    def of(cls, objective: str, reference: Reference,
+           u_hold: np.ndarray | None = None) -> CostTargets:
+        """The targets of ``cost.objective`` (``u_hold`` for
+        ``task_space``, ``reference.u`` for ``trajectory``)."""
+        ref, n1 = reference, reference.horizon + 1
+        if objective == "task_space":
+            return cls(ref.force, ref.p_WE, ref.v_WE,
+                       np.tile(ref.q_nominal, (n1, 1)), np.zeros((n1, 7)),
+                       np.tile(u_hold, (n1 - 1, 1)))
+        if objective == "trajectory":
+            return cls(ref.x[:, L.F], ref.p_WE, ref.x[:, L.V_E], ref.q,
+                       ref.qdot, ref.u)
+        raise ValueError("cost.objective must be task_space or trajectory "
+                         f"(got {objective!r})")
+
+
 class TrackingCost:
     """Cost terms of the module docstring, vectorized over knots."""
 
-    def __init__(self, weights: CostConfig, reference: Reference):
+    def __init__(self, weights: CostConfig, reference: Reference,
+                 targets: CostTargets):
         self.w = weights
-        self.ref = reference
+        self.ref = targets
         n = reference.horizon
+        self.horizon = n
         self.knot_weight = np.ones(n + 1)
         self.knot_weight[n] = weights.terminal_factor
         self.W_F = np.array([weights.tangential_force,
@@ -117,7 +160,7 @@ class TrackingCost:
 
     def _input_knots(self, k: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Positions in ``k`` of the knots that carry an input."""
-        rows = np.flatnonzero(k < self.ref.horizon)
+        rows = np.flatnonzero(k < self.horizon)
         if rows.shape[0] != u.shape[0]:
             raise ValueError(f"{u.shape[0]} inputs for the {rows.shape[0]} "
                              "non-terminal knots")

@@ -12,9 +12,13 @@ know nothing about robots.
 
 The initial state is the reference at ``t = 0``: the tool preloaded in
 contact, ``F_z(0) = F_d(0)``, on the arm's tool frame at the IK posture.
-The initial guess is the reference itself, ``(x_ref, u_ref)`` with
-quasi-static inputs; it does not satisfy the dynamics (the free tool is
-unstable), so the first DDP iteration rolls out around it with its LQR
+The default initial guess (``solver.initial_guess: hold``) holds that
+state at every knot with the quasi-static input that keeps it still
+(:meth:`~drake_softcto.robot.discrete.DiscreteDynamics.
+quasi_static_input`); the solver has to find the motion and the force.
+``ik`` starts at the IK trajectory of :mod:`.references` instead. Neither
+is a rollout (the free tool's tilt is unstable, a held state drifts off),
+so the first DDP iteration rolls out around the guess with its LQR
 feedback (``initial_is_rollout = False``).
 """
 
@@ -24,7 +28,7 @@ import numpy as np
 
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.constraints import ConstraintSets
-from drake_softcto.problem.costs import Kinematics, TrackingCost
+from drake_softcto.problem.costs import CostTargets, Kinematics, TrackingCost
 from drake_softcto.problem.coupling import (
     COUPLING_BAND,
     COUPLING_SCALE,
@@ -32,6 +36,7 @@ from drake_softcto.problem.coupling import (
     coupling_jacobian,
 )
 from drake_softcto.problem.references import (
+    ForceProfile,
     Reference,
     make_reference,
     reference_inputs,
@@ -63,9 +68,11 @@ class SoftContactProblem:
         self.robot = make_arm_plant(self.tool)
         self.horizon = int(solver.horizon)
         self.dt = float(solver.dt)
+        profile = ForceProfile(task.force_profile, task.desired_normal_force,
+                               task.force_amplitude, task.force_period)
         self.reference: Reference = make_reference(
             self.robot, self.contact, self.pad, task.path, task.duration,
-            self.horizon, task.desired_normal_force, task.size)
+            self.horizon, profile, task.size)
         self.dynamics = DiscreteDynamics(
             self.robot, self.contact, self.dt, self.horizon,
             kappa=self.reference.kappa, kappa_rate=self.reference.kappa_rate,
@@ -73,7 +80,10 @@ class SoftContactProblem:
             workers=solver.workers if workers is None else workers)
         self.reference.u = reference_inputs(self.dynamics, self.reference)
         self.x0 = self.reference.x[0].copy()
-        self.cost = TrackingCost(config.cost, self.reference)
+        #: The input that holds x0 still (effort target, ``hold`` guess).
+        self.u_hold = self.dynamics.quasi_static_input(self.x0, 0)
+        self.cost = TrackingCost(config.cost, self.reference, CostTargets.of(
+            config.cost.objective, self.reference, self.u_hold))
         limits = joint_limits(self.robot.plant, self.robot.iiwa)
         c = config.constraints
         margin = c.joint_limit_margin
@@ -85,6 +95,7 @@ class SoftContactProblem:
             wrench_limit=np.array([torque] * 3 + [force] * 3),
             effort_limit=limits["effort"],
             min_normal_force=task.min_normal_force,
+            max_normal_force=task.max_normal_force,
             friction_coefficient=config.material.friction_coefficient,
             rolling_friction=config.material.rolling_friction,
             tool_mass=self.tool.mass, kappa=self.reference.kappa)
@@ -95,6 +106,7 @@ class SoftContactProblem:
         self.state_scale = self.sets.state_scale()
         self.input_scale = self.sets.input_scale()
         self.path_band = COUPLING_BAND / COUPLING_SCALE
+        self._linearized = None
 
     def close(self) -> None:
         self.dynamics.close()
@@ -115,8 +127,18 @@ class SoftContactProblem:
         cost = float(np.sum(self.cost.calc(x, u, kin)))
         return cost, coupling(x, kin, self.dt) / COUPLING_SCALE
 
+    def linearize(self, x: np.ndarray, u: np.ndarray):
+        """The dynamics' linearization of a whole trajectory, cached on
+        the last ``(x, u)`` (a solver's stationarity check and its next
+        iteration linearize the same point; only the cost terms
+        differ)."""
+        key = (x.tobytes(), u.tobytes())
+        if self._linearized is None or self._linearized[0] != key:
+            self._linearized = (key, self.dynamics.linearize(x, u))
+        return self._linearized[1]
+
     def calc_diff(self, x: np.ndarray, u: np.ndarray) -> tuple:
-        lin = self.dynamics.linearize(x, u)
+        lin = self.linearize(x, u)
         kin = Kinematics.from_linearization(lin.arm)
         l_x, l_u, l_xx, l_uu = self.cost.calc_diff(x, u, kin)
         model = QuadraticModel(lin.F_x, lin.F_u, l_x, l_u, l_xx, l_uu,
@@ -171,11 +193,12 @@ class SoftContactProblem:
     def path_constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of the rows of :meth:`evaluate_block`'s path constraints:
         the coupling's rate and velocity rows within the band (6), the
-        contact set (2)."""
+        contact set (2: the normal force within its bounds, the
+        centripetal friction margin >= 0)."""
         band = COUPLING_BAND[NLP_COUPLING_ROWS]
-        lower = np.concatenate([-band, np.zeros(2)])
-        upper = np.concatenate([band, np.full(2, np.inf)])
-        return lower, upper
+        f_lower, f_upper = self.sets.contact_bounds()
+        return (np.concatenate([-band, f_lower]),
+                np.concatenate([band, f_upper]))
 
     def jacobian_structure(self) -> tuple[np.ndarray, np.ndarray,
                                           np.ndarray]:
@@ -239,20 +262,20 @@ class SoftContactProblem:
                       ) -> tuple[np.ndarray, np.ndarray]:
         """The solvers' starting trajectory (``solver.initial_guess``).
 
-        ``reference``: ``(x_ref, u_ref)`` (not a rollout, see module); for
-        the line and the circle it is a dynamically consistent solution
-        within every limit, so a solver started there has nothing to do.
-        ``hold``: the start state at every knot with its quasi-static
-        input, the arm holding the tool still on the pad; the solver must
-        find the motion (the benchmark's start).
+        ``hold`` (default): the start state at every knot with the input
+        that holds it still (:attr:`u_hold`, a defect of round-off only),
+        the arm holding the tool on the pad; the solver must find the
+        motion. ``ik``: the IK trajectory ``(x_ref, u_ref)`` of the
+        reference (kinematically consistent; not the optimum of the
+        task-space objective).
         """
         kind = kind or self.config.solver.initial_guess
-        if kind == "reference":
+        if kind == "ik":
             return self.reference.x.copy(), self.reference.u.copy()
         if kind == "hold":
             n = self.horizon
-            return (np.tile(self.reference.x[0], (n + 1, 1)),
-                    np.tile(self.reference.u[0], (n, 1)))
+            return (np.tile(self.x0, (n + 1, 1)),
+                    np.tile(self.u_hold, (n, 1)))
         raise ValueError("solver.initial_guess must be one of "
                          f"{', '.join(cfg.INITIAL_GUESSES)} (got {kind!r})")
 

@@ -12,16 +12,28 @@ the line's length, the circle's radius, the figure-eight's half-width):
 
 Timing ``s(t) = 10 tau^3 - 15 tau^4 + 6 tau^5`` with ``tau = t / T``
 starts and stops smoothly (zero velocity and acceleration). The desired
-normal force is ``task.desired_normal_force`` throughout, and the desired
-tip height follows the indentation, ``z = surface - d(F_d)`` (paper Eq. 1
-or the configured normal law), so that path error is not an artifact of
-the tip sinking in. The tangential force reference is the friction the
-motion must produce (the contact model at the reference velocity and
-curvature). The arm's reference posture comes from Drake's
-``InverseKinematics`` at every knot (tool pointing down), its joint rates
-from backward differences (so that the arm's reference is a rollout of
-the discrete model); the tool's state is the arm's tool frame; an
-unreachable path is refused.
+normal force ``F_d(t)`` follows ``task.force_profile``
+(:class:`ForceProfile`: constant, ramp or sine), and the desired tip
+height follows the indentation, ``z = surface - d(F_d(t))`` (paper Eq. 1
+or the configured normal law, quasi-static), so that path error is not
+an artifact of the tip sinking in.
+
+Two kinds of reference are kept apart:
+
+* the *task* (what the default, task-space objective asks for): the tip
+  path ``p_d(t)`` and its analytic velocity ``v_d(t)`` (including the
+  depth rate of a varying force), the desired contact force
+  ``F_ref = [friction the desired motion produces; F_d(t)]`` (the
+  contact model at ``v_d`` and the path's curvature), and one nominal
+  posture (the IK posture at the start). None of it is a rollout of the
+  model, so the optimizer must find the optimum;
+* the *IK trajectory*: Drake's ``InverseKinematics`` at the first knot
+  (tool pointing down), exact minimum-norm tracking of the path from
+  there, joint rates by backward differences, and the tool's state on the
+  arm's tool frame: a kinematically consistent rollout of the discrete
+  model. It fixes the initial state, checks that the path is reachable
+  (an unreachable path is refused), and serves the ``ik`` initial guess
+  and the ``trajectory`` objective.
 """
 
 from __future__ import annotations
@@ -31,7 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_softcto.contact.force_model import ContactParameters
+from drake_softcto.autodiff import ops
+from drake_softcto.contact.force_model import ContactParameters, contact_force
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.kinematics import (
     consistent_state,
@@ -43,13 +56,47 @@ from drake_softcto.robot.models import PadParameters, RobotModel
 DEFAULT_SIZES = {"line": 0.12, "circle": 0.05, "eight": 0.06}
 
 
+@dataclass(frozen=True)
+class ForceProfile:
+    """The desired normal force ``F_d(t)`` [N] (``task.force_profile``).
+
+    ``constant``: ``F0``; ``ramp``: ``F0 + A t / T`` (from ``F0`` to
+    ``F0 + A`` over the motion of duration ``T``); ``sine``: ``F0 + A
+    sin(2 pi t / P)``.
+    """
+
+    kind: str = "constant"
+    base: float = 5.0
+    amplitude: float = 0.0
+    period: float = 1.0
+
+    def __call__(self, t: np.ndarray, duration: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """``(F_d, dF_d/dt)`` at times ``t``."""
+        t = np.asarray(t, dtype=float)
+        if self.kind == "constant":
+            return np.full(t.shape, self.base), np.zeros(t.shape)
+        if self.kind == "ramp":
+            return (self.base + self.amplitude * t / duration,
+                    np.full(t.shape, self.amplitude / duration))
+        if self.kind == "sine":
+            w = 2.0 * math.pi / self.period
+            return (self.base + self.amplitude * np.sin(w * t),
+                    self.amplitude * w * np.cos(w * t))
+        raise ValueError("task.force_profile must be constant, ramp or sine "
+                         f"(got {self.kind!r})")
+
+
 @dataclass
 class Reference:
     """The reference at knots 0..N (arrays with N+1 rows; ``u`` N rows).
 
-    ``p_WE`` is the desired tip path; ``v_WE`` and ``force`` are those of
-    the reference state ``x`` (consistent with the discrete model);
-    ``a_WE`` is the path's analytic acceleration.
+    The task (module docstring): ``p_WE`` the desired tip path,
+    ``v_WE`` its analytic velocity, ``a_WE`` its analytic acceleration,
+    ``normal_force`` the profile ``F_d(t)``, ``force`` the desired contact
+    force, ``q_nominal`` the nominal posture. The IK trajectory: ``q``,
+    ``qdot``, the states ``x`` and (set by the problem) the inputs ``u``
+    that realize them step by step.
     """
 
     path: str
@@ -64,6 +111,7 @@ class Reference:
     q: np.ndarray
     qdot: np.ndarray
     x: np.ndarray
+    q_nominal: np.ndarray
     u: np.ndarray | None = None
 
     @property
@@ -122,34 +170,47 @@ def signed_curvature(d1: np.ndarray, d2: np.ndarray, d3: np.ndarray
 
 def make_reference(robot: RobotModel, contact: ContactParameters,
                    pad: PadParameters, path: str, duration: float,
-                   horizon: int, normal_force: float,
+                   horizon: int, normal_force: float | ForceProfile,
                    size: float | None = None) -> Reference:
-    """The task's reference at ``horizon + 1`` knots (module docstring)."""
+    """The task's reference at ``horizon + 1`` knots (module docstring).
+
+    ``normal_force``: a constant [N] or a :class:`ForceProfile`.
+    """
+    profile = (normal_force if isinstance(normal_force, ForceProfile)
+               else ForceProfile("constant", float(normal_force)))
     size = DEFAULT_SIZES[path] if size is None else size
     _check_on_pad(path, size, pad, contact.radius)
     times = np.linspace(0.0, duration, horizon + 1)
     s, ds, dds = timing(times, duration)
     p2, d1, d2, d3 = path_geometry(path, size, s)
     kappa, kappa_ds = signed_curvature(d1, d2, d3)
-    depth = contact.normal_model.depth_from_force(normal_force, 0.0)
+    F_d, F_d_rate = profile(times, duration)
+    if np.any(F_d <= 0.0):
+        raise ValueError(
+            f"task.force_amplitude: the {profile.kind} profile reaches "
+            f"{float(np.min(F_d)):g} N; the desired normal force must stay "
+            "> 0")
+    law = contact.normal_model
+    depth = np.array([float(law.depth_from_force(f, 0.0)) for f in F_d])
+    depth_rate = F_d_rate / np.array([float(law.stiffness(d, 0.0))
+                                      for d in depth])
     centre = np.array(pad.center_xy)
-    p_WE = np.column_stack([centre + p2,
-                            np.full(s.size, pad.surface_height - depth)])
+    p_WE = np.column_stack([centre + p2, pad.surface_height - depth])
+    v_WE = np.column_stack([d1 * ds[:, None], -depth_rate])
     a_WE = np.column_stack([d2 * ds[:, None] ** 2 + d1 * dds[:, None],
                             np.zeros(s.size)])
-    F_d = np.full(s.size, float(normal_force))
+    N = (0.0, 0.0, 1.0)
+    force = np.array([ops.stack(contact_force(
+        float(F_d[i]), ops.as_vec3(v_WE[i]), N, float(kappa[i]), contact))
+        for i in range(s.size)])
     dt = times[1] - times[0]
     q, qdot = _arm_reference(robot, p_WE, dt)
     context = robot.plant.CreateDefaultContext()
     x = np.array([consistent_state(robot, contact, q[i], qdot[i], F_d[i],
                                    float(kappa[i]), context=context, dt=dt)
                   for i in range(s.size)])
-    # The tip velocity and friction references are the discrete
-    # reference's (the secant of the arm's tool frame over each step), not
-    # the path's analytic derivative: the two differ by ~dt a / 2, which
-    # would pull the tool away from the arm.
-    return Reference(path, times, p_WE, x[:, L.V_E].copy(), a_WE, F_d,
-                     x[:, L.F].copy(), kappa, kappa_ds * ds, q, qdot, x)
+    return Reference(path, times, p_WE, v_WE, a_WE, F_d, force, kappa,
+                     kappa_ds * ds, q, qdot, x, q[0].copy())
 
 
 def _check_on_pad(path: str, size: float, pad: PadParameters,

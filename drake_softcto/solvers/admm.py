@@ -41,9 +41,17 @@ Residuals (Boyd Sec. 3.3) in the infinity norm of the scaled variables,
 as OSQP does (Stellato et al. 2020; independent of the horizon):
 ``r = max(|D (z - z_hat)|, |c - c_hat|)`` and ``s = max(rho |D (z_hat -
 z_hat_prev)|, rho_c |c_hat - c_hat_prev|)``, over knots 1..N (``rho``
-per block). Tolerances ``eps_pri = eps_abs + eps_rel max(|D z|, |D
-z_hat|, |c|, |c_hat|)`` and ``eps_dual = eps_abs + eps_rel max(rho |D
-w|, rho_c |y|)``.
+per block). ADMM's dual residual assumes an exact primal update; the
+*stationarity test* checks it: the DDP block's Newton decrement at the
+iterate it returned (:class:`~.ddp.DDPResult` ``expected_reduction``)
+must be below ``ddp_tolerance |J| + 1e-12``, i.e. the augmented
+Lagrangian (the coupling's and the proximal terms) is stationary there.
+It is the coupling's stationarity test: with a zero band ``c_hat = 0``
+and the coupling's split dual residual vanishes identically, while the
+decrement does not until the coupling's multiplier is consistent.
+Tolerances
+``eps_pri = eps_abs + eps_rel max(|D z|, |D z_hat|, |c|, |c_hat|)`` and
+``eps_dual = eps_abs + eps_rel max(rho |D w|, rho_c |y|)``.
 
 Penalty updates: residual balancing (Sec. 3.4.1) per block: a block's
 ``rho`` doubles when its ``r > mu s`` and halves when ``s > mu r`` (``mu =
@@ -52,26 +60,28 @@ scaled duals are rescaled by the inverse factor. The coupling's
 ``rho_c`` follows the method of multipliers instead (Nocedal and Wright,
 Alg. 17.4): it doubles (up to ``coupling_penalty_max``, ``y`` rescaled)
 when the coupling residual did not fall below ``coupling_decrease`` times
-its previous value while above ``eps_pri``; with a zero band its dual
-residual vanishes, so balancing would only ever grow it. Balancing each
-block on its own residuals lets the penalty of a block whose constraints
-are inactive fall away, so that its proximal term stops slowing the DDP
-block down.
+its previous value while above ``eps_pri``. Balancing each block on its
+own residuals lets the penalty of a block whose constraints are inactive
+fall away, so that its proximal term stops slowing the DDP block down.
 
-Stopping conditions (``ADMMResult.status``):
+Stopping conditions (``ADMMResult.status``, with the rule that fired in
+``ADMMResult.stopping_rule``):
 
-* ``converged``: ``r <= eps_pri``, ``s <= eps_dual``, and the largest
-  path-constraint violation (natural units) is below
-  ``coupling_tolerance``; then, with ``polish`` (default), the iterate is
-  polished (:meth:`ADMMSolver._polish`: DDP without the proximal terms of
-  the inactive constraints, kept only if it lowers the cost within the
-  constraint sets). Early polish: while no projection is active and the
-  residuals are within ``early_polish_factor`` (100) of their tolerances,
-  a polish is tried every ``early_polish_interval`` iterations; if its DDP
-  converges to a feasible iterate of lower cost whose own primal residual
-  is below ``eps_pri``, that iterate is a local optimum (no inequality
-  active, the coupling within tolerance) and the status is
-  ``converged``;
+* ``converged``, rule ``residuals``: ``r <= eps_pri``, ``s <= eps_dual``,
+  the stationarity test, and the largest path-constraint
+  violation (natural units) ``<= coupling_tolerance``. With ``polish``
+  (default) the iterate is then polished (:meth:`ADMMSolver._polish`);
+  the polished iterate replaces it only if it passes the same three
+  tests itself (its primal residual against its own projection, its DDP
+  stationarity, its coupling) and does not raise the cost (rule
+  ``residuals+polish``); otherwise the ADMM iterate, which passed them,
+  is returned and ``message`` says why the polish was rejected;
+* ``converged``, rule ``early_polish``: while no projection is active and
+  the residuals are within ``early_polish_factor`` (100) of their
+  tolerances, a polish is tried every ``early_polish_interval``
+  iterations; its iterate is returned if it passes the three tests
+  above (no inequality active: a stationary, feasible point of the
+  problem with its coupling met);
 * ``max_iterations``: ``max_iterations`` ADMM iterations done;
 * ``infeasible``: some block's ``rho`` is at its maximum, ``r`` has not
   decreased for ``stall_iterations`` iterations and is above ``1000
@@ -80,6 +90,12 @@ Stopping conditions (``ADMMResult.status``):
 * ``numerical_failure``: the DDP block could not start (no finite
   rollout);
 * ``time_limit``: ``time_limit`` seconds passed.
+
+DDP blocks that end other than ``converged`` (``max_iterations`` is the
+common, intended case with a few DDP iterations per ADMM iteration;
+``stalled`` means no step reduced the cost) are counted per status in
+``ADMMResult.ddp_statuses``; the stationarity test above is what makes
+an unfinished DDP block visible to the stopping rules.
 """
 
 from __future__ import annotations
@@ -118,7 +134,7 @@ class ADMMOptions:
     polish: bool = True
     polish_iterations: int = 30
     polish_tolerance: float = 1e-9
-    polish_violation: float = 1e-6
+    polish_rounds: int = 6
     early_polish_factor: float = 100.0
     early_polish_interval: int = 5
 
@@ -135,6 +151,9 @@ class ADMMTrace:
     path_primal: list = field(default_factory=list)
     box_dual: list = field(default_factory=list)
     path_dual: list = field(default_factory=list)
+    stationarity: list = field(default_factory=list)
+    primal_tolerance: list = field(default_factory=list)
+    dual_tolerance: list = field(default_factory=list)
     rho: list = field(default_factory=list)
     coupling_penalty: list = field(default_factory=list)
     ddp_iterations: list = field(default_factory=list)
@@ -156,6 +175,10 @@ class ADMMResult:
     max_constraint_violation: float
     trace: ADMMTrace
     rho: np.ndarray | None = None
+    stopping_rule: str = ""
+    ddp_statuses: dict = field(default_factory=dict)
+    stationarity: float = math.inf
+    coupling_violation: float = math.inf
 
 
 class _AugmentedProblem:
@@ -175,6 +198,9 @@ class _AugmentedProblem:
         self.wx = np.zeros(self.sx.size)
         self.wu = np.zeros(self.su.size)
         self.rho_c = 0.0
+        #: The DDP block's input metric (the projection's units).
+        self.regularization_scale = np.ones(self.nu)
+        self.regularization_scale[self.su] = 1.0 / self.du
 
     def step(self, x, u, i):
         return self.base.step(x, u, i)
@@ -241,7 +267,7 @@ class ADMMSolver:
         ddp = DDPSolver(aug, DDPOptions(
             max_iterations=o.ddp_iterations, tolerance=o.ddp_tolerance,
             second_order=o.second_order))
-        trace = ADMMTrace()
+        run = _Run(trace=ADMMTrace())
         bx = np.asarray(getattr(p, "state_blocks", np.zeros(aug.sx.size)),
                         dtype=int)
         bu = np.asarray(getattr(p, "input_blocks", np.zeros(aug.su.size)),
@@ -256,8 +282,8 @@ class ADMMSolver:
             rolled = ddp.rollout(p.x0, u)
             if rolled is None:
                 return self._finish(None, u, "numerical_failure",
-                                    "the initial rollout failed", 0, 0,
-                                    start, math.inf, math.inf, trace, rho)
+                                    "the initial rollout failed", run,
+                                    start, rho)
             x = rolled[0]
         x = np.array(x, dtype=float)
         zx_hat, zu_hat = p.project(x[:, aug.sx], u[:, aug.su])
@@ -268,18 +294,18 @@ class ADMMSolver:
             band = np.asarray(p.path_band, dtype=float)
             c_hat, y = np.clip(c, -band, band), np.zeros_like(c)
         rho_c = o.coupling_penalty
-        ddp_total, best_primal, stalled = 0, math.inf, 0
+        best_primal, stalled = math.inf, 0
         next_polish = 1
         r_c_prev = math.inf
         status, message = "max_iterations", "ADMM iteration limit reached"
-        r_pri = s_dual = math.inf
-        iteration = 0
+        rule = "max_iterations"
         a = o.over_relaxation
         for iteration in range(1, o.max_iterations + 1):
             if time.perf_counter() - start > o.time_limit:
                 status, message = "time_limit", "time limit reached"
-                iteration -= 1
+                rule = "time_limit"
                 break
+            run.iterations = iteration
             aug.target_x, aug.target_u = zx_hat - wx, zu_hat - wu
             aug.wx, aug.wu = rho[bx] * dx**2, rho[bu] * du**2
             if has_c:
@@ -288,10 +314,11 @@ class ADMMSolver:
                                                      - start)
             result = ddp.solve(u, x, initial_is_rollout=first_is_rollout)
             first_is_rollout = True
-            ddp_total += result.iterations
+            run.count(result)
             if result.status in ("diverged", "numerical_failure"):
                 status = result.status
                 message = f"DDP block: {result.message}"
+                rule = f"ddp_{result.status}"
                 break
             x, u = result.x_trj, result.u_trj
             zx, zu = x[:, aug.sx], u[:, aug.su]
@@ -328,36 +355,45 @@ class ADMMSolver:
                 level = max(level, float(np.max(np.abs(c[1:]))))
                 dual_level = max(dual_level,
                                  rho_c * float(np.max(np.abs(y[1:]))))
+            g = float(result.expected_reduction)
+            stationary = bool(result.stationary)
             r_box, s_box = float(np.max(r_b)), float(np.max(s_b))
             r_pri, s_dual = max(r_box, r_c), max(s_box, s_c)
             eps_pri = o.absolute_tolerance + o.relative_tolerance * level
             eps_dual = o.absolute_tolerance + o.relative_tolerance * (
                 dual_level)
+            run.set(r_pri, s_dual, g, stationary, eps_pri, eps_dual)
             elapsed = time.perf_counter() - start
             for name, value in (("cost", cost), ("primal_residual", r_pri),
                                 ("dual_residual", s_dual),
                                 ("coupling_residual", c_max),
                                 ("box_primal", r_box), ("path_primal", r_c),
                                 ("box_dual", s_box), ("path_dual", s_c),
+                                ("stationarity", g),
+                                ("primal_tolerance", eps_pri),
+                                ("dual_tolerance", eps_dual),
                                 ("rho", float(np.max(rho))),
                                 ("coupling_penalty", rho_c),
                                 ("ddp_iterations", result.iterations),
                                 ("time", elapsed)):
-                getattr(trace, name).append(value)
+                getattr(run.trace, name).append(value)
             if callback is not None:
                 callback(iteration, cost, r_pri, s_dual, c_max,
                          float(np.max(rho)), result.iterations, elapsed)
-            if (r_pri <= eps_pri and s_dual <= eps_dual
+            if (r_pri <= eps_pri and s_dual <= eps_dual and stationary
                     and c_max <= o.coupling_tolerance):
-                status, message = "converged", "primal and dual residuals " \
-                    "below tolerance"
+                status, rule = "converged", "residuals"
+                message = "primal and dual residuals below tolerance"
                 if o.polish:
-                    x, u, spent, accepted = self._polish(
-                        aug, ddp, x, u, wx, wu, rho, bx, bu, start)
-                    ddp_total += spent
-                    if accepted:
-                        r_pri = self._primal_residual(aug, x, u)
-                        message += f"; polished ({spent} DDP iterations)"
+                    polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat,
+                                            wx, wu, rho, bx, bu, start, run)
+                    if polished.accepted:
+                        x, u, rule = polished.x, polished.u, (
+                            "residuals+polish")
+                        message += (f"; polished ({polished.iterations} DDP"
+                                    " iterations)")
+                    else:
+                        message += f"; polish rejected ({polished.reason})"
                 break
             if (o.polish and o.early_polish_factor > 0.0
                     and iteration >= next_polish
@@ -368,17 +404,15 @@ class ADMMSolver:
                     and not any(m.any() for m in self._active(aug, wx,
                                                               wu))):
                 next_polish = iteration + o.early_polish_interval
-                xp, up, spent, accepted = self._polish(
-                    aug, ddp, x, u, wx, wu, rho, bx, bu, start,
-                    require_converged=True)
-                ddp_total += spent
-                r_polished = (self._primal_residual(aug, xp, up)
-                              if accepted else math.inf)
-                if r_polished <= eps_pri:
-                    x, u, r_pri = xp, up, r_polished
-                    status, message = "converged", (
+                polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat, wx,
+                                        wu, rho, bx, bu, start, run)
+                if polished.accepted:
+                    x, u = polished.x, polished.u
+                    status, rule = "converged", "early_polish"
+                    message = (
                         "no constraint set active; the polished DDP "
-                        f"iterate is optimal ({spent} DDP iterations)")
+                        f"iterate is stationary and feasible "
+                        f"({polished.iterations} DDP iterations)")
                     break
             if r_pri < 0.999 * best_primal:
                 best_primal, stalled = r_pri, 0
@@ -386,9 +420,9 @@ class ADMMSolver:
                 stalled += 1
             if (np.max(rho) >= o.rho_max and stalled >= o.stall_iterations
                     and r_pri > 1e3 * o.absolute_tolerance):
-                status, message = "infeasible", (
-                    "the primal residual stalled at the largest penalty: "
-                    "the constraints cannot be met")
+                status, rule = "infeasible", "infeasible"
+                message = ("the primal residual stalled at the largest "
+                           "penalty: the constraints cannot be met")
                 break
             if o.residual_balancing:
                 factor = o.balancing_factor
@@ -410,23 +444,48 @@ class ADMMSolver:
                     rho_c *= factor
                     y = y / factor
                 r_c_prev = r_c
-        return self._finish(x, u, status, message, iteration, ddp_total,
-                            start, r_pri, s_dual, trace, rho)
+        result = self._finish(x, u, status, message, run, start, rho)
+        result.stopping_rule = rule
+        if status == "converged":
+            self._check_converged(result, run)
+        return result
 
-    def _primal_residual(self, aug, x, u) -> float:
-        """``r`` of an iterate against its own projection (polished
-        iterates have no ADMM splitting of their own)."""
+    def _check_converged(self, result: ADMMResult, run: _Run) -> None:
+        """The promise of ``converged``, re-tested on the returned iterate
+        (raises: a failure here is a bug in the solver, not a status)."""
+        o = self.options
+        tests = {"primal residual": (result.primal_residual,
+                                     run.eps_pri),
+                 "dual residual": (result.dual_residual, run.eps_dual),
+                 "stationarity": (0.0 if run.stationary else 1.0, 0.0),
+                 "coupling": (result.coupling_violation,
+                              o.coupling_tolerance)}
+        failed = [f"{name} {value:.3g} > {limit:.3g}"
+                  for name, (value, limit) in tests.items()
+                  if not value <= limit]
+        if failed:
+            raise AssertionError("ADMM would return 'converged' for an "
+                                 "iterate that fails its stopping rules: "
+                                 + "; ".join(failed))
+
+    def _residuals_of(self, aug, x, u) -> tuple[float, float]:
+        """``(r, path violation)`` of an iterate against its own
+        projection (polished iterates have no ADMM splitting of their
+        own): the scaled distance to the sets and the band, and the
+        largest path-constraint violation in natural units."""
         p = self.problem
         zx, zu = x[:, aug.sx], u[:, aug.su]
         px, pu = p.project(zx, zu)
         r = max(float(np.max(np.abs((zx[1:] - px[1:]) * aug.dx))),
                 float(np.max(np.abs((zu - pu) * aug.du))))
         _, c = p.calc(x, u)
+        path = 0.0
         if c is not None:
             band = np.asarray(p.path_band, dtype=float)
             r = max(r, float(np.max(np.abs(c[1:] - np.clip(c[1:], -band,
                                                            band)))))
-        return r
+            path = float(p.path_constraint_violation(x, c))
+        return r, path
 
     @staticmethod
     def _active(aug, wx, wu) -> tuple[np.ndarray, np.ndarray]:
@@ -436,61 +495,136 @@ class ADMMSolver:
         tiny = 1e-12
         return (np.abs(wx[1:]) * aug.dx > tiny, np.abs(wu) * aug.du > tiny)
 
-    def _polish(self, aug, ddp, x, u, wx, wu, rho, bx, bu, start,
-                require_converged: bool = False
-                ) -> tuple[np.ndarray, np.ndarray, int, bool]:
-        """Polishing (as OSQP polishes): at convergence, drop the proximal
-        term wherever the projection is inactive (scaled dual ``w = 0`` at
-        that knot and component), keep it on the active ones and
-        keep the coupling's augmented Lagrangian, then run DDP to
-        ``polish_tolerance``. ADMM's tail is slow (its cost is accurate
-        only to the residual tolerances); the polished iterate is kept
-        only if it lowers the cost and its ``constraint_violation`` is not
-        above the ADMM iterate's or ``polish_violation`` (1e-6, natural
-        units), with the path violation within ``coupling_tolerance``.
-        Returns the iterate, the DDP iterations spent and whether it was
-        accepted; ``require_converged`` also requires the DDP to have
-        converged (the early polish: with no set active, a converged,
-        feasible polished iterate is a local optimum, so ADMM may stop).
+    def _polish(self, aug, ddp, x, u, zx_hat, zu_hat, wx, wu, rho, bx, bu,
+                start, run: _Run) -> _Polish:
+        """Polishing: the active set held as equalities.
+
+        Where a projection is active (scaled dual ``w != 0``), the
+        component is held at its projection ``z_hat`` (on the set's
+        boundary) by an augmented Lagrangian whose multiplier starts at
+        the ADMM's ``rho w`` and is updated after each DDP solve (method
+        of multipliers, at most ``polish_rounds`` rounds, until the
+        active components meet their targets within ``eps_pri / 100``); the
+        inactive components lose their proximal term; the coupling keeps
+        its augmented Lagrangian. Each DDP solve runs to
+        ``polish_tolerance``. Targets are those after the last projection
+        and dual update. (OSQP solves the reduced KKT system with the
+        active constraints as equalities; an equality-constrained DDP
+        has no cheaper exact form here, and the multiplier rounds reach
+        the same point to the tolerance.)
+
+        The polished iterate is accepted only if it passes the ADMM's
+        stopping tests on its own (primal residual against its own
+        projection ``<= eps_pri``, DDP stationarity ``<= eps_dual``,
+        coupling ``<= coupling_tolerance``) and its cost is not above
+        the ADMM iterate's.
         """
         o, p = self.options, self.problem
         active_x, active_u = self._active(aug, wx, wu)
+        hold_x = np.zeros_like(wx, dtype=bool)
+        hold_x[1:] = active_x
         aug.wx = np.where(active_x, rho[bx] * aug.dx**2, 0.0)
         aug.wu = np.where(active_u, rho[bu] * aug.du**2, 0.0)
+        mx, mu_ = wx.copy(), wu.copy()
         options = ddp.options
         saved = (options.max_iterations, options.tolerance)
         options.max_iterations = o.polish_iterations
         options.tolerance = o.polish_tolerance
-        options.time_limit = o.time_limit - (time.perf_counter() - start)
+        spent, result = 0, None
+        xp, up = x, u
         try:
-            result = ddp.solve(u, x, initial_is_rollout=True)
+            for _ in range(max(1, o.polish_rounds)):
+                aug.target_x, aug.target_u = zx_hat - mx, zu_hat - mu_
+                options.time_limit = o.time_limit - (time.perf_counter()
+                                                     - start)
+                result = ddp.solve(up, xp, initial_is_rollout=True)
+                run.count(result)
+                spent += result.iterations
+                if result.status in ("diverged", "numerical_failure"):
+                    return _Polish(False, x, u, spent,
+                                   f"its DDP {result.status}")
+                xp, up = result.x_trj, result.u_trj
+                ex = np.where(hold_x, xp[:, aug.sx] - zx_hat, 0.0)
+                eu = np.where(active_u, up[:, aug.su] - zu_hat, 0.0)
+                gap = max(float(np.max(np.abs(ex * aug.dx), initial=0.0)),
+                          float(np.max(np.abs(eu * aug.du), initial=0.0)))
+                if gap <= 1e-2 * run.eps_pri:
+                    break
+                mx, mu_ = mx + ex, mu_ + eu
         finally:
             options.max_iterations, options.tolerance = saved
-        spent = result.iterations
-        if result.status in ("diverged", "numerical_failure") or (
-                require_converged and result.status != "converged"):
-            return x, u, spent, False
+        r, path = self._residuals_of(aug, xp, up)
         cost_before = p.calc(x, u)[0]
-        cost_after, c = p.calc(result.x_trj, result.u_trj)
-        box_before = float(p.constraint_violation(x, u))
-        box_after = float(p.constraint_violation(result.x_trj,
-                                                 result.u_trj))
-        path_after = (float(p.path_constraint_violation(result.x_trj, c))
-                      if c is not None else 0.0)
-        if (cost_after < cost_before
-                and box_after <= max(box_before, o.polish_violation)
-                and path_after <= o.coupling_tolerance):
-            return result.x_trj, result.u_trj, spent, True
-        return x, u, spent, False
+        cost_after = p.calc(xp, up)[0]
+        reasons = []
+        if not r <= run.eps_pri:
+            reasons.append(f"primal residual {r:.2g} > {run.eps_pri:.2g}")
+        if not result.stationary:
+            reasons.append("its DDP is not stationary (expected reduction "
+                           f"{result.expected_reduction:.2g})")
+        if not path <= o.coupling_tolerance:
+            reasons.append(f"coupling {path:.2g} > "
+                           f"{o.coupling_tolerance:.2g}")
+        if not cost_after <= cost_before:
+            reasons.append(f"cost {cost_after:.6g} > {cost_before:.6g}")
+        if reasons:
+            return _Polish(False, x, u, spent, ", ".join(reasons))
+        run.set(r, 0.0, result.expected_reduction, True, run.eps_pri,
+                run.eps_dual)
+        return _Polish(True, xp, up, spent, "")
 
-    def _finish(self, x, u, status, message, iterations, ddp_total, start,
-                r_pri, s_dual, trace, rho) -> ADMMResult:
+    def _finish(self, x, u, status, message, run: _Run, start, rho
+                ) -> ADMMResult:
         p = self.problem
         if x is not None:
-            cost, _ = p.calc(x, u)
+            cost, c = p.calc(x, u)
             violation = float(p.constraint_violation(x, u))
+            coupling = (float(p.path_constraint_violation(x, c))
+                        if c is not None else 0.0)
         else:
-            cost, violation = math.inf, math.inf
-        return ADMMResult(x, u, status, message, iterations, ddp_total,
-                          time.perf_counter() - start, float(cost),
-                          float(r_pri), float(s_dual), violation, trace, rho)
+            cost, violation, coupling = math.inf, math.inf, math.inf
+        out = ADMMResult(x, u, status, message, run.iterations,
+                         run.ddp_iterations, time.perf_counter() - start,
+                         float(cost), float(run.r_pri), float(run.s_dual),
+                         violation, run.trace, rho)
+        out.ddp_statuses = dict(run.statuses)
+        out.stationarity = float(run.stationarity)
+        out.coupling_violation = coupling
+        return out
+
+
+@dataclass
+class _Run:
+    """Book-keeping of one solve: counts, and the residuals and
+    tolerances of the iterate that would be returned."""
+
+    trace: ADMMTrace
+    iterations: int = 0
+    ddp_iterations: int = 0
+    statuses: dict = field(default_factory=dict)
+    r_pri: float = math.inf
+    s_dual: float = math.inf
+    stationarity: float = math.inf
+    stationary: bool = False
+    eps_pri: float = 0.0
+    eps_dual: float = 0.0
+
+    def count(self, result) -> None:
+        self.ddp_iterations += result.iterations
+        self.statuses[result.status] = self.statuses.get(result.status,
+                                                         0) + 1
+
+    def set(self, r_pri, s_dual, stationarity, stationary, eps_pri,
+            eps_dual) -> None:
+        self.r_pri, self.s_dual = float(r_pri), float(s_dual)
+        self.stationarity, self.stationary = float(stationarity), stationary
+        self.eps_pri, self.eps_dual = float(eps_pri), float(eps_dual)
+
+
+@dataclass
+class _Polish:
+    accepted: bool
+    x: np.ndarray
+    u: np.ndarray
+    iterations: int
+    reason: str

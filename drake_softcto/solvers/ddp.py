@@ -17,12 +17,32 @@ split of model and data):
 
 Iteration (Tassa, Erez, Todorov 2012; Li, Todorov 2004):
 
-1. backward pass ``Q_uu + mu I`` (Levenberg-Marquardt regularization);
-   when it is not positive definite, ``mu`` grows and the pass restarts;
+1. backward pass ``Q_uu + mu S^-2`` (Levenberg-Marquardt regularization
+   in the scaled inputs ``u / s``, ``S = diag(s)`` from the problem's
+   optional ``regularization_scale`` (nu,), else 1: the same ``mu``
+   means the same for a 0.1 N m wrench torque and a 60 N m joint
+   torque); when it is not positive definite, ``mu`` grows and the pass
+   restarts;
 2. forward pass ``u = u_bar + alpha k + K (x - x_bar)`` from ``x0`` with
    a backtracking line search on the actual cost, accepting when the
    actual reduction is at least ``armijo`` times the expected one;
-3. ``mu`` shrinks after an accepted step and grows after a rejected one.
+3. ``mu`` shrinks after an accepted step and grows after a rejected one;
+   after a rejected line search the backward pass is redone with the
+   larger ``mu`` on the same local model (no new ``calc_diff``: the point
+   did not move).
+
+Every result carries ``expected_reduction`` ``-(dV1 + dV2)`` of a
+backward pass at the returned iterate (a Newton decrement: affine
+invariant, zero exactly at a stationary point, where ``Q_u = 0`` at
+every knot) and ``stationary``: whether it is below the convergence
+threshold ``tolerance |J| + absolute_tolerance``. This is the
+stationarity test a caller can apply to any returned iterate, whatever
+stopped the solve. Two measures that were tried and are not used: the
+largest scaled ``|Q_u|`` (with input scales from 0.1 to 10 and ``Q_uu``
+up to ~1e6 it is ~1 where the decrement is 1e-7 of the cost), and the
+open-loop gradient (the adjoint recursion without the feedback ``K``),
+which along an unstable mode (the free tool's tilt) grows like the mode,
+~1e24 over a 100-knot horizon.
 
 Stopping conditions (``DDPResult.status``):
 
@@ -103,6 +123,8 @@ class DDPResult:
     K_trj: np.ndarray
     trace: DDPTrace
     regularization: float
+    expected_reduction: float = math.inf
+    stationary: bool = False
 
 
 class DDPSolver:
@@ -112,6 +134,13 @@ class DDPSolver:
         self.problem = problem
         self.options = options or DDPOptions()
         self.regularization = self.options.initial_regularization
+        scale = getattr(problem, "regularization_scale", None)
+        scale = (np.ones(problem.nu) if scale is None
+                 else np.asarray(scale, dtype=float))
+        #: ``S^-2``: the regularization's metric on the inputs.
+        self.regularization_metric = np.diag(1.0 / scale**2)
+        self.input_scale = scale
+        self.expected_reduction = math.inf  # of the last backward pass
 
     # -- rollouts -----------------------------------------------------------
     def rollout(self, x0, u_bar, x_bar=None, k=None, K=None, alpha=0.0):
@@ -155,7 +184,8 @@ class DDPSolver:
         k = np.zeros((n, nu))
         K = np.zeros((n, nu, nx))
         dV1 = dV2 = 0.0
-        eye = np.eye(nu)
+        eye = self.regularization_metric
+        self.expected_reduction = math.inf
         for i in range(n - 1, -1, -1):
             A, B = model.F_x[i], model.F_u[i]
             VB = V_xx @ B
@@ -181,6 +211,7 @@ class DDPSolver:
             V_xx = 0.5 * (V_xx + V_xx.T)
             dV1 += k[i] @ Q_u
             dV2 += 0.5 * k[i] @ Q_uu @ k[i]
+        self.expected_reduction = -(dV1 + dV2)
         return k, K, dV1, dV2
 
     # -- main loop ------------------------------------------------------------
@@ -226,14 +257,16 @@ class DDPSolver:
         K = np.zeros((u.shape[0], u.shape[1], p.nx))
         status, message = "max_iterations", "iteration limit reached"
         iteration = 0
+        model = None  # the local model at (x, u), once computed
         for iteration in range(1, o.max_iterations + 1):
             if time.perf_counter() - start > o.time_limit:
                 status, message = "time_limit", "time limit reached"
                 iteration -= 1
                 break
-            model = p.calc_diff(x, u)
-            hessians = (p.dynamics_hessians(x, u) if o.second_order
-                        else None)
+            if model is None:
+                model = p.calc_diff(x, u)
+                hessians = (p.dynamics_hessians(x, u) if o.second_order
+                            else None)
             while True:
                 backward = self.backward_pass(model, hessians)
                 if backward is not None:
@@ -274,6 +307,7 @@ class DDPSolver:
                     callback(iteration, cost, self.regularization, 0.0)
                 continue
             x, u = rolled
+            model = None
             self._record(trace, new_cost, alpha, expected, actual, start)
             self._decrease()
             old_cost, cost = cost, new_cost
@@ -282,8 +316,17 @@ class DDPSolver:
             if abs(old_cost - cost) < self._threshold(cost):
                 status, message = "converged", "cost change below tolerance"
                 break
+        if status != "converged" and x is not None and math.isfinite(cost):
+            if model is None:
+                model = p.calc_diff(x, u)
+                hessians = (p.dynamics_hessians(x, u) if o.second_order
+                            else None)
+            # The measure at (x, u), with mu grown until Q_uu is PD.
+            while (self.backward_pass(model, hessians) is None
+                   and self.regularization <= o.max_regularization):
+                self._increase()
         return self._result(x, u, cost, status, iteration, message, trace, k,
-                            K)
+                            K, measured=model is not None)
 
     def _threshold(self, cost: float) -> float:
         o = self.options
@@ -333,8 +376,10 @@ class DDPSolver:
                                   / self.options.regularization_factor)
 
     def _result(self, x, u, cost, status, iterations, message, trace,
-                k=None, K=None):
+                k=None, K=None, measured=False):
+        reduction = self.expected_reduction if measured else math.inf
         return DDPResult(x, u, cost, status, iterations, message,
                          k if k is not None else np.zeros_like(u),
                          K if K is not None else np.zeros((0,)), trace,
-                         self.regularization)
+                         self.regularization, reduction,
+                         bool(reduction < self._threshold(cost)))

@@ -44,6 +44,8 @@ def _force_axes(axes, times, states, reference, label="planned"):
         ax.plot(times, states[:, L.F][:, i], "C1", lw=1.2, label=label)
         ax.set_ylabel(f"${name[0]}_{name[2]}$ [N]")
         ax.grid(alpha=0.3)
+        # No offset notation (1e-11+5) on a nearly constant force.
+        ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     axes[-1].set_xlabel("t [s]")
     axes[0].legend(loc="best", fontsize=8)
 
@@ -75,27 +77,69 @@ def plan_figures(out: str | Path) -> list[Path]:
     fig.savefig(written[-1], dpi=120)
     plt.close(fig)
 
-    trace = summary.get("trace") or {}
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for key, label in (("primal_residual", "primal"),
-                       ("dual_residual", "dual"),
-                       ("coupling_residual", "coupling |c|_max"),
-                       ("constraint_violation", "constraint violation")):
-        values = np.asarray([v for v in trace.get(key, []) if v is not None],
-                            dtype=float)
-        if values.size:
-            ax.semilogy(np.arange(1, values.size + 1), values, label=label)
-    ax.set_xlabel("iteration")
-    ax.set_ylabel("residual")
-    ax.set_title(f"{summary.get('solver', '')}: {summary.get('status', '')}")
-    ax.grid(alpha=0.3, which="both")
-    if ax.lines:
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    written.append(out / "convergence.png")
-    fig.savefig(written[-1], dpi=120)
-    plt.close(fig)
+    written.append(convergence_figure(summary, out / "convergence.png"))
     return written
+
+
+_RESIDUALS = (("primal_residual", "primal r", "C0", "-"),
+              ("primal_tolerance", "eps_pri", "C0", ":"),
+              ("dual_residual", "dual s", "C1", "-"),
+              ("dual_tolerance", "eps_dual", "C1", ":"),
+              ("coupling_residual", "coupling |c| [m]", "C2", "-"),
+              ("constraint_violation", "constraint violation", "C3", "-"))
+
+
+def convergence_figure(summary: dict, path: Path) -> Path:
+    """Residuals (with their tolerances) and cost against iterations and
+    against wall time, from a summary's ``trace``. Markers on every point
+    so that a 1-iteration solve shows; the stopping rule in the title."""
+    trace = summary.get("trace") or {}
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex="col")
+    times = np.asarray([v if v is not None else np.nan
+                        for v in trace.get("time", [])], dtype=float)
+    for col in range(2):
+        ax_r, ax_c = axes[0, col], axes[1, col]
+        for key, label, color, style in _RESIDUALS:
+            values = np.asarray([v if v is not None else np.nan
+                                 for v in trace.get(key, [])], dtype=float)
+            if not values.size:
+                continue
+            x = (np.arange(1, values.size + 1) if col == 0
+                 else times[:values.size])
+            if x.size != values.size:
+                continue
+            positive = np.where(values > 0, values, np.nan)
+            ax_r.semilogy(x, positive, style, color=color, label=label,
+                          marker="." if style == "-" else None, ms=4)
+        cost = np.asarray([v if v is not None else np.nan
+                           for v in trace.get("cost", [])], dtype=float)
+        if cost.size:
+            x = np.arange(1, cost.size + 1) if col == 0 else times[:cost.size]
+            if x.size == cost.size:
+                ax_c.plot(x, cost, ".-", color="k", ms=4)
+                if np.all(cost[np.isfinite(cost)] > 0):
+                    ax_c.set_yscale("log")
+        ax_r.grid(alpha=0.3, which="both")
+        ax_c.grid(alpha=0.3, which="both")
+        ax_c.set_ylabel("cost")
+        ax_r.set_ylabel("residual")
+        ax_c.set_xlabel("ADMM iteration" if col == 0 else "wall time [s]")
+    if axes[0, 0].lines:
+        axes[0, 0].legend(fontsize=7, loc="best")
+    else:
+        axes[0, 0].text(0.5, 0.5, "no iteration trace recorded",
+                        ha="center", va="center",
+                        transform=axes[0, 0].transAxes)
+    fig.suptitle(
+        f"{summary.get('task', '')} - {summary.get('solver', '')}: "
+        f"{summary.get('status', '')} (rule: "
+        f"{summary.get('stopping_rule', '-')}), "
+        f"{summary.get('iterations', 0)} iterations, "
+        f"{summary.get('solve_time_s', float('nan')):.2f} s")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def _load_rollout(path: Path) -> dict:

@@ -77,10 +77,8 @@ def test_plot_redraws_the_figures_without_solving(planned):
 def test_a_plan_that_does_not_converge_exits_1_and_says_why(planned):
     _, _, root = planned
     config = root / "one_iteration.yaml"
-    # From the hold guess (the reference is already an optimum).
-    config.write_text(SMALL.replace(
-        "workers: 1",
-        "workers: 1, max_iterations: 1, initial_guess: hold"))
+    config.write_text(SMALL.replace("workers: 1",
+                                    "workers: 1, max_iterations: 1"))
     out = root / "not_converged"
     code = main(["plan", "--task", "circle", "--config", str(config),
                  "--out", str(out), "--quiet"])
@@ -148,3 +146,63 @@ def test_nlp_solvers_share_the_cli_and_the_summary_schema(planned):
     ipopt = json.loads((out / "summary.json").read_text())
     assert ipopt["status"] == "time_limit" and ipopt["solver"] == "ipopt"
     assert (out / "trajectory.npz").is_file()
+
+
+def test_summary_says_what_stopped_the_solve_and_what_was_active(planned):
+    _, out, _ = planned
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stopping_rule"] in ("residuals", "residuals+polish",
+                                        "early_polish")
+    assert sum(summary["ddp_statuses"].values()) >= summary["iterations"]
+    assert set(summary["active_constraints"]) >= {
+        "joint_positions", "wrench_force", "min_normal_force",
+        "max_normal_force", "centripetal_friction"}
+    assert summary["drake_version"][0].isdigit()  # not "unknown"
+    trace = summary["trace"]
+    for key in ("cost", "primal_residual", "primal_tolerance",
+                "dual_residual", "dual_tolerance", "stationarity", "time"):
+        assert len(trace[key]) == summary["iterations"], key
+
+
+def test_warm_start_certifies_a_plan_with_ipopt(planned):
+    """IPOPT started at the ADMM's plan (same problem, same judge) does
+    not find a lower cost: a KKT cross-check from the command line."""
+    _, admm_out, root = planned
+    config = root / "tiny.yaml"
+    config.write_text(TINY)
+    admm = root / "tiny_admm"
+    assert main(["plan", "--task", "line", "--config", str(config),
+                 "--out", str(admm), "--quiet"]) == 0
+    out = root / "tiny_certificate"
+    assert main(["plan", "--task", "line", "--config", str(config),
+                 "--solver", "ipopt", "--warm-start",
+                 str(admm / "trajectory.npz"), "--out", str(out),
+                 "--quiet"]) == 0
+    first = json.loads((admm / "summary.json").read_text())
+    second = json.loads((out / "summary.json").read_text())
+    assert second["cost"] >= first["cost"] * (1 - 1e-3)
+    assert second["max_constraint_violation"] < 1e-4
+    # A plan of another horizon is refused before solving.
+    assert main(["plan", "--task", "line", "--config", str(config),
+                 "--warm-start", str(admm_out / "trajectory.npz"),
+                 "--out", str(root / "mismatch"), "--quiet"]) == 2
+    assert not (root / "mismatch").exists()
+
+
+def test_outputs_and_config_are_checked_before_solving(tmp_path, capsys):
+    occupied = tmp_path / "a_file"
+    occupied.write_text("not a directory")
+    assert main(["plan", "--task", "line", "--out", str(occupied),
+                 "--quiet"]) == 2
+    assert "--out" in capsys.readouterr().err
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("task: [1, 2\n")
+    assert main(["plan", "--task", "circle", "--config", str(broken),
+                 "--out", str(tmp_path / "o1")]) == 2
+    assert "YAML" in capsys.readouterr().err
+    wrong = tmp_path / "wrong.yaml"
+    wrong.write_text("task: {path: hexagon}\n")  # --task must not hide it
+    assert main(["plan", "--task", "circle", "--config", str(wrong),
+                 "--out", str(tmp_path / "o2")]) == 2
+    assert "task.path" in capsys.readouterr().err
+    assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()

@@ -48,7 +48,6 @@ def test_any_two_of_duration_horizon_dt(text, expected):
      ["task.duration", "solver.horizon", "solver.dt"]),
     ("task: {duration: 2.0}\nsolver: {dt: 0.07}",
      ["task.duration", "solver.dt"]),
-    ("task: {desired_normal_force: 0.2}", ["task.min_normal_force"]),
     ("material: {contact_model: hunt_crossley}",
      ["material.normal_stiffness"]),
     ("task: 3", ["task"]),

@@ -11,6 +11,7 @@ from drake_softcto.problem.costs import Kinematics
 from drake_softcto.problem.coupling import coupling, coupling_jacobian
 from drake_softcto.problem.ocp import SoftContactProblem
 from drake_softcto.problem.references import (
+    ForceProfile,
     make_reference,
     path_geometry,
     signed_curvature,
@@ -50,6 +51,38 @@ def test_curvature_of_the_three_paths():
             assert kappa.min() < -10 and kappa.max() > 10  # changes sign
 
 
+@pytest.mark.parametrize("kind, amplitude", [("ramp", 2.0), ("sine", 1.5)])
+def test_force_profiles_and_the_depth_that_follows_them(kind, amplitude):
+    c = cfg.load_config(text="task: {duration: 2.0}\nsolver: {horizon: 40}")
+    robot = make_arm_plant(cfg.tool_parameters(c))
+    contact = cfg.contact_parameters(c)
+    pad = cfg.pad_parameters(c)
+    profile = ForceProfile(kind, 5.0, amplitude, 0.8)
+    ref = make_reference(robot, contact, pad, "line", 2.0, 40, profile)
+    t = ref.times
+    expected = (5.0 + amplitude * t / 2.0 if kind == "ramp"
+                else 5.0 + amplitude * np.sin(2 * np.pi * t / 0.8))
+    np.testing.assert_allclose(ref.normal_force, expected, atol=1e-12)
+    np.testing.assert_allclose(ref.force[:, 2], expected, atol=1e-12)
+    E_star = c.material.youngs_modulus / (1 - 0.49**2)
+    depth = np.array([hertz.indentation_depth(f, E_star, c.tool.radius)
+                      for f in expected])
+    np.testing.assert_allclose(ref.p_WE[:, 2], pad.surface_height - depth,
+                               atol=1e-12)
+    # The task's velocity is the path's analytic one, depth rate included.
+    dz = np.gradient(ref.p_WE[:, 2], t)
+    np.testing.assert_allclose(ref.v_WE[1:-1, 2], dz[1:-1], atol=2e-4)
+    assert np.max(np.abs(ref.v_WE[:, 2])) > 1e-4
+    # One nominal posture: the start of the IK trajectory.
+    np.testing.assert_allclose(ref.q_nominal, ref.q[0])
+
+
+def test_a_profile_that_asks_the_pad_to_pull_is_refused():
+    with pytest.raises(cfg.ConfigError, match="task.force_amplitude"):
+        cfg.load_config(text="task: {force_profile: sine, "
+                             "force_amplitude: 5.0}")
+
+
 def test_reference_height_follows_the_indentation_and_is_consistent():
     c = cfg.load_config(text="task: {duration: 2.0}\nsolver: {horizon: 20}")
     robot = make_arm_plant(cfg.tool_parameters(c))
@@ -77,25 +110,31 @@ def test_unreachable_or_off_pad_paths_are_refused():
                        size=0.12)
 
 
-def test_friction_set_projection_against_a_generic_solver():
+@pytest.mark.parametrize("f_max", [np.inf, 5.0])
+def test_friction_set_projection_against_a_generic_solver(f_max):
     rng = np.random.default_rng(4)
     mu, G, f_min, w_s, w_f = 0.45, 0.1, 0.5, 100.0, 1.0
+    upper = 1e6 if np.isinf(f_max) else f_max
     for _ in range(40):
         s0, f0 = rng.uniform(0, 1.5), rng.uniform(-2, 8)
         a = rng.choice([0.0, rng.uniform(1, 30)])
         s, f = _project_friction_set(np.array([s0]), np.array([f0]),
-                                     np.array([a]), mu, G, f_min, w_s, w_f)
+                                     np.array([a]), mu, G, f_min, w_s, w_f,
+                                     f_max)
         def objective(z, s0=s0, f0=f0):
             return w_s * (z[0] - s0) ** 2 + w_f * (z[1] - f0) ** 2
 
         def feasibility(z, a=a):
-            return [z[1] - f_min, mu * z[1] + G - a * z[0] ** 2, z[0]]
+            return [z[1] - f_min, mu * z[1] + G - a * z[0] ** 2, z[0],
+                    upper - z[1]]
 
         result = minimize(
             objective, [0.0, f_min + 1.0], method="trust-constr",
             constraints=[NonlinearConstraint(feasibility, 0.0, np.inf)],
             options={"gtol": 1e-12, "xtol": 1e-12, "maxiter": 5000})
-        np.testing.assert_allclose([s[0], f[0]], result.x, atol=1e-5)
+        # trust-constr stops ~3e-5 inside an active bound; the distance
+        # test below is the strict one.
+        np.testing.assert_allclose([s[0], f[0]], result.x, atol=1e-4)
         # Nothing feasible is closer (the projection is the nearest point).
         assert (w_s * (s[0] - s0) ** 2 + w_f * (f[0] - f0) ** 2
                 <= result.fun + 1e-9)
@@ -138,9 +177,9 @@ def test_cost_gradient_against_finite_differences(problem):
     k = 3
     for j in range(L.NU):
         up, um = u.copy(), u.copy()
-        up[k, j] += 1e-6
-        um[k, j] -= 1e-6
-        fd = (total(x, up) - total(x, um)) / 2e-6
+        up[k, j] += 1e-4  # the input terms are quadratic: exact steps
+        um[k, j] -= 1e-4
+        fd = (total(x, up) - total(x, um)) / 2e-4
         assert l_u[k, j] == pytest.approx(fd, rel=1e-6, abs=1e-8)
 
 
@@ -164,8 +203,30 @@ def test_coupling_jacobian_against_finite_differences(problem):
         assert err < 1e-6, (k, err)
 
 
-def test_reference_satisfies_the_coupling_and_the_dynamics(problem):
+def test_active_counts_see_a_bound_and_only_it(problem):
+    x, u = problem.initial_guess("ik")
+    counts = problem.sets.active_counts(x, u)
+    assert set(counts) == set(problem.sets.SET_NAMES)
+    assert sum(counts.values()) == 0  # the IK trajectory touches nothing
+    u = u.copy()
+    u[2:5, L.W_FORCE.start] = problem.sets.wrench_limit[3]
+    x = x.copy()
+    x[4, L.F] = [0.0, 0.0, problem.sets.max_normal_force]
+    counts = problem.sets.active_counts(x, u)
+    assert counts["wrench_force"] == 3 and counts["max_normal_force"] == 1
+    assert sum(counts.values()) == 4
+
+
+def test_hold_guess_is_still_to_round_off(problem):
     x, u = problem.initial_guess()
+    assert problem.config.solver.initial_guess == "hold"
+    np.testing.assert_allclose(u, np.tile(problem.u_hold, (len(u), 1)))
+    x1 = problem.step(x[0], u[0], 0)
+    assert np.max(np.abs(x1 - x[0])) < 1e-9
+
+
+def test_reference_satisfies_the_coupling_and_the_dynamics(problem):
+    x, u = problem.initial_guess("ik")
     c = coupling(x, problem.kinematics(x), problem.dt)
     assert np.max(np.abs(c)) < 1e-9  # exactly coupled, velocities too
     # The inverse-dynamics inputs realize the reference step by step.

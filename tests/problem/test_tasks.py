@@ -8,12 +8,15 @@ from drake_softcto.problem.config import load_config
 from drake_softcto.robot import state_layout as L
 
 SHORT = {"line": 0.06, "circle": 0.025, "eight": 0.03}
+DURATION = {"line": 2.0, "circle": 2.0, "eight": 3.0}
+HORIZON = {"line": 30, "circle": 30, "eight": 45}
 
 
 def _config(path, extra=""):
     return load_config(text=(
-        f"task: {{path: {path}, duration: 2.0, size: {SHORT[path]}}}\n"
-        "solver: {horizon: 30}\n" + extra))
+        f"task: {{path: {path}, duration: {DURATION[path]}, size: "
+        f"{SHORT[path]}}}\nsolver: {{horizon: {HORIZON[path]}}}\n"
+        + extra))
 
 
 @pytest.mark.parametrize("path", sorted(SHORT))
@@ -30,7 +33,7 @@ def test_task_converges_and_meets_the_constraints(path):
     # The plan is a rollout of the model from the preloaded start.
     x, u = result.x_trj, result.u_trj
     assert x[0, L.F][2] == pytest.approx(force)
-    assert np.all(np.isfinite(x)) and u.shape == (30, L.NU)
+    assert np.all(np.isfinite(x)) and u.shape == (HORIZON[path], L.NU)
 
 
 def test_active_wrench_limit_is_met():

@@ -85,14 +85,20 @@ def test_snopt_and_admm_reach_the_same_optimum_from_the_same_guess(small):
             optimality_tolerance=1e-5, feasibility_tolerance=1e-7,
             time_limit=120.0))
     assert snopt.status == "converged", snopt.message
-    # The optimum tracks the reference exactly (cost ~0 against 94 at the
-    # guess); both get there, and to the same states.
+    # The task-space optimum is not known in advance (cost ~0.056 against
+    # ~23 at the guess); both get there, and to the same states.
     initial = problem.calc(x, u)[0]
-    assert admm.cost < 1e-9 * initial and snopt.cost < 1e-9 * initial
+    assert admm.cost < 1e-2 * initial
+    # Same optimum to SNOPT's tolerance (the ADMM's is the lower one).
+    assert admm.cost == pytest.approx(snopt.cost, rel=1e-3)
+    assert admm.cost <= snopt.cost * (1 + 1e-6)
     for result in (admm, snopt):
         quality = evaluate_solution(problem, result.x_trj, result.u_trj)
         assert quality.max_constraint_violation < 1e-6
-        assert quality.violations["dynamics"] < 1e-9
+        # SNOPT's feasibility tolerance; the ADMM returns rollouts.
+        assert quality.violations["dynamics"] < 1e-7
+    assert evaluate_solution(problem, admm.x_trj,
+                             admm.u_trj).violations["dynamics"] < 1e-9
     dx = np.abs(snopt.x_trj - admm.x_trj)
     assert dx[:, L.P_E].max() < 1e-6  # m
     assert dx[:, L.F].max() < 1e-3  # N

@@ -1,0 +1,118 @@
+"""The promises of the solvers: what stopped them, re-checked; no wasted
+linearizations; a regularization that does not depend on input units."""
+
+import numpy as np
+
+from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
+from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
+from tests.solvers.test_lq import N, LQProblem, _DDPView
+
+
+class _Counting(_DDPView):
+    """Records the points at which ``calc_diff`` is called; its gradient
+    can be made wrong so that line searches are rejected."""
+
+    def __init__(self, problem, wrong_gradient=False):
+        super().__init__(problem)
+        self.points = []
+        self.wrong = wrong_gradient
+
+    def calc_diff(self, x, u):
+        self.points.append((x.tobytes(), u.tobytes()))
+        model = super().calc_diff(x, u)
+        if self.wrong:  # a descent direction that does not descend
+            model = QuadraticModel(model.F_x, model.F_u, -model.l_x,
+                                   -model.l_u, model.l_xx, model.l_uu,
+                                   model.l_ux)
+        return model
+
+
+def test_no_new_linearization_after_a_rejected_line_search():
+    problem = _Counting(LQProblem(), wrong_gradient=True)
+    solver = DDPSolver(problem, DDPOptions(max_iterations=6,
+                                           line_search_steps=2))
+    result = solver.solve(np.full((N, 2), 0.3))
+    assert result.status in ("max_iterations", "stalled")
+    assert len(result.trace.step_size) >= 6  # every line search rejected
+    assert all(alpha == 0.0 for alpha in result.trace.step_size)
+    # The point never moved: one linearization served every iteration.
+    assert len(set(problem.points)) == 1
+    assert len(problem.points) == 1
+
+
+def test_regularization_is_measured_in_the_inputs_units():
+    """Input 0 expressed in units 100 times smaller (u' = 100 u): with
+    ``regularization_scale`` saying so, a strongly regularized DDP takes
+    the very same steps."""
+
+    class Scaled(_DDPView):
+        regularization_scale = np.array([100.0, 1.0])
+        S = np.diag([0.01, 1.0])  # u = S u'
+
+        def step(self, x, u, i):
+            return super().step(x, self.S @ u, i)
+
+        def calc(self, x, u):
+            return super().calc(x, u @ self.S)
+
+        def calc_diff(self, x, u):
+            m = super().calc_diff(x, u @ self.S)
+            return QuadraticModel(m.F_x, m.F_u @ self.S, m.l_x,
+                                  m.l_u @ self.S, m.l_xx,
+                                  self.S @ m.l_uu @ self.S,
+                                  self.S @ m.l_ux)
+
+    options = dict(max_iterations=3, initial_regularization=10.0,
+                   min_regularization=10.0, regularization_factor=1.0)
+    plain = DDPSolver(_DDPView(LQProblem()), DDPOptions(**options))
+    scaled = DDPSolver(Scaled(LQProblem()), DDPOptions(**options))
+    a = plain.solve(np.zeros((N, 2)))
+    b = scaled.solve(np.zeros((N, 2)))
+    np.testing.assert_allclose(b.u_trj @ Scaled.S, a.u_trj, rtol=1e-9,
+                               atol=1e-12)
+    assert a.cost != b.cost or a.iterations == b.iterations
+    # Regularized steps are short: far from the optimum after 3 steps.
+    assert not a.stationary
+
+
+def test_converged_admm_reports_its_rule_and_ddp_statuses():
+    problem = LQProblem(u_max=1.2)
+    solver = ADMMSolver(problem, ADMMOptions(
+        ddp_iterations=1, ddp_tolerance=1e-12, absolute_tolerance=1e-7,
+        relative_tolerance=1e-7, rho=10.0, max_iterations=2000))
+    result = solver.solve(np.zeros((N, 2)))
+    assert result.status == "converged"
+    assert result.stopping_rule in ("residuals", "residuals+polish")
+    # Every DDP block is counted, and unfinished ones are reported.
+    assert sum(result.ddp_statuses.values()) >= result.iterations
+    assert set(result.ddp_statuses) <= {"converged", "max_iterations",
+                                        "stalled"}
+    assert result.max_constraint_violation < 1e-6
+    trace = result.trace
+    assert len(trace.primal_tolerance) == result.iterations
+    # The rule held at the returned iterate (re-tested by the solver).
+    assert trace.primal_residual[-1] <= trace.primal_tolerance[-1]
+
+
+class _StuckLQ(LQProblem):
+    """An LQ problem whose DDP block cannot move (its gradient is
+    wrong, every line search is rejected): ADMM's split residuals are then
+    exactly zero at the guess, which is not optimal."""
+
+    def calc_diff(self, x, u):
+        m, c, c_x = super().calc_diff(x, u)
+        return QuadraticModel(m.F_x, m.F_u, -m.l_x, -m.l_u, m.l_xx,
+                              m.l_uu, m.l_ux), c, c_x
+
+
+def test_an_unsolved_ddp_block_is_never_called_converged():
+    problem = _StuckLQ(u_max=1.2)
+    solver = ADMMSolver(problem, ADMMOptions(
+        ddp_iterations=2, rho=10.0, max_iterations=5, polish=False))
+    result = solver.solve(np.full((N, 2), 0.5))
+    # r = s = 0 (nothing moved), but the block's problem is not solved.
+    assert result.trace.primal_residual[0] < 1e-12
+    assert result.trace.dual_residual[0] < 1e-12
+    assert result.trace.stationarity[0] > 1e-3
+    assert result.status == "max_iterations"
+    assert "converged" not in result.ddp_statuses
