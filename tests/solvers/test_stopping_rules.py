@@ -5,7 +5,7 @@ import numpy as np
 
 from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
 from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
-from tests.solvers.test_lq import N, LQProblem, _DDPView
+from tests.solvers.test_lq import LQProblem, N, _DDPView
 
 
 class _Counting(_DDPView):
