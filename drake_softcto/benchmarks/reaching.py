@@ -36,7 +36,7 @@ from drake_softcto.robot.arm_dynamics import (
     ArmDynamics,
     ParallelArmLinearizer,
 )
-from drake_softcto.robot.models import make_arm_plant
+from drake_softcto.robot.models import make_arm_plant, use_local_model_library
 from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
 
 IIWA_URL = ("package://drake_models/iiwa_description/urdf/"
@@ -177,7 +177,8 @@ def crocoddyl_available() -> bool:
 def _pinocchio_model(problem: ArmReachingProblem):
     import pinocchio
 
-    model = pinocchio.buildModelFromUrdf(PackageMap().ResolveUrl(IIWA_URL))
+    model = pinocchio.buildModelFromUrdf(
+        use_local_model_library(PackageMap()).ResolveUrl(IIWA_URL))
     model.armature = problem.reflected_inertia.copy()
     joint = model.getJointId("iiwa_joint_7")
     X = problem.X_L7E

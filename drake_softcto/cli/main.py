@@ -3,7 +3,9 @@
 Each subcommand module under :mod:`drake_softcto.cli` registers a parser and
 a function that calls library code. Exit status: 0 on success, 1 when a
 solver did not converge (its files are still written), 2 for bad input
-(config, flags, files), reported in one line without a traceback.
+(config, flags, files), 3 when Drake's model library cannot be had
+(offline, see ``SOFTCTO_DRAKE_MODELS``), reported in one line without a
+traceback.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import sys
 from collections.abc import Callable, Sequence
 
 import drake_softcto
+from drake_softcto.robot.models import ModelLibraryError
 
 #: (name, help, add_arguments, run) of every subcommand.
 _COMMANDS: list[tuple[str, str, Callable, Callable]] = []
@@ -20,6 +23,7 @@ _COMMANDS: list[tuple[str, str, Callable, Callable]] = []
 EXIT_OK = 0
 EXIT_NOT_CONVERGED = 1
 EXIT_BAD_INPUT = 2
+EXIT_MODEL_LIBRARY = 3
 
 
 class UsageError(Exception):
@@ -69,6 +73,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except ModelLibraryError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_MODEL_LIBRARY
     except (ValueError, FileNotFoundError, IsADirectoryError,
             PermissionError) as error:
         print(f"error: {error}", file=sys.stderr)

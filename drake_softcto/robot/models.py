@@ -8,6 +8,16 @@ parameters (``models/tool.sdf`` and ``models/pad.sdf`` are the default
 instances) so that ``tool.radius`` or the pad's material can be changed
 from a config without editing files.
 
+Drake downloads its model library (package ``drake_models``) into a
+per-user cache on first use. On a machine without internet, point
+:data:`DRAKE_MODELS_ENV` (``SOFTCTO_DRAKE_MODELS``) at a local copy of
+the library (a folder with its ``package.xml`` and
+``iiwa_description/``): every parser of this package then replaces the
+remote package in its ``PackageMap`` by that folder, which works with
+``DRAKE_ALLOW_NETWORK=none``. When the library can be had neither way,
+loading raises :class:`ModelLibraryError` (one line saying what to do;
+the CLI exits with status 3).
+
 Two loaders:
 
 * :func:`make_arm_plant`: the arm alone, the paper's decoupled model (the
@@ -20,6 +30,7 @@ Two loaders:
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -28,6 +39,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import (
     LoadModelDirectives,
+    PackageMap,
     Parser,
     ProcessModelDirectives,
 )
@@ -56,12 +68,67 @@ def models_directory() -> Path:
     return Path(str(resources.files("drake_softcto.models")))
 
 
+#: Environment variable naming a local copy of Drake's model library.
+DRAKE_MODELS_ENV = "SOFTCTO_DRAKE_MODELS"
+
+
+class ModelLibraryError(RuntimeError):
+    """Drake's model library (``drake_models``) cannot be had."""
+
+
+_NO_LIBRARY = (
+    "Drake's model library (drake_models, which holds the iiwa14) could "
+    "not be downloaded or found in Drake's cache; on a machine without "
+    f"internet set {DRAKE_MODELS_ENV} to a local copy of it (see the "
+    "README, 'Offline use')")
+
+
+def use_local_model_library(package_map: PackageMap) -> PackageMap:
+    """Point ``drake_models`` at :data:`DRAKE_MODELS_ENV`, if set
+    (module docstring); returns the map."""
+    local = os.environ.get(DRAKE_MODELS_ENV)
+    if not local:
+        return package_map
+    path = Path(local).expanduser()
+    if not (path / "package.xml").is_file() or not (
+            path / "iiwa_description").is_dir():
+        raise ModelLibraryError(
+            f"{DRAKE_MODELS_ENV}={local} is not a copy of Drake's model "
+            "library (needs package.xml and iiwa_description/ in it)")
+    if package_map.Contains("drake_models"):
+        package_map.Remove("drake_models")
+    package_map.Add("drake_models", str(path.resolve()))
+    return package_map
+
+
 def make_parser(plant: MultibodyPlant) -> Parser:
-    """A parser that also resolves ``package://drake_softcto/...``."""
-    parser = Parser(plant)
+    """A parser that also resolves ``package://drake_softcto/...``, and
+    ``drake_models`` from :data:`DRAKE_MODELS_ENV` when set.
+
+    With ``DRAKE_ALLOW_NETWORK=none`` and an empty cache, Drake's default
+    ``PackageMap`` refuses to be built (its remote ``drake_models`` has
+    no file to fall back on); with a local copy named, the variable is
+    lifted for the constructor only, and the remote package is replaced
+    before anything could be fetched.
+    """
+    if os.environ.get(DRAKE_MODELS_ENV) and "DRAKE_ALLOW_NETWORK" in (
+            os.environ):
+        saved = os.environ.pop("DRAKE_ALLOW_NETWORK")
+        try:
+            parser = Parser(plant)
+        finally:
+            os.environ["DRAKE_ALLOW_NETWORK"] = saved
+    else:
+        try:
+            parser = Parser(plant)
+        except RuntimeError as error:
+            if "drake_models" not in str(error):
+                raise
+            raise ModelLibraryError(_NO_LIBRARY) from None
     package_map = parser.package_map()
     if not package_map.Contains("drake_softcto"):
         package_map.Add("drake_softcto", str(models_directory()))
+    use_local_model_library(package_map)
     return parser
 
 
@@ -254,7 +321,12 @@ def add_iiwa(plant: MultibodyPlant, parser: Parser) -> ModelInstanceIndex:
     """Add the iiwa14 through ``models/iiwa14_arm.dmd.yaml``."""
     directives = LoadModelDirectives(
         str(models_directory() / "iiwa14_arm.dmd.yaml"))
-    added = ProcessModelDirectives(directives, plant, parser)
+    try:
+        added = ProcessModelDirectives(directives, plant, parser)
+    except RuntimeError as error:
+        if "drake_models" not in str(error):
+            raise
+        raise ModelLibraryError(_NO_LIBRARY) from None
     for info in added:
         if info.model_name == IIWA_NAME:
             return info.model_instance
