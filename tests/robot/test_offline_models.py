@@ -30,7 +30,8 @@ def test_without_the_library_the_cli_says_so_in_one_line(tmp_path):
 
 
 def test_a_local_copy_is_used_with_the_network_disabled(tmp_path):
-    local = PackageMap().GetPath("drake_models")  # this machine's copy
+    local = os.environ.get("SOFTCTO_DRAKE_MODELS") or PackageMap().GetPath(
+        "drake_models")  # this machine's copy
     done = _run(tmp_path, ["-c", LOAD], SOFTCTO_DRAKE_MODELS=local)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "7"
