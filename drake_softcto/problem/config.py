@@ -43,6 +43,7 @@ from drake_softcto.validation import (
 PATHS = ("line", "circle", "eight")
 CONTACT_MODELS = ("hertz", "kelvin_voigt", "hunt_crossley")
 INITIAL_GUESSES = ("hold", "ik")
+INPUT_LIMIT_HANDLING = ("ddp", "admm")
 OBJECTIVES = ("task_space", "trajectory")
 FORCE_PROFILES = ("constant", "ramp", "sine")
 #: Task durations [s] when neither task.duration nor two of the time keys
@@ -173,7 +174,15 @@ class ConstraintConfig:
 class SolverConfig:
     """Planner settings. DDP-ADMM: solvers/admm.py documents each stopping
     rule; ``time_limit`` caps every solver; ``nlp_max_iterations`` is
-    IPOPT's/SNOPT's (major) iteration limit."""
+    IPOPT's/SNOPT's (major) iteration limit. ``input_limits``: ``admm``
+    (default) projects the wrench and effort boxes in the ADMM's
+    projection block, as the paper does; ``ddp`` enforces them inside the
+    DDP block (control-limited DDP, exact at the limit). Measured on the
+    paper's model (circle, N = 50, wrench force limit 3.5 N): ``admm``
+    converges (144 iterations); ``ddp`` diverges, because a saturated
+    wrench has no feedback left for the free tool's unstable tilt (the
+    clamped rows of ``K`` are zero), so it is an option for models
+    without that mode."""
 
     horizon: typing.Optional[int] = None  # noqa: UP045
     dt: typing.Optional[float] = None  # noqa: UP045
@@ -194,6 +203,7 @@ class SolverConfig:
     polish_iterations: int = 30
     nlp_max_iterations: int = 3000
     initial_guess: str = "hold"
+    input_limits: str = "admm"
 
 
 @dataclass
@@ -355,6 +365,10 @@ def resolve(config: Config) -> Config:
     if k.size is not None:
         _check(lambda: require_in_range("task.size", k.size, 0.005, 0.12,
                                         low_inclusive=True))
+    if s.input_limits not in INPUT_LIMIT_HANDLING:
+        raise ConfigError("solver.input_limits must be one of "
+                          f"{', '.join(INPUT_LIMIT_HANDLING)} "
+                          f"(got {s.input_limits!r})")
     if s.initial_guess not in INITIAL_GUESSES:
         raise ConfigError("solver.initial_guess must be one of "
                           f"{', '.join(INITIAL_GUESSES)} "

@@ -92,7 +92,13 @@ class ConstraintSets:
                                np.full(7, 10.0)])
 
     # -- projections --------------------------------------------------------
-    def project(self, zx: np.ndarray, zu: np.ndarray) -> tuple:
+    @property
+    def input_limit(self) -> np.ndarray:
+        """``|u| <= limit`` (13,): wrench torque, force, joint effort."""
+        return self._u_limit.copy()
+
+    def project(self, zx: np.ndarray, zu: np.ndarray,
+                project_inputs: bool = True) -> tuple:
         zx = zx.copy()
         n = self._n_q
         zx[:, :n] = np.clip(zx[:, :n], self._box_lower, self._box_upper)
@@ -101,7 +107,8 @@ class ConstraintSets:
         v_new, F_new = self.project_contact(
             v, F, self.kappa[:zx.shape[0]], scale[n], scale[n + 3])
         zx[:, n:n + 3], zx[:, n + 3:n + 6] = v_new, F_new
-        zu = np.clip(zu, -self._u_limit, self._u_limit)
+        if project_inputs:
+            zu = np.clip(zu, -self._u_limit, self._u_limit)
         return zx, zu
 
     def project_contact(self, v: np.ndarray, F: np.ndarray,

@@ -100,11 +100,23 @@ class SoftContactProblem:
             rolling_friction=config.material.rolling_friction,
             tool_mass=self.tool.mass, kappa=self.reference.kappa)
         self.state_selection = self.sets.state_selection
-        self.input_selection = self.sets.input_selection
         self.state_blocks = self.sets.state_blocks
-        self.input_blocks = self.sets.input_blocks
         self.state_scale = self.sets.state_scale()
-        self.input_scale = self.sets.input_scale()
+        #: The DDP block's input metric: the inputs' units.
+        self.regularization_scale = self.sets.input_scale()
+        if solver.input_limits == "ddp":
+            # Control-limited DDP enforces the input boxes; the ADMM's
+            # projection block keeps the state sets only.
+            limit = self.sets.input_limit
+            self.input_bounds = (-limit, limit)
+            self.input_selection = np.zeros(0, dtype=int)
+            self.input_blocks = np.zeros(0, dtype=int)
+            self.input_scale = np.zeros(0)
+        else:
+            self.input_bounds = None
+            self.input_selection = self.sets.input_selection
+            self.input_blocks = self.sets.input_blocks
+            self.input_scale = self.sets.input_scale()
         self.path_band = COUPLING_BAND / COUPLING_SCALE
         self._linearized = None
 
@@ -156,6 +168,8 @@ class SoftContactProblem:
         return self.dynamics.hessians(x, u)
 
     def project(self, zx: np.ndarray, zu: np.ndarray) -> tuple:
+        if zu.shape[-1] == 0:  # the input boxes are the DDP block's
+            return self.sets.project(zx, zu, project_inputs=False)
         return self.sets.project(zx, zu)
 
     def path_constraint_violation(self, x: np.ndarray,

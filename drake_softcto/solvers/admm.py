@@ -135,6 +135,8 @@ class ADMMOptions:
     polish_iterations: int = 30
     polish_tolerance: float = 1e-9
     polish_rounds: int = 6
+    polish_penalty_factor: float = 1000.0
+    polish_cost_allowance: float = 1e-5
     early_polish_factor: float = 100.0
     early_polish_interval: int = 5
 
@@ -199,8 +201,10 @@ class _AugmentedProblem:
         self.wu = np.zeros(self.su.size)
         self.rho_c = 0.0
         #: The DDP block's input metric (the projection's units).
-        self.regularization_scale = np.ones(self.nu)
-        self.regularization_scale[self.su] = 1.0 / self.du
+        self.regularization_scale = np.asarray(getattr(
+            problem, "regularization_scale", np.ones(self.nu)), dtype=float)
+        #: Input boxes the DDP block enforces itself (control-limited DDP).
+        self.input_bounds = getattr(problem, "input_bounds", None)
 
     def step(self, x, u, i):
         return self.base.step(x, u, i)
@@ -236,6 +240,11 @@ class _AugmentedProblem:
 
     def dynamics_hessians(self, x, u):
         return self.base.dynamics_hessians(x, u)
+
+
+def _amax(values: np.ndarray) -> float:
+    """``max |values|`` (0 for no values)."""
+    return float(np.max(np.abs(values), initial=0.0))
 
 
 def _block_max(values: np.ndarray, ids: np.ndarray, n_blocks: int
@@ -336,13 +345,12 @@ class ADMMSolver:
             s_b = rho * np.maximum(
                 _block_max((zx_hat[1:] - zx_prev[1:]) * dx, bx, n_blocks),
                 _block_max((zu_hat - zu_prev) * du, bu, n_blocks))
-            level = max(float(np.max(np.abs(zx[1:] * dx))),
-                        float(np.max(np.abs(zu * du))),
-                        float(np.max(np.abs(zx_hat[1:] * dx))),
-                        float(np.max(np.abs(zu_hat * du))))
+            level = max(_amax(zx[1:] * dx), _amax(zu * du),
+                        _amax(zx_hat[1:] * dx), _amax(zu_hat * du))
             dual_level = float(np.max(np.concatenate([
-                np.max(np.abs(wx[1:] * dx), axis=0) * rho[bx],
-                np.max(np.abs(wu * du), axis=0) * rho[bu]])))
+                np.max(np.abs(wx[1:] * dx), axis=0, initial=0.0) * rho[bx],
+                np.max(np.abs(wu * du), axis=0, initial=0.0) * rho[bu]]),
+                initial=0.0))
             r_c = s_c = c_max = 0.0
             if has_c:
                 c_prev = c_hat
@@ -386,7 +394,8 @@ class ADMMSolver:
                 message = "primal and dual residuals below tolerance"
                 if o.polish:
                     polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat,
-                                            wx, wu, rho, bx, bu, start, run)
+                                            wx, wu, rho, bx, bu, start, run,
+                                            y if has_c else None)
                     if polished.accepted:
                         x, u, rule = polished.x, polished.u, (
                             "residuals+polish")
@@ -400,18 +409,18 @@ class ADMMSolver:
                     and r_pri <= o.early_polish_factor * eps_pri
                     and s_dual <= o.early_polish_factor * eps_dual
                     and c_max <= o.early_polish_factor
-                    * o.coupling_tolerance
-                    and not any(m.any() for m in self._active(aug, wx,
-                                                              wu))):
+                    * o.coupling_tolerance):
                 next_polish = iteration + o.early_polish_interval
                 polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat, wx,
-                                        wu, rho, bx, bu, start, run)
+                                        wu, rho, bx, bu, start, run,
+                                        y if has_c else None)
                 if polished.accepted:
                     x, u = polished.x, polished.u
                     status, rule = "converged", "early_polish"
                     message = (
-                        "no constraint set active; the polished DDP "
-                        f"iterate is stationary and feasible "
+                        "the polished iterate (active set held as "
+                        "equalities) is stationary, feasible and its "
+                        "multipliers have the right signs "
                         f"({polished.iterations} DDP iterations)")
                     break
             if r_pri < 0.999 * best_primal:
@@ -476,8 +485,7 @@ class ADMMSolver:
         p = self.problem
         zx, zu = x[:, aug.sx], u[:, aug.su]
         px, pu = p.project(zx, zu)
-        r = max(float(np.max(np.abs((zx[1:] - px[1:]) * aug.dx))),
-                float(np.max(np.abs((zu - pu) * aug.du))))
+        r = max(_amax((zx[1:] - px[1:]) * aug.dx), _amax((zu - pu) * aug.du))
         _, c = p.calc(x, u)
         path = 0.0
         if c is not None:
@@ -496,7 +504,7 @@ class ADMMSolver:
         return (np.abs(wx[1:]) * aug.dx > tiny, np.abs(wu) * aug.du > tiny)
 
     def _polish(self, aug, ddp, x, u, zx_hat, zu_hat, wx, wu, rho, bx, bu,
-                start, run: _Run) -> _Polish:
+                start, run: _Run, y: np.ndarray | None = None) -> _Polish:
         """Polishing: the active set held as equalities.
 
         Where a projection is active (scaled dual ``w != 0``), the
@@ -506,7 +514,8 @@ class ADMMSolver:
         of multipliers, at most ``polish_rounds`` rounds, until the
         active components meet their targets within ``eps_pri / 100``); the
         inactive components lose their proximal term; the coupling keeps
-        its augmented Lagrangian. Each DDP solve runs to
+        its augmented Lagrangian, whose multiplier is updated in the same
+        rounds (from the ADMM's ``y``). Each DDP solve runs to
         ``polish_tolerance``. Targets are those after the last projection
         and dual update. (OSQP solves the reduced KKT system with the
         active constraints as equalities; an equality-constrained DDP
@@ -523,8 +532,11 @@ class ADMMSolver:
         active_x, active_u = self._active(aug, wx, wu)
         hold_x = np.zeros_like(wx, dtype=bool)
         hold_x[1:] = active_x
-        aug.wx = np.where(active_x, rho[bx] * aug.dx**2, 0.0)
-        aug.wu = np.where(active_u, rho[bu] * aug.du**2, 0.0)
+        # Held components: penalty factor * rho with the multiplier rho w
+        # (scaled: target z_hat - m / factor).
+        factor = o.polish_penalty_factor
+        aug.wx = np.where(active_x, factor * rho[bx] * aug.dx**2, 0.0)
+        aug.wu = np.where(active_u, factor * rho[bu] * aug.du**2, 0.0)
         mx, mu_ = wx.copy(), wu.copy()
         options = ddp.options
         saved = (options.max_iterations, options.tolerance)
@@ -534,7 +546,8 @@ class ADMMSolver:
         xp, up = x, u
         try:
             for _ in range(max(1, o.polish_rounds)):
-                aug.target_x, aug.target_u = zx_hat - mx, zu_hat - mu_
+                aug.target_x = zx_hat - mx / factor
+                aug.target_u = zu_hat - mu_ / factor
                 options.time_limit = o.time_limit - (time.perf_counter()
                                                      - start)
                 result = ddp.solve(up, xp, initial_is_rollout=True)
@@ -544,18 +557,53 @@ class ADMMSolver:
                     return _Polish(False, x, u, spent,
                                    f"its DDP {result.status}")
                 xp, up = result.x_trj, result.u_trj
+                if y is not None:
+                    c = p.calc(xp, up)[1]
+                    band = np.asarray(p.path_band, dtype=float)
+                    c_hat = np.clip(c + y, -band, band)
+                    y = y + c - c_hat
+                    aug.target_c = c_hat - y
+                    c_gap = _amax(c[1:] - c_hat[1:])
+                else:
+                    c_gap = 0.0
                 ex = np.where(hold_x, xp[:, aug.sx] - zx_hat, 0.0)
                 eu = np.where(active_u, up[:, aug.su] - zu_hat, 0.0)
-                gap = max(float(np.max(np.abs(ex * aug.dx), initial=0.0)),
-                          float(np.max(np.abs(eu * aug.du), initial=0.0)))
-                if gap <= 1e-2 * run.eps_pri:
+                gap = max(_amax(ex * aug.dx), _amax(eu * aug.du), c_gap)
+                mx, mu_ = mx + factor * ex, mu_ + factor * eu
+                # Components the polished iterate pushes out of their sets
+                # join the held set, at their projections.
+                zx, zu = xp[:, aug.sx], up[:, aug.su]
+                px, pu = p.project(zx, zu)
+                out_x = np.abs(zx - px) * aug.dx > 1e-2 * run.eps_pri
+                out_x[0] = False
+                out_u = np.abs(zu - pu) * aug.du > 1e-2 * run.eps_pri
+                new_x, new_u = out_x & ~hold_x, out_u & ~active_u
+                if gap <= 1e-2 * run.eps_pri and not (new_x.any()
+                                                       or new_u.any()):
                     break
-                mx, mu_ = mx + ex, mu_ + eu
+                if new_x.any() or new_u.any():
+                    zx_hat = np.where(new_x, px, zx_hat)
+                    zu_hat = np.where(new_u, pu, zu_hat)
+                    hold_x, active_u = hold_x | new_x, active_u | new_u
+                    active_x = hold_x[1:]
+                    aug.wx = np.where(active_x, factor * rho[bx]
+                                      * aug.dx**2, 0.0)
+                    aug.wu = np.where(active_u, factor * rho[bu]
+                                      * aug.du**2, 0.0)
         finally:
             options.max_iterations, options.tolerance = saved
         r, path = self._residuals_of(aug, xp, up)
         cost_before = p.calc(x, u)[0]
         cost_after = p.calc(xp, up)[0]
+        violation_before = float(p.constraint_violation(x, u))
+        violation_after = float(p.constraint_violation(xp, up))
+        # Dual feasibility of the held set: each multiplier in the normal
+        # cone of its set at z_hat, i.e. Proj(z_hat + m) = z_hat (a wrong
+        # sign means the constraint should have been released).
+        px, pu = p.project(zx_hat + np.where(hold_x, mx, 0.0),
+                           zu_hat + np.where(active_u, mu_, 0.0))
+        wrong_sign = max(_amax((px - zx_hat)[1:] * aug.dx),
+                         _amax((pu - zu_hat) * aug.du))
         reasons = []
         if not r <= run.eps_pri:
             reasons.append(f"primal residual {r:.2g} > {run.eps_pri:.2g}")
@@ -565,8 +613,15 @@ class ADMMSolver:
         if not path <= o.coupling_tolerance:
             reasons.append(f"coupling {path:.2g} > "
                            f"{o.coupling_tolerance:.2g}")
-        if not cost_after <= cost_before:
-            reasons.append(f"cost {cost_after:.6g} > {cost_before:.6g}")
+        if wrong_sign > run.eps_pri:
+            reasons.append("a held constraint's multiplier has the wrong "
+                           f"sign ({wrong_sign:.2g})")
+        # A polished iterate that meets the sets more tightly may cost a
+        # little more than the ADMM's, which is within eps_pri of them.
+        allowance = (o.polish_cost_allowance * abs(cost_before)
+                     if violation_after < violation_before else 0.0)
+        if not cost_after <= cost_before + allowance:
+            reasons.append(f"cost {cost_after:.8g} > {cost_before:.8g}")
         if reasons:
             return _Polish(False, x, u, spent, ", ".join(reasons))
         run.set(r, 0.0, result.expected_reduction, True, run.eps_pri,

@@ -9,6 +9,15 @@ split of model and data):
   0..N-1);
 * ``calc_diff(x_trj, u_trj) -> QuadraticModel``: dynamics Jacobians and
   the cost's gradient and (Gauss-Newton) Hessian at every knot;
+* optionally ``input_bounds -> (lower, upper)`` (nu,) each, ``+-inf``
+  where free: box limits on the inputs, handled inside DDP as in
+  control-limited DDP (Tassa, Mansard, Todorov 2014): the backward pass
+  solves the box QP ``min 1/2 k' H k + Q_u' k`` s.t. ``lower <= u_bar +
+  k <= upper`` per knot by projected Newton (Bertsekas 1982), the
+  feedback ``K`` acts on the free inputs only (clamped rows zero), and
+  every rollout saturates ``u`` to the box. An input at its limit with
+  the gradient pushing outward is then exactly at the limit, with no
+  splitting residual;
 * optionally ``dynamics_hessians(x_trj, u_trj) -> (F_xx, F_ux, F_uu)``,
   the second derivatives of every step, shapes ``(N, nx, nx, nx)``,
   ``(N, nx, nu, nx)`` and ``(N, nx, nu, nu)``, for full DDP
@@ -141,6 +150,14 @@ class DDPSolver:
         self.regularization_metric = np.diag(1.0 / scale**2)
         self.input_scale = scale
         self.expected_reduction = math.inf  # of the last backward pass
+        bounds = getattr(problem, "input_bounds", None)
+        if bounds is not None:
+            lower, upper = (np.asarray(b, dtype=float) for b in bounds)
+            if np.all(np.isinf(lower)) and np.all(np.isinf(upper)):
+                bounds = None
+            else:
+                bounds = (lower, upper)
+        self.bounds = bounds
 
     # -- rollouts -----------------------------------------------------------
     def rollout(self, x0, u_bar, x_bar=None, k=None, K=None, alpha=0.0):
@@ -155,6 +172,8 @@ class DDPSolver:
                 u[i] = u_bar[i]
                 if k is not None:
                     u[i] = u[i] + alpha * k[i] + K[i] @ (x[i] - x_bar[i])
+                if self.bounds is not None:
+                    u[i] = np.clip(u[i], *self.bounds)
                 x[i + 1] = p.step(x[i], u[i], i)
                 if not np.all(np.isfinite(x[i + 1])):
                     return None
@@ -170,11 +189,13 @@ class DDPSolver:
         return cost if math.isfinite(cost) else math.inf
 
     # -- backward pass ------------------------------------------------------
-    def backward_pass(self, model: QuadraticModel, hessians=None):
+    def backward_pass(self, model: QuadraticModel, hessians=None,
+                      u_bar: np.ndarray | None = None):
         """Riccati-like recursion; ``None`` when Q_uu + mu I is not PD.
 
         ``hessians = (F_xx, F_ux, F_uu)`` adds the dynamics curvature
-        contracted with the next value gradient (full DDP).
+        contracted with the next value gradient (full DDP). ``u_bar``, the
+        inputs the model is taken at, is needed with ``input_bounds``.
         """
         n, nx = model.F_x.shape[0], model.F_x.shape[1]
         nu = model.F_u.shape[2]
@@ -198,14 +219,25 @@ class DDPSolver:
                 Q_xx = Q_xx + np.tensordot(V_x, hessians[0][i], axes=1)
                 Q_ux = Q_ux + np.tensordot(V_x, hessians[1][i], axes=1)
                 Q_uu = Q_uu + np.tensordot(V_x, hessians[2][i], axes=1)
+            H = Q_uu + mu * eye
             try:
-                factor = cho_factor(Q_uu + mu * eye, check_finite=False)
+                factor = cho_factor(H, check_finite=False)
             except np.linalg.LinAlgError:
                 return None
             if not np.all(np.isfinite(factor[0])):
                 return None
             k[i] = -cho_solve(factor, Q_u, check_finite=False)
             K[i] = -cho_solve(factor, Q_ux, check_finite=False)
+            if self.bounds is not None and u_bar is not None:
+                lower = self.bounds[0] - u_bar[i]
+                upper = self.bounds[1] - u_bar[i]
+                if np.any(k[i] < lower) or np.any(k[i] > upper) or np.any(
+                        lower >= 0.0) or np.any(upper <= 0.0):
+                    k[i], free = box_qp(H, Q_u, lower, upper, k[i])
+                    K[i] = 0.0
+                    if free.any():
+                        H_ff = H[np.ix_(free, free)]
+                        K[i][free] = -np.linalg.solve(H_ff, Q_ux[free])
             V_x = Q_x + K[i].T @ (Q_uu @ k[i] + Q_u) + Q_ux.T @ k[i]
             V_xx = Q_xx + K[i].T @ Q_uu @ K[i] + K[i].T @ Q_ux + Q_ux.T @ K[i]
             V_xx = 0.5 * (V_xx + V_xx.T)
@@ -268,7 +300,7 @@ class DDPSolver:
                 hessians = (p.dynamics_hessians(x, u) if o.second_order
                             else None)
             while True:
-                backward = self.backward_pass(model, hessians)
+                backward = self.backward_pass(model, hessians, u)
                 if backward is not None:
                     break
                 self._increase()
@@ -322,7 +354,7 @@ class DDPSolver:
                 hessians = (p.dynamics_hessians(x, u) if o.second_order
                             else None)
             # The measure at (x, u), with mu grown until Q_uu is PD.
-            while (self.backward_pass(model, hessians) is None
+            while (self.backward_pass(model, hessians, u) is None
                    and self.regularization <= o.max_regularization):
                 self._increase()
         return self._result(x, u, cost, status, iteration, message, trace, k,
@@ -342,7 +374,7 @@ class DDPSolver:
         p, o = self.problem, self.options
         model = p.calc_diff(x_ref, u_ref)
         while self.regularization <= o.max_regularization:
-            backward = self.backward_pass(model)
+            backward = self.backward_pass(model, u_bar=u_ref)
             if backward is not None:
                 k, K, _, _ = backward
                 best, best_cost = None, math.inf
@@ -383,3 +415,45 @@ class DDPSolver:
                          K if K is not None else np.zeros((0,)), trace,
                          self.regularization, reduction,
                          bool(reduction < self._threshold(cost)))
+
+
+def box_qp(H: np.ndarray, g: np.ndarray, lower: np.ndarray,
+           upper: np.ndarray, k0: np.ndarray, max_iterations: int = 50
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """``min 1/2 k' H k + g' k`` s.t. ``lower <= k <= upper`` (H positive
+    definite) by projected Newton (Bertsekas 1982, as in Tassa et al.
+    2014): Newton steps on the free set, a projected Armijo search, the
+    clamped set being the components at a bound with the gradient pushing
+    out. Returns the minimizer and the free-set mask."""
+    k = np.clip(k0, lower, upper)
+
+    def value(z):
+        return 0.5 * z @ H @ z + g @ z
+
+    free = np.ones(k.shape, dtype=bool)
+    for _ in range(max_iterations):
+        grad = g + H @ k
+        clamped = (((k <= lower) & (grad > 0.0))
+                   | ((k >= upper) & (grad < 0.0)))
+        free = ~clamped
+        if not free.any():
+            break
+        step = np.zeros_like(k)
+        step[free] = -np.linalg.solve(H[np.ix_(free, free)], grad[free])
+        if np.max(np.abs(grad[free])) <= 1e-13 * (1.0 + np.max(np.abs(g))):
+            break
+        f0, alpha = value(k), 1.0
+        while True:
+            candidate = np.clip(k + alpha * step, lower, upper)
+            if value(candidate) <= f0 + 1e-4 * grad @ (candidate - k) or (
+                    alpha < 1e-12):
+                break
+            alpha *= 0.5
+        if np.max(np.abs(candidate - k)) <= 1e-15 * (1.0 + np.max(
+                np.abs(k))):
+            k = candidate
+            break
+        k = candidate
+    grad = g + H @ k
+    free = ~(((k <= lower) & (grad > 0.0)) | ((k >= upper) & (grad < 0.0)))
+    return k, free

@@ -116,3 +116,46 @@ def test_an_unsolved_ddp_block_is_never_called_converged():
     assert result.trace.stationarity[0] > 1e-3
     assert result.status == "max_iterations"
     assert "converged" not in result.ddp_statuses
+
+
+def test_box_qp_matches_a_generic_qp_solver():
+    from scipy.optimize import Bounds, minimize
+
+    from drake_softcto.solvers.ddp import box_qp
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        M = rng.standard_normal((4, 4))
+        H = M @ M.T + 0.1 * np.eye(4)
+        g = rng.standard_normal(4) * 3.0
+        lower, upper = -rng.uniform(0.1, 1.0, 4), rng.uniform(0.1, 1.0, 4)
+        k, free = box_qp(H, g, lower, upper, np.zeros(4))
+        ref = minimize(lambda z, H=H, g=g: 0.5 * z @ H @ z + g @ z,
+                       np.zeros(4), jac=lambda z, H=H, g=g: H @ z + g,
+                       method="L-BFGS-B",
+                       bounds=Bounds(lower, upper),
+                       options={"ftol": 1e-15, "gtol": 1e-12})
+        np.testing.assert_allclose(k, ref.x, atol=1e-6)
+        at_bound = np.isclose(k, lower) | np.isclose(k, upper)
+        assert np.all(free | at_bound)
+
+
+def test_control_limited_ddp_matches_the_qp_on_input_boxes():
+    """Input boxes inside DDP (``input_bounds``): the LQ problem with
+    |u| <= 1.2 is solved to the QP's answer, with no splitting."""
+    from tests.solvers.test_lq import _program_solution
+
+    u_max = 1.2
+
+    class Limited(_DDPView):
+        input_bounds = (np.full(2, -u_max), np.full(2, u_max))
+
+    solver = DDPSolver(Limited(LQProblem()), DDPOptions(
+        max_iterations=50, tolerance=1e-14, absolute_tolerance=1e-16))
+    result = solver.solve(np.zeros((N, 2)))
+    x_qp, u_qp = _program_solution(u_max, -np.inf)
+    assert np.max(np.abs(u_qp)) > u_max - 1e-9  # the box binds
+    assert result.stationary
+    np.testing.assert_allclose(result.u_trj, u_qp, atol=1e-6)
+    np.testing.assert_allclose(result.x_trj, x_qp, atol=1e-6)
+    assert np.max(np.abs(result.u_trj)) <= u_max
