@@ -162,12 +162,18 @@ class CostConfig:
 
 @dataclass
 class ConstraintConfig:
-    """Bounds of the projection block (joint limits come from the model)."""
+    """Bounds of the projection block. Joint limits come from the model
+    (the iiwa14 URDF): positions less ``joint_limit_margin`` [rad], rates
+    and efforts times ``velocity_limit_fraction`` and
+    ``effort_limit_fraction`` (in (0, 1]: a safety margin on a real
+    robot)."""
 
     wrench_force_limit: float = 30.0
     wrench_torque_limit: float = 3.0
     joint_limit_margin: float = 0.02
     enforce_velocity_limits: bool = True
+    velocity_limit_fraction: float = 1.0
+    effort_limit_fraction: float = 1.0
 
 
 @dataclass
@@ -398,6 +404,10 @@ def resolve(config: Config) -> Config:
         "constraints.wrench_torque_limit", c.wrench_torque_limit))
     _check(lambda: require_nonnegative("constraints.joint_limit_margin",
                                        c.joint_limit_margin))
+    for name in ("velocity_limit_fraction", "effort_limit_fraction"):
+        _check(lambda n=name: require_in_range(
+            f"constraints.{n}", getattr(c, n), 0.0, 1.0,
+            low_inclusive=False))
     duration, horizon, dt = _time_grid(k.duration, s.horizon, s.dt, k.path)
     return dataclasses.replace(
         config, task=dataclasses.replace(k, duration=duration),

@@ -91,9 +91,10 @@ class SoftContactProblem:
         self.sets = ConstraintSets(
             q_lower=limits["position_lower"] + margin,
             q_upper=limits["position_upper"] - margin,
-            v_limit=limits["velocity"] if c.enforce_velocity_limits else None,
+            v_limit=(c.velocity_limit_fraction * limits["velocity"]
+                     if c.enforce_velocity_limits else None),
             wrench_limit=np.array([torque] * 3 + [force] * 3),
-            effort_limit=limits["effort"],
+            effort_limit=c.effort_limit_fraction * limits["effort"],
             min_normal_force=task.min_normal_force,
             max_normal_force=task.max_normal_force,
             friction_coefficient=config.material.friction_coefficient,

@@ -524,9 +524,13 @@ class ADMMSolver:
 
         The polished iterate is accepted only if it passes the ADMM's
         stopping tests on its own (primal residual against its own
-        projection ``<= eps_pri``, DDP stationarity ``<= eps_dual``,
-        coupling ``<= coupling_tolerance``) and its cost is not above
-        the ADMM iterate's.
+        projection ``<= eps_pri``, DDP stationarity, coupling ``<=
+        coupling_tolerance``), every held multiplier lies in its set's
+        normal cone (``Proj(z_hat + m) = z_hat``: a KKT point of the
+        active set, not one that should release a constraint), and it
+        either meets the sets more tightly than the ADMM iterate (which
+        approaches them from outside, at a lower cost) or does not cost
+        more (``polish_cost_allowance``, 1e-5, relative).
         """
         o, p = self.options, self.problem
         active_x, active_u = self._active(aug, wx, wu)
@@ -616,12 +620,13 @@ class ADMMSolver:
         if wrong_sign > run.eps_pri:
             reasons.append("a held constraint's multiplier has the wrong "
                            f"sign ({wrong_sign:.2g})")
-        # A polished iterate that meets the sets more tightly may cost a
-        # little more than the ADMM's, which is within eps_pri of them.
-        allowance = (o.polish_cost_allowance * abs(cost_before)
-                     if violation_after < violation_before else 0.0)
-        if not cost_after <= cost_before + allowance:
-            reasons.append(f"cost {cost_after:.8g} > {cost_before:.8g}")
+        # A polished iterate that meets the sets more tightly than the
+        # ADMM's (which approaches them from outside, at a lower cost) is
+        # a KKT point by the tests above; otherwise it must not cost more.
+        if not (cost_after <= cost_before + o.polish_cost_allowance
+                * abs(cost_before) or violation_after < violation_before):
+            reasons.append(f"cost {cost_after:.8g} > {cost_before:.8g} "
+                           "at no smaller violation")
         if reasons:
             return _Polish(False, x, u, spent, ", ".join(reasons))
         run.set(r, 0.0, result.expected_reduction, True, run.eps_pri,

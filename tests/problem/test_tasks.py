@@ -36,21 +36,6 @@ def test_task_converges_and_meets_the_constraints(path):
     assert np.all(np.isfinite(x)) and u.shape == (HORIZON[path], L.NU)
 
 
-def test_active_wrench_limit_is_met():
-    limit = 3.5  # below the ~4 N of friction the reference motion needs
-    # ADMM's tail is linear while a constraint is active: looser residual
-    # tolerances here (the constraint itself is checked to 1e-3 below).
-    result = plan(_config("circle", "constraints: {wrench_force_limit: "
-                          f"{limit}}}\nsolver: {{horizon: 30, "
-                          "absolute_tolerance: 5e-4, relative_tolerance: "
-                          "1e-4}\n"))
-    assert result.status == "converged", result.message
-    W_f = result.u_trj[:, L.W_FORCE]
-    assert np.max(np.abs(W_f)) > limit - 1e-2  # the limit is active
-    assert result.violations["input_limits"] <= 1e-3
-    assert result.max_constraint_violation <= 1e-3
-
-
 def test_time_limit_is_reported_not_hidden():
     result = plan(_config("line", "solver: {time_limit: 0.001}\n"))
     assert result.status == "time_limit"

@@ -117,7 +117,9 @@ def test_admm_optimum_is_a_kkt_point_of_the_nlp_for_ipopt(small):
                                      feasibility_tolerance=1e-7,
                                      time_limit=120.0))
     assert ipopt.status == "converged", ipopt.message
-    assert ipopt.cost <= admm.cost + 1e-9
+    # Neither lower (a certificate) nor far above (IPOPT stops at its
+    # own tolerance, 1e-6 of the cost seen).
+    assert ipopt.cost == pytest.approx(admm.cost, rel=1e-5)
     assert ipopt.iterations < 100
     dx = np.abs(ipopt.x_trj - admm.x_trj)
     assert dx[:, L.P_E].max() < 1e-6

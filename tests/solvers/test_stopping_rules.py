@@ -82,7 +82,8 @@ def test_converged_admm_reports_its_rule_and_ddp_statuses():
         relative_tolerance=1e-7, rho=10.0, max_iterations=2000))
     result = solver.solve(np.zeros((N, 2)))
     assert result.status == "converged"
-    assert result.stopping_rule in ("residuals", "residuals+polish")
+    assert result.stopping_rule in ("residuals", "residuals+polish",
+                                    "early_polish")
     # Every DDP block is counted, and unfinished ones are reported.
     assert sum(result.ddp_statuses.values()) >= result.iterations
     assert set(result.ddp_statuses) <= {"converged", "max_iterations",
@@ -91,7 +92,8 @@ def test_converged_admm_reports_its_rule_and_ddp_statuses():
     trace = result.trace
     assert len(trace.primal_tolerance) == result.iterations
     # The rule held at the returned iterate (re-tested by the solver).
-    assert trace.primal_residual[-1] <= trace.primal_tolerance[-1]
+    assert result.primal_residual <= trace.primal_tolerance[-1]
+    assert result.dual_residual <= trace.dual_tolerance[-1]
 
 
 class _StuckLQ(LQProblem):
