@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from importlib import metadata
 
 import numpy as np
 
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.ocp import SoftContactProblem
+from drake_softcto.provenance import package_version
 from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
 from drake_softcto.solvers.evaluation import evaluate_solution
 
@@ -63,7 +63,7 @@ class PlanResult:
         """The ``summary.json`` content (schema version 1)."""
         return {
             "schema_version": SCHEMA_VERSION,
-            "drake_version": drake_version(),
+            "drake_version": package_version("drake"),
             "config": cfg.config_to_dict(self.config),
             "task": self.config.task.path,
             "solver": self.solver,
@@ -88,15 +88,6 @@ class PlanResult:
             "horizon": int(self.config.solver.horizon),
             "dt": float(self.config.solver.dt),
         }
-
-
-def drake_version() -> str:
-    """The installed drake wheel's version (pydrake has no
-    ``__version__``)."""
-    try:
-        return metadata.version("drake")
-    except metadata.PackageNotFoundError:
-        return "unknown"
 
 
 def admm_options(config: cfg.Config) -> ADMMOptions:

@@ -6,8 +6,8 @@ A plan directory holds:
   plus ``trace`` (the solver's per-iteration traces);
 * ``trajectory.npz``: ``times`` (N+1), ``states`` (N+1, 29), ``inputs``
   (N, 13), ``reference_tip_position`` (N+1, 3), ``reference_force``
-  (N+1, 3), ``state_names``, ``input_names`` (string arrays; loadable with
-  ``allow_pickle=False``);
+  (N+1, 3), ``state_names``, ``input_names``, ``task`` (string arrays;
+  loadable with ``allow_pickle=False``);
 * PNG figures (:mod:`drake_softcto.visualization.figures`) and, on
   request, ``plan.html`` (:mod:`drake_softcto.visualization.meshcat`).
 """
@@ -38,7 +38,12 @@ def _jsonable(value):
     return value
 
 
-def write_json(path: Path, data: dict) -> None:
+def write_json(path: Path, data: dict, config=None) -> None:
+    """``data`` as JSON, with a ``provenance`` block
+    (:func:`~drake_softcto.provenance.provenance` of ``config``)."""
+    from drake_softcto.provenance import provenance
+
+    data = dict(data, provenance=provenance(config))
     path.write_text(json.dumps(_jsonable(data), indent=2) + "\n")
 
 
@@ -48,14 +53,15 @@ def write_plan(result, out: str | Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     summary = result.summary()
     summary["trace"] = result.trace
-    write_json(out / "summary.json", summary)
+    write_json(out / "summary.json", summary, result.config)
     ref = result.reference
     np.savez(out / "trajectory.npz", times=result.times,
              states=result.x_trj, inputs=result.u_trj,
              reference_tip_position=ref.p_WE, reference_force=ref.force,
              reference_joint_positions=ref.q,
              state_names=np.array(L.STATE_NAMES),
-             input_names=np.array(L.INPUT_NAMES))
+             input_names=np.array(L.INPUT_NAMES),
+             task=np.array(result.config.task.path))
     return out
 
 

@@ -40,9 +40,15 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _merge(path: Path, name: str, section: dict) -> None:
+    """Add a section, with the provenance of the run (the default config:
+    every case lists its own changes to it)."""
+    from drake_softcto.problem.config import load_config
+    from drake_softcto.results import write_json
+
     data = json.loads(path.read_text()) if path.exists() else {}
     data[name] = section
-    path.write_text(json.dumps(data, indent=2) + "\n")
+    data.pop("provenance", None)
+    write_json(path, data, load_config())
 
 
 @command("benchmark", "measure derivative and solver speed",

@@ -3,6 +3,7 @@
 from drake_softcto.cli import (  # noqa: F401
     benchmark_command,
     contact_command,
+    export_command,
     identify_command,
     plan_command,
     validate_command,

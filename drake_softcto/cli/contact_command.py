@@ -14,7 +14,7 @@ from drake_softcto.robot.tool import ToolParameters
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
     material, tool = MaterialParameters(), ToolParameters()
     parser.add_argument("--normal-force", type=float, default=5.0,
-                        help="normal force F_z [N] (default 5)")
+                        help="normal force F_z [N]")
     parser.add_argument("--youngs-modulus", type=float,
                         default=material.youngs_modulus, help="E [Pa]")
     parser.add_argument("--poisson-ratio", type=float,
@@ -26,7 +26,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--damping", type=float, default=material.damping,
                         help="k_d [N s/m]")
     parser.add_argument("--speed", type=float, default=0.05,
-                        help="sliding speed [m/s] (default 0.05)")
+                        help="sliding speed [m/s]")
 
 
 @command("contact", "print the Hertz contact of a sphere on the pad",

@@ -84,7 +84,7 @@ def run_identify(args: argparse.Namespace) -> int:
                 config, progress=lambda m: print(m, file=sys.stderr)))
             sliding = read_sliding(path)
     result = identify(config, indentation, sliding, args.loss)
-    write_json(out / "identification.json", result.summary)
+    write_json(out / "identification.json", result.summary, config)
     (out / "identified.yaml").write_text(
         partial_config_yaml(result.partial_config))
     s = result.summary
@@ -94,8 +94,10 @@ def run_identify(args: argparse.Namespace) -> int:
         print(f"E = {s['youngs_modulus_Pa']:.5g} +- "
               f"{s['youngs_modulus_Pa_std']:.2g} Pa (E* = "
               f"{s['reduced_modulus_Pa']:.5g} Pa), R^2 "
-              f"{s['r_squared_indentation']:.4f}; normal model: "
-              f"{s['normal_model']}")
+              f"{s['r_squared_indentation']:.4f}; contact_model: "
+              f"{s['contact_model']}"
+              + (f" (F = K d^n, n = {s['normal_exponent']:.3f})"
+                 if s["contact_model"] == "hunt_crossley" else ""))
     if result.friction_fits is not None:
         friction_figure(sliding, result.friction_fits["robust"], config,
                         result.reduced_modulus, out / "friction_fit.png")

@@ -78,7 +78,7 @@ def identify(config: cfg.Config, indentation: IndentationData | None,
             "normal_exponent": ind["power_law"].params["normal_exponent"],
             "youngs_modulus_Pa_plain": plain["hertz"].extra[
                 "youngs_modulus_Pa"],
-            "normal_model": chosen,
+            "normal_fit": chosen,
             "normal_models": {k: f.summary() for k, f in ind.items()},
         })
         material["youngs_modulus"] = hertz.extra["youngs_modulus_Pa"]
@@ -90,6 +90,9 @@ def identify(config: cfg.Config, indentation: IndentationData | None,
                              "normal_damping": 0.0})
         else:
             material["contact_model"] = "hertz"
+        # One name for the chosen law: the config's (material.
+        # contact_model); the fit's own name is normal_fit.
+        summary["contact_model"] = material["contact_model"]
     if sliding is not None:
         robust = fit_friction(sliding, R, nu, E_star, loss)
         plain = fit_friction(sliding, R, nu, E_star, "linear")

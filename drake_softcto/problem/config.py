@@ -50,6 +50,9 @@ FORCE_PROFILES = ("constant", "ramp", "sine")
 #: are given (peak tip speeds ~0.07-0.12 m/s at the default sizes).
 DEFAULT_DURATIONS = {"line": 3.0, "circle": 4.0, "eight": 6.0}
 DEFAULT_HORIZON = 100
+#: Path sizes [m] when task.size is not given: the line's length, the
+#: circle's radius, the figure-eight's half-width.
+DEFAULT_SIZES = {"line": 0.12, "circle": 0.05, "eight": 0.06}
 
 
 class ConfigError(ValueError):
@@ -106,9 +109,10 @@ class TaskConfig:
 
     ``size`` is the line's length, the circle's radius or the
     figure-eight's half-width [m]; the path is centred on the pad
-    (``null``: :data:`~.references.DEFAULT_SIZES`, line 0.12 m, circle
-    0.05 m, eight 0.06 m). ``duration`` ``null``: line 3 s, circle 4 s,
-    eight 6 s (:data:`DEFAULT_DURATIONS`).
+    (``null``: :data:`DEFAULT_SIZES`, line 0.12 m, circle 0.05 m, eight
+    0.06 m). ``duration`` ``null``: line 3 s, circle 4 s, eight 6 s
+    (:data:`DEFAULT_DURATIONS`). Both are filled in when the config is
+    loaded, so ``softcto print-config`` shows the values used.
 
     ``force_profile`` shapes the desired normal force ``F_d(t)``:
     ``constant`` (``desired_normal_force``), ``ramp`` (linear from
@@ -409,8 +413,9 @@ def resolve(config: Config) -> Config:
             f"constraints.{n}", getattr(c, n), 0.0, 1.0,
             low_inclusive=False))
     duration, horizon, dt = _time_grid(k.duration, s.horizon, s.dt, k.path)
+    size = DEFAULT_SIZES[k.path] if k.size is None else k.size
     return dataclasses.replace(
-        config, task=dataclasses.replace(k, duration=duration),
+        config, task=dataclasses.replace(k, duration=duration, size=size),
         solver=dataclasses.replace(s, horizon=horizon, dt=dt))
 
 

@@ -45,6 +45,7 @@ import numpy as np
 
 from drake_softcto.autodiff import ops
 from drake_softcto.contact.force_model import ContactParameters, contact_force
+from drake_softcto.problem.config import DEFAULT_SIZES
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.kinematics import (
     consistent_state,
@@ -52,8 +53,6 @@ from drake_softcto.robot.kinematics import (
     track_tip_path,
 )
 from drake_softcto.robot.models import PadParameters, RobotModel
-
-DEFAULT_SIZES = {"line": 0.12, "circle": 0.05, "eight": 0.06}
 
 
 @dataclass(frozen=True)

@@ -183,7 +183,9 @@ def validation_figure(task_directories: list[str | Path],
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
         ax.set_title(name)
-        ax.legend(fontsize=7, loc="best")
+        # Below the axes: inside, it covered the figure-eight.
+        ax.legend(fontsize=7, loc="upper center",
+                  bbox_to_anchor=(0.5, -0.18), ncol=2)
         ax = axes[1, col]
         m = wrench["times"] >= 0.0
         ax.plot(t, F_ref[:, 2], "k--", lw=1.2, label="desired $F_z$")
@@ -218,29 +220,29 @@ def validation_figure(task_directories: list[str | Path],
 
 
 def stiffness_sweep_figure(summaries: list[dict], path: str | Path) -> Path:
-    """Normal-force RMSE of both modes against the stiffness, per task."""
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for i, s in enumerate(summaries):
-        rows = s.get("stiffness_sweep", [])
-        if not rows:
-            continue
+    """Normal-force RMSE of both modes against the stiffness: one panel
+    per task (sharing the y axis), so that tasks whose curves coincide
+    are all visible."""
+    with_sweep = [s for s in summaries if s.get("stiffness_sweep")]
+    n = max(len(with_sweep), 1)
+    fig, axes = plt.subplots(1, n, figsize=(3.6 * n + 0.8, 3.8),
+                             sharey=True, squeeze=False)
+    for ax, s in zip(axes[0], with_sweep, strict=False):
+        rows = s["stiffness_sweep"]
         k = [r["translational_stiffness"] for r in rows]
-        for mode, style in (("position_wrench", "-o"),
-                            ("position_only", "--s")):
+        for mode, style, label in (("position_wrench", "-o",
+                                    "position + wrench"),
+                                   ("position_only", "--s",
+                                    "position only")):
             ax.semilogx(k, [r[mode]["normal_force_rmse_N"] for r in rows],
-                        style, color=f"C{i}",
-                        label=f"{s['task']} {mode.replace('_', ' + ', 1)}"
-                        if mode == "position_wrench"
-                        else f"{s['task']} position only")
-    ks = sorted({r["translational_stiffness"] for s in summaries
-                 for r in s.get("stiffness_sweep", [])})
-    if ks:
-        ax.set_xticks(ks, [f"{k:g}" for k in ks])
+                        style, label=label)
+        ax.set_xticks(k, [f"{v:g}" for v in k])
         ax.minorticks_off()
-    ax.set_xlabel("translational stiffness K [N/m]")
-    ax.set_ylabel("normal-force RMSE [N]")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+        ax.set_title(s["task"])
+        ax.set_xlabel("translational stiffness K [N/m]")
+        ax.grid(alpha=0.3, which="both")
+    axes[0, 0].set_ylabel("normal-force RMSE [N]")
+    axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)

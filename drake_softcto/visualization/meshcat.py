@@ -12,6 +12,7 @@ Nothing here needs a browser.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -121,8 +122,18 @@ def playback_html(path: str | Path, tool: ToolParameters,
                   tip_positions: np.ndarray | None = None,
                   forces: np.ndarray | None = None,
                   meshcat: Meshcat | None = None) -> Path:
-    """One call: visual diagram, recording, HTML file."""
-    meshcat = meshcat or Meshcat()
+    """One call: visual diagram, recording, HTML file.
+
+    The Meshcat made here serves nothing (the file is the result), so its
+    "listening for connections" notice is not printed."""
+    if meshcat is None:
+        drake_log = logging.getLogger("drake")
+        level = drake_log.level
+        drake_log.setLevel(logging.WARNING)
+        try:
+            meshcat = Meshcat()
+        finally:
+            drake_log.setLevel(level)
     meshcat.Delete()
     meshcat.DeleteRecording()
     diagram, robot = make_visual_diagram(meshcat, tool, pad)

@@ -206,3 +206,49 @@ def test_outputs_and_config_are_checked_before_solving(tmp_path, capsys):
                  "--out", str(tmp_path / "o2")]) == 2
     assert "task.path" in capsys.readouterr().err
     assert not (tmp_path / "o1").exists() and not (tmp_path / "o2").exists()
+
+
+def test_every_json_carries_its_provenance(planned):
+    _, out, _ = planned
+    summary = json.loads((out / "summary.json").read_text())
+    prov = summary["provenance"]
+    assert prov["drake_version"][0].isdigit()
+    assert prov["drake_softcto_version"] != "unknown"
+    assert prov["config"]["task"]["path"] == "line"
+    assert prov["git_commit"] is None or len(prov["git_commit"]) >= 40
+
+
+def test_export_samples_the_plan_at_the_controller_rate(planned, tmp_path):
+    from drake_softcto.export import plan_trajectories
+    from drake_softcto.results import read_trajectory
+
+    _, out, _ = planned
+    plan = read_trajectory(out)
+    trj = plan_trajectories(plan)
+    t, x, u = plan["times"], plan["states"], plan["inputs"]
+    for i in (0, 7, len(t) - 1):  # through the knots
+        np.testing.assert_allclose(trj["q"].value(t[i]).ravel(),
+                                   x[i, L.Q], atol=1e-12)
+        np.testing.assert_allclose(trj["force"].value(t[i]).ravel(),
+                                   x[i, L.F], atol=1e-12)
+    mid = 0.5 * (t[3] + t[4])  # the input held over its interval
+    np.testing.assert_allclose(trj["W_u"].value(mid).ravel(), u[3, L.W_U])
+    # qdot is q's derivative (central differences of the Hermite cubic).
+    h = 1e-6
+    fd = (trj["q"].value(mid + h) - trj["q"].value(mid - h)).ravel() / (
+        2 * h)
+    np.testing.assert_allclose(trj["qdot"].value(mid).ravel(), fd,
+                               atol=1e-6)
+    csv = tmp_path / "plan.csv"
+    assert main(["export", str(out), "--rate", "1000", "--out",
+                 str(csv)]) == 0
+    table = np.loadtxt(csv, delimiter=",", skiprows=1)
+    header = csv.read_text().splitlines()[0].split(",")
+    assert header[0] == "time_s" and len(header) == table.shape[1] == 34
+    assert table.shape[0] == int(round((t[-1] - t[0]) * 1000)) + 1
+    np.testing.assert_allclose(np.diff(table[:, 0]), 1e-3, atol=1e-12)
+    assert main(["export", str(out), "--format", "npz", "--rate", "250",
+                 "--out", str(tmp_path / "plan.npz")]) == 0
+    with np.load(tmp_path / "plan.npz") as data:
+        assert data["q"].shape == (int(round(t[-1] * 250)) + 1, 7)
+    assert main(["export", str(out), "--rate", "0"]) == 2

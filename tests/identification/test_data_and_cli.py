@@ -62,7 +62,7 @@ def test_sliding_depth_column_is_optional(tmp_path):
 
 
 def test_identify_cli_writes_estimates_and_a_loadable_partial_config(
-        tmp_path):
+        tmp_path, capsys):
     ind, sli = _indentation(0), _sliding(0)
     write_csv(tmp_path / "ind.csv", {"depth": ind.depth,
                                      "normal_force": ind.normal_force})
@@ -86,6 +86,9 @@ def test_identify_cli_writes_estimates_and_a_loadable_partial_config(
     assert config.material.friction_coefficient == pytest.approx(
         s["friction_coefficient"])
     assert config.material.contact_model == "hertz"
+    # One name for the chosen law, printed and written alike.
+    assert s["contact_model"] == config.material.contact_model
+    assert "contact_model: hertz" in capsys.readouterr().out
     for png in ("indentation_fit.png", "friction_fit.png"):
         assert (out / png).stat().st_size > 10_000
 

@@ -36,7 +36,12 @@ def validated(tmp_path_factory):
 def test_validate_writes_metrics_for_both_modes(validated):
     code, out, _ = validated
     assert code == 0
-    summary = json.loads((out / "validation.json").read_text())
+    summary = json.loads((out / "line" / "validation.json").read_text())
+    index = json.loads((out / "validation.json").read_text())
+    assert list(index["tasks"]) == ["line"]
+    summary.pop("provenance")
+    assert index["tasks"]["line"] == summary
+    assert index["provenance"]["config"]["task"]["path"] == "line"
     assert summary["task"] == "line"
     w = summary["modes"]["position_wrench"]
     p = summary["modes"]["position_only"]
@@ -60,30 +65,57 @@ def test_validate_writes_metrics_for_both_modes(validated):
 
 def test_validate_html_recordings_are_self_contained(validated):
     _, out, _ = validated
-    for name in ("planned", "position_wrench", "position_only"):
-        html = (out / f"{name}.html").read_text()
+    for name in ("plan", "position_wrench", "position_only"):
+        html = (out / "line" / f"{name}.html").read_text()
         assert html.lstrip().lower().startswith("<!doctype html") or (
             "<html" in html[:200].lower())
         assert "src=\"http" not in html and "src='http" not in html
         assert "animation" in html.lower() and len(html) > 100_000
 
 
-def test_validate_replays_a_saved_plan_and_refuses_bad_input(validated):
+def test_validate_replays_a_saved_plan_and_refuses_bad_input(validated,
+                                                              capsys):
     _, out, root = validated
+    plan = out / "line" / "trajectory.npz"
     again = root / "replayed"
-    code = main(["validate", "--plan", str(out / "trajectory.npz"),
-                 "--config", str(root / "short.yaml"), "--out", str(again),
-                 "--no-sweep"])
+    # An earlier run's files in DIR (a stale top-level result, another
+    # task's folder) must not survive next to the new one.
+    again.mkdir()
+    (again / "stiffness_sweep.png").write_bytes(b"old")
+    (again / "circle").mkdir()
+    (again / "circle" / "validation.json").write_text("{}")
+    code = main(["validate", "--plan", str(plan), "--config",
+                 str(root / "short.yaml"), "--out", str(again),
+                 "--no-sweep", "--html"])
     assert code == 0
-    a = json.loads((out / "validation.json").read_text())
-    b = json.loads((again / "validation.json").read_text())
+    assert not (again / "stiffness_sweep.png").exists()
+    assert not (again / "circle" / "validation.json").exists()
+    a = json.loads((out / "line" / "validation.json").read_text())
+    b = json.loads((again / "line" / "validation.json").read_text())
+    assert b["task"] == "line"  # taken from the plan
     assert b["modes"]["position_wrench"]["normal_force_rmse_N"] == (
         pytest.approx(a["modes"]["position_wrench"]["normal_force_rmse_N"],
                       rel=1e-9))
+    # A loaded plan has its own plan.html: not written twice.
+    assert not (again / "line" / "plan.html").exists()
+    assert (again / "line" / "position_only.html").is_file()
+    assert "listening for connections" not in capsys.readouterr().err
     assert main(["validate", "--plan", str(root / "missing.npz"),
                  "--out", str(again)]) == 2
     assert main(["validate", "--task", "line", "circle", "--plan",
-                 str(out / "trajectory.npz")]) == 2
+                 str(plan)]) == 2
+    capsys.readouterr()
+    # A plan of another task is refused, naming both.
+    assert main(["validate", "--task", "eight", "--plan", str(plan),
+                 "--out", str(root / "mismatch")]) == 2
+    err = capsys.readouterr().err
+    assert "eight" in err and "'line'" in err
+    # A file that is not a plan says so.
+    bogus = root / "notaplan.npz"
+    bogus.write_bytes(b"this is not an npz file")
+    assert main(["validate", "--plan", str(bogus), "--out",
+                 str(root / "bogus")]) == 2
+    assert "is not a plan" in capsys.readouterr().err
 
 
 def test_virtual_experiments_are_explained_by_the_identified_models():
