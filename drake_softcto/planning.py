@@ -54,6 +54,7 @@ class PlanResult:
     stopping_rule: str = ""
     ddp_statuses: dict = field(default_factory=dict)
     active_constraints: dict = field(default_factory=dict)
+    limits: dict = field(default_factory=dict)
 
     @property
     def converged(self) -> bool:
@@ -166,7 +167,7 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
             problem.metrics(x, u), problem.reference, trace,
             getattr(result, "stopping_rule", "") or result.status,
             getattr(result, "ddp_statuses", {}),
-            problem.sets.active_counts(x, u))
+            problem.sets.active_counts(x, u), problem.sets.limits())
     finally:
         if own:
             problem.close()

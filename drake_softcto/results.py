@@ -7,7 +7,9 @@ A plan directory holds:
 * ``trajectory.npz``: ``times`` (N+1), ``states`` (N+1, 29), ``inputs``
   (N, 13), ``reference_tip_position`` (N+1, 3), ``reference_force``
   (N+1, 3), ``state_names``, ``input_names``, ``task`` (string arrays;
-  loadable with ``allow_pickle=False``);
+  loadable with ``allow_pickle=False``) and the bounds the plan was made
+  under, ``limit_q_lower``, ``limit_q_upper``, ``limit_v_limit``,
+  ``limit_effort_limit``, ``limit_wrench_limit``;
 * PNG figures (:mod:`drake_softcto.visualization.figures`) and, on
   request, ``plan.html`` (:mod:`drake_softcto.visualization.meshcat`).
 """
@@ -61,7 +63,8 @@ def write_plan(result, out: str | Path) -> Path:
              reference_joint_positions=ref.q,
              state_names=np.array(L.STATE_NAMES),
              input_names=np.array(L.INPUT_NAMES),
-             task=np.array(result.config.task.path))
+             task=np.array(result.config.task.path),
+             **{f"limit_{k}": v for k, v in result.limits.items()})
     return out
 
 

@@ -28,7 +28,8 @@ TOP_FILES = ("validation.json", "validation.png", "stiffness_sweep.png")
 TASK_FILES = ("validation.json", "trajectory.npz", "summary.json",
               "position_wrench.npz", "position_only.npz", "plan.html",
               "planned.html", "position_wrench.html", "position_only.html",
-              "path.png", "forces.png", "convergence.png")
+              "path.png", "forces.png", "convergence.png", "joints.png",
+              "joints_position_wrench.png", "joints_position_only.png")
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -122,6 +123,16 @@ def _validate_one(args, task: str, out: Path, trajectory: dict | None
     for mode, rollout in report.rollouts.items():
         rollout.save(out / f"{mode}.npz")
     write_json(out / "validation.json", report.summary, config)
+    if "limit_q_lower" in trajectory:
+        from drake_softcto.visualization.figures import joint_space_figure
+
+        for mode, r in report.rollouts.items():
+            m = r.during_plan()
+            joint_space_figure(
+                r.times[m], r.q[m], r.v[m], r.tau[m], trajectory,
+                out / f"joints_{mode}.png",
+                title=f"{config.task.path}: executed ({mode.replace('_', ' ')})"
+                " joint space")
     if args.html:
         _html(out, config, trajectory, report.rollouts, planned_here)
     w = report.summary["modes"]["position_wrench"]

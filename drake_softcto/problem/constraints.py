@@ -92,6 +92,16 @@ class ConstraintSets:
                                np.full(7, 10.0)])
 
     # -- projections --------------------------------------------------------
+    def limits(self) -> dict[str, np.ndarray]:
+        """The bounds as arrays (for result files and figures): joint
+        positions, rates (inf when not enforced), efforts, the wrench."""
+        v = (self.v_limit if self.v_limit is not None
+             else np.full(7, np.inf))
+        return {"q_lower": self.q_lower.copy(),
+                "q_upper": self.q_upper.copy(), "v_limit": np.array(v),
+                "effort_limit": self.effort_limit.copy(),
+                "wrench_limit": self.wrench_limit.copy()}
+
     @property
     def input_limit(self) -> np.ndarray:
         """``|u| <= limit`` (13,): wrench torque, force, joint effort."""

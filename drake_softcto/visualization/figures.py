@@ -78,7 +78,61 @@ def plan_figures(out: str | Path) -> list[Path]:
     plt.close(fig)
 
     written.append(convergence_figure(summary, out / "convergence.png"))
+    if "limit_q_lower" in traj:
+        written.append(joint_space_figure(
+            times, x[:, L.Q], x[:, L.V], traj["inputs"][:, L.TAU_U], traj,
+            out / "joints.png", W=traj["inputs"][:, L.W_U],
+            title=f"{task}: planned joint space and wrench"))
     return written
+
+
+def _limit_axes(ax, t, values, lower, upper, label, unit, tolerance):
+    """Curves with their bounds (dashed) and active points marked."""
+    for j in range(values.shape[1]):
+        line, = ax.plot(t, values[:, j], lw=1.0, label=f"{label}{j + 1}")
+        color = line.get_color()
+        for bound in (lower[j], upper[j]):
+            if np.isfinite(bound):
+                ax.axhline(bound, color=color, ls="--", lw=0.7, alpha=0.6)
+        near = ((values[:, j] - lower[j] <= tolerance)
+                | (upper[j] - values[:, j] <= tolerance))
+        if near.any():
+            ax.plot(t[near], values[near, j], "o", color=color, ms=4,
+                    mfc="none")
+    ax.set_ylabel(unit)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6, ncol=4, loc="upper right")
+
+
+def joint_space_figure(times, q, qdot, tau, limits: dict, path,
+                       W=None, title: str = "") -> Path:
+    """``q``, ``qdot``, joint torques (and the wrench ``W``) against
+    their limits (dashed, from a plan's ``limit_*`` arrays); points at
+    a bound (within 1e-3 of its unit) circled. For plans and executed
+    rollouts alike (inputs have one row less than the knots)."""
+    rows = 4 if W is not None else 3
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 2.3 * rows), sharex=True)
+    t_u = times[:tau.shape[0]]
+    v = np.asarray(limits["limit_v_limit"], dtype=float)
+    effort = np.asarray(limits["limit_effort_limit"], dtype=float)
+    _limit_axes(axes[0], times[:q.shape[0]], q, limits["limit_q_lower"],
+                limits["limit_q_upper"], "q", "q [rad]", 1e-3)
+    _limit_axes(axes[1], times[:qdot.shape[0]], qdot, -v, v, "qdot",
+                "qdot [rad/s]", 1e-3)
+    _limit_axes(axes[2], t_u, tau, -effort, effort, "tau", "tau [N m]",
+                1e-2)
+    if W is not None:
+        w = np.asarray(limits["limit_wrench_limit"], dtype=float)
+        force = W[:, 3:6]
+        _limit_axes(axes[3], t_u, force, -w[3:6], w[3:6], "W_f",
+                    "W_f [N]", 1e-3)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 _RESIDUALS = (("primal_residual", "primal r", "C0", "-"),
@@ -111,6 +165,13 @@ def convergence_figure(summary: dict, path: Path) -> Path:
             positive = np.where(values > 0, values, np.nan)
             ax_r.semilogy(x, positive, style, color=color, label=label,
                           marker="." if style == "-" else None, ms=4)
+        final = summary.get("primal_residual")
+        n_rows = len(trace.get("primal_residual", []))
+        if final is not None and n_rows and final > 0:
+            # The returned iterate (after a polish, not the last row).
+            x_end = n_rows if col == 0 else times[n_rows - 1]
+            ax_r.semilogy([x_end], [final], "*", color="C0", ms=11,
+                          label="returned iterate r")
         cost = np.asarray([v if v is not None else np.nan
                            for v in trace.get("cost", [])], dtype=float)
         if cost.size:

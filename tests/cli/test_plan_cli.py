@@ -70,7 +70,8 @@ def test_plot_redraws_the_figures_without_solving(planned):
         png.unlink()
     assert main(["plot", str(out)]) == 0
     names = sorted(p.name for p in out.glob("*.png"))
-    assert names == ["convergence.png", "forces.png", "path.png"]
+    assert names == ["convergence.png", "forces.png", "joints.png",
+                     "path.png"]
     assert main(["plot", str(out / "missing")]) == 2
 
 

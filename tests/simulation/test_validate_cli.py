@@ -59,7 +59,9 @@ def test_validate_writes_metrics_for_both_modes(validated):
     assert w["path_rmse_m"] < 2e-3
     ks = [r["translational_stiffness"] for r in summary["stiffness_sweep"]]
     assert ks == [500.0, 2000.0]
-    for png in ("validation.png", "stiffness_sweep.png"):
+    for png in ("validation.png", "stiffness_sweep.png",
+                "line/joints_position_wrench.png",
+                "line/joints_position_only.png"):
         assert (out / png).stat().st_size > 20_000
 
 
