@@ -35,7 +35,10 @@ from pathlib import Path
 import numpy as np
 
 from drake_softcto.planning import plan
-from drake_softcto.problem.config import DEFAULT_HORIZON, PATHS, load_config
+from drake_softcto.problem.config import (
+    BUILTIN_PATHS as PATHS,
+)
+from drake_softcto.problem.config import DEFAULT_HORIZON, load_config
 from drake_softcto.problem.ocp import SoftContactProblem
 
 SOLVERS = ("admm", "ipopt", "snopt")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from drake_softcto.cli.main import EXIT_OK, UsageError, command
 from drake_softcto.planning import SOLVERS
-from drake_softcto.problem.config import PATHS
+from drake_softcto.problem.config import BUILTIN_PATHS as PATHS
 
 SECTIONS = ("derivatives", "solvers")
 

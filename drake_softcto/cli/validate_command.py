@@ -70,7 +70,8 @@ def _html(out: Path, config, trajectory: dict, rollouts: dict,
     for mode, r in rollouts.items():
         m = r.during_plan()
         playback_html(out / f"{mode}.html", tool, pad, r.times[m], r.q[m],
-                      p_ref, r.p_WE[m], r.F_W[m])
+                      p_ref, r.p_WE[m], r.F_W[m],
+                      reference_forces=(trajectory["times"], x[:, L.F]))
 
 
 def _plan_task(path: Path, trajectory: dict, task: str | None) -> str:

@@ -12,20 +12,24 @@ Malformed files raise :class:`DataError` naming the file, the data row
 
 from __future__ import annotations
 
-import csv
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from drake_softcto.tables import DataError, read_columns, write_csv
+
+__all__ = ["DataError", "IndentationData", "SlidingData",
+           "read_indentation", "read_sliding", "write_csv"]
 
 INDENTATION_COLUMNS = ("depth", "normal_force")
 SLIDING_COLUMNS = ("speed", "normal_force", "friction_force")
 MIN_ROWS = 10
 
 
-class DataError(ValueError):
-    """A malformed data file (row and column named)."""
+def _read(path, required, optional, nonnegative):
+    return read_columns(path, required, optional, nonnegative, MIN_ROWS,
+                        "for a fit")
 
 
 @dataclass
@@ -43,54 +47,6 @@ class SlidingData:
     depth: np.ndarray | None = None
 
 
-def _read(path: str | Path, required: tuple[str, ...],
-          optional: tuple[str, ...], nonnegative: tuple[str, ...]
-          ) -> dict[str, np.ndarray]:
-    path = Path(path)
-    if not path.is_file():
-        raise DataError(f"{path}: no such file")
-    with path.open(newline="") as stream:
-        reader = csv.reader(stream)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise DataError(f"{path}: empty file (a header row "
-                            f"{','.join(required)} is needed)") from None
-        missing = [c for c in required if c not in header]
-        if missing:
-            raise DataError(f"{path}: missing column(s) {', '.join(missing)}"
-                            f" (header: {','.join(header)}; required: "
-                            f"{','.join(required)})")
-        wanted = [c for c in required + optional if c in header]
-        index = {c: header.index(c) for c in wanted}
-        columns: dict[str, list[float]] = {c: [] for c in wanted}
-        for row_number, row in enumerate(reader, start=1):
-            if not row or all(not cell.strip() for cell in row):
-                continue
-            for name in wanted:
-                j = index[name]
-                cell = row[j].strip() if j < len(row) else ""
-                try:
-                    value = float(cell)
-                except ValueError:
-                    raise DataError(
-                        f"{path}: row {row_number}, column '{name}': not a "
-                        f"number ({cell!r})") from None
-                if math.isnan(value) or math.isinf(value):
-                    raise DataError(f"{path}: row {row_number}, column "
-                                    f"'{name}': {cell} is not finite")
-                if name in nonnegative and value < 0.0:
-                    raise DataError(
-                        f"{path}: row {row_number}, column '{name}': "
-                        f"negative value {value:g} (valid range [0, inf))")
-                columns[name].append(value)
-    n = len(columns[required[0]])
-    if n < MIN_ROWS:
-        raise DataError(f"{path}: {n} data rows; at least {MIN_ROWS} are "
-                        "needed for a fit")
-    return {k: np.asarray(v) for k, v in columns.items()}
-
-
 def read_indentation(path: str | Path) -> IndentationData:
     """An indentation CSV (module docstring)."""
     c = _read(path, INDENTATION_COLUMNS, ("time",),
@@ -104,14 +60,3 @@ def read_sliding(path: str | Path) -> SlidingData:
               ("speed", "normal_force", "friction_force", "depth"))
     return SlidingData(c["speed"], c["normal_force"], c["friction_force"],
                        c.get("depth"))
-
-
-def write_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
-    """Write equal-length columns with a header row."""
-    path = Path(path)
-    names = list(columns)
-    data = np.column_stack([np.asarray(columns[k], dtype=float)
-                            for k in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names),
-               comments="", fmt="%.9g")
-    return path

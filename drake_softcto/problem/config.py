@@ -40,7 +40,9 @@ from drake_softcto.validation import (
     require_nonnegative,
 )
 
-PATHS = ("line", "circle", "eight")
+#: The paper's paths; ``waypoints`` reads a path from a CSV file.
+BUILTIN_PATHS = ("line", "circle", "eight")
+PATHS = BUILTIN_PATHS + ("waypoints",)
 CONTACT_MODELS = ("hertz", "kelvin_voigt", "hunt_crossley")
 INITIAL_GUESSES = ("hold", "ik")
 INPUT_LIMIT_HANDLING = ("ddp", "admm")
@@ -131,6 +133,7 @@ class TaskConfig:
     force_profile: str = "constant"
     force_amplitude: float = 0.0
     force_period: float = 1.0
+    waypoints_file: typing.Optional[str] = None  # noqa: UP045
     duration: typing.Optional[float] = None  # noqa: UP045
     size: typing.Optional[float] = None  # noqa: UP045
 
@@ -375,6 +378,9 @@ def resolve(config: Config) -> Config:
     if k.size is not None:
         _check(lambda: require_in_range("task.size", k.size, 0.005, 0.12,
                                         low_inclusive=True))
+    default_duration = DEFAULT_DURATIONS.get(k.path)
+    if k.path == "waypoints":
+        default_duration = _check_waypoints(config)
     if s.input_limits not in INPUT_LIMIT_HANDLING:
         raise ConfigError("solver.input_limits must be one of "
                           f"{', '.join(INPUT_LIMIT_HANDLING)} "
@@ -412,11 +418,35 @@ def resolve(config: Config) -> Config:
         _check(lambda n=name: require_in_range(
             f"constraints.{n}", getattr(c, n), 0.0, 1.0,
             low_inclusive=False))
-    duration, horizon, dt = _time_grid(k.duration, s.horizon, s.dt, k.path)
-    size = DEFAULT_SIZES[k.path] if k.size is None else k.size
+    duration, horizon, dt = _time_grid(k.duration, s.horizon, s.dt,
+                                       default_duration)
+    size = DEFAULT_SIZES.get(k.path) if k.size is None else k.size
     return dataclasses.replace(
         config, task=dataclasses.replace(k, duration=duration, size=size),
         solver=dataclasses.replace(s, horizon=horizon, dt=dt))
+
+
+def _check_waypoints(config: Config) -> float:
+    """The waypoints file of ``task.path: waypoints`` read and checked
+    (rows named); returns the path's default duration [s]."""
+    from drake_softcto.problem.waypoints import (
+        DEFAULT_SPEED,
+        check_on_pad,
+        read_waypoints,
+    )
+
+    name = config.task.waypoints_file
+    if not name:
+        raise ConfigError("task.path: waypoints needs task.waypoints_file "
+                          "(a CSV with columns x,y [m])")
+    try:
+        waypoints = read_waypoints(name)
+        p = config.pad
+        check_on_pad(waypoints, (p.size_x / 2, p.size_y / 2),
+                     config.tool.radius)
+    except ValueError as error:
+        raise ConfigError(f"task.waypoints_file: {error}") from error
+    return max(2.0, waypoints.length / DEFAULT_SPEED)
 
 
 def _check_force_profile(task: TaskConfig) -> None:
@@ -459,7 +489,7 @@ def _check(call) -> None:
         raise ConfigError(str(error)) from error
 
 
-def _time_grid(duration, horizon, dt, path):
+def _time_grid(duration, horizon, dt, default_duration):
     for name, value in (("task.duration", duration), ("solver.dt", dt)):
         if value is not None and not (value > 0 and math.isfinite(value)):
             raise ConfigError(f"{name} must be > 0 (got {value})")
@@ -474,7 +504,7 @@ def _time_grid(duration, horizon, dt, path):
                 f"{horizon * dt:g} s (give any two of the three)")
         return duration, horizon, dt
     if duration is None and not (horizon is not None and dt is not None):
-        duration = DEFAULT_DURATIONS[path]
+        duration = default_duration
     if duration is not None and horizon is not None:
         return duration, horizon, duration / horizon
     if horizon is not None and dt is not None:

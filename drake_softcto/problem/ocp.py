@@ -41,6 +41,7 @@ from drake_softcto.problem.references import (
     make_reference,
     reference_inputs,
 )
+from drake_softcto.problem.waypoints import read_waypoints
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.discrete import DiscreteDynamics
 from drake_softcto.robot.models import joint_limits, make_arm_plant
@@ -70,9 +71,11 @@ class SoftContactProblem:
         self.dt = float(solver.dt)
         profile = ForceProfile(task.force_profile, task.desired_normal_force,
                                task.force_amplitude, task.force_period)
+        waypoints = (read_waypoints(task.waypoints_file)
+                     if task.path == "waypoints" else None)
         self.reference: Reference = make_reference(
             self.robot, self.contact, self.pad, task.path, task.duration,
-            self.horizon, profile, task.size)
+            self.horizon, profile, task.size, waypoints)
         self.dynamics = DiscreteDynamics(
             self.robot, self.contact, self.dt, self.horizon,
             kappa=self.reference.kappa, kappa_rate=self.reference.kappa_rate,

@@ -46,6 +46,7 @@ import numpy as np
 from drake_softcto.autodiff import ops
 from drake_softcto.contact.force_model import ContactParameters, contact_force
 from drake_softcto.problem.config import DEFAULT_SIZES
+from drake_softcto.problem.waypoints import Waypoints
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.kinematics import (
     consistent_state,
@@ -170,20 +171,34 @@ def signed_curvature(d1: np.ndarray, d2: np.ndarray, d3: np.ndarray
 def make_reference(robot: RobotModel, contact: ContactParameters,
                    pad: PadParameters, path: str, duration: float,
                    horizon: int, normal_force: float | ForceProfile,
-                   size: float | None = None) -> Reference:
+                   size: float | None = None,
+                   waypoints: Waypoints | None = None) -> Reference:
     """The task's reference at ``horizon + 1`` knots (module docstring).
 
-    ``normal_force``: a constant [N] or a :class:`ForceProfile`.
+    ``normal_force``: a constant [N] or a :class:`ForceProfile`;
+    ``waypoints`` for ``path = "waypoints"`` (their ``normal_force``
+    column, if any, replaces the profile).
     """
     profile = (normal_force if isinstance(normal_force, ForceProfile)
                else ForceProfile("constant", float(normal_force)))
-    size = DEFAULT_SIZES[path] if size is None else size
-    _check_on_pad(path, size, pad, contact.radius)
     times = np.linspace(0.0, duration, horizon + 1)
     s, ds, dds = timing(times, duration)
-    p2, d1, d2, d3 = path_geometry(path, size, s)
+    if path == "waypoints":
+        if waypoints is None:
+            raise ValueError("task.path: waypoints needs "
+                             "task.waypoints_file")
+        p2, d1, d2, d3 = waypoints.geometry(s)
+    else:
+        size = DEFAULT_SIZES[path] if size is None else size
+        _check_on_pad(path, size, pad, contact.radius)
+        p2, d1, d2, d3 = path_geometry(path, size, s)
     kappa, kappa_ds = signed_curvature(d1, d2, d3)
     F_d, F_d_rate = profile(times, duration)
+    if waypoints is not None and waypoints.normal_force is not None:
+        F_d = waypoints.force(s)
+        F_d_rate = np.gradient(F_d, times)
+    if waypoints is not None:
+        _check_reachable(robot, pad, contact, waypoints, float(F_d[0]))
     if np.any(F_d <= 0.0):
         raise ValueError(
             f"task.force_amplitude: the {profile.kind} profile reaches "
@@ -210,6 +225,25 @@ def make_reference(robot: RobotModel, contact: ContactParameters,
                   for i in range(s.size)])
     return Reference(path, times, p_WE, v_WE, a_WE, F_d, force, kappa,
                      kappa_ds * ds, q, qdot, x, q[0].copy())
+
+
+def _check_reachable(robot: RobotModel, pad: PadParameters,
+                     contact: ContactParameters, waypoints: Waypoints,
+                     normal_force: float) -> None:
+    """Each waypoint within the arm's reach, tool down at the depth of
+    ``normal_force`` (``ValueError`` naming the row)."""
+    depth = float(contact.normal_model.depth_from_force(normal_force, 0.0))
+    context = robot.plant.CreateDefaultContext()
+    centre = np.array(pad.center_xy)
+    for row, xy in enumerate(waypoints.xy, start=1):
+        target = np.append(centre + xy, pad.surface_height - depth)
+        try:
+            solve_tip_ik(robot, target, context=context)
+        except ValueError:
+            raise ValueError(
+                f"{waypoints.source}: row {row}: waypoint ({xy[0]:g}, "
+                f"{xy[1]:g}) m is out of the iiwa14's reach with the tool "
+                "pointing down") from None
 
 
 def _check_on_pad(path: str, size: float, pad: PadParameters,

@@ -19,6 +19,7 @@ import numpy as np
 from pydrake.geometry import (
     Cylinder,
     Meshcat,
+    MeshcatAnimation,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
     Rgba,
@@ -37,7 +38,9 @@ from drake_softcto.robot.tool import ToolParameters
 
 #: Arrow length per newton of contact force [m/N].
 FORCE_SCALE = 0.01
-_ARROW = "/softcto/force"
+#: The force arrows, named in Meshcat's scene tree (their labels there).
+_ARROW = "/softcto/contact force [1 cm per N]/measured or planned"
+_REFERENCE_ARROW = "/softcto/contact force [1 cm per N]/planned (reference)"
 
 
 def make_visual_diagram(meshcat: Meshcat, tool: ToolParameters,
@@ -68,13 +71,26 @@ def _arrow_pose(origin: np.ndarray, vector: np.ndarray) -> RigidTransform:
     return RigidTransform(R, origin + 0.5 * norm * FORCE_SCALE * z)
 
 
+def frame_camera(meshcat: Meshcat, pad: PadParameters) -> None:
+    """The camera in front of and above the pad, looking at its centre
+    (the tool works there), from the robot's side."""
+    cx, cy = pad.center_xy
+    target = np.array([cx, cy, pad.surface_height])
+    meshcat.SetCameraPose(target + np.array([0.55, -0.55, 0.45]), target)
+
+
 def record_playback(meshcat: Meshcat, diagram, robot: RobotModel,
                     times: np.ndarray, q_trj: np.ndarray,
                     desired_path: np.ndarray | None = None,
                     tip_positions: np.ndarray | None = None,
                     forces: np.ndarray | None = None,
-                    rate: float = 30.0) -> None:
-    """Record a joint trajectory (and force arrows) into ``meshcat``."""
+                    rate: float = 30.0,
+                    reference_forces: tuple | None = None) -> None:
+    """Record a joint trajectory and force arrows into ``meshcat``: the
+    contact force ``forces`` at ``times`` (red; measured in an execution,
+    planned in a plan) and optionally ``reference_forces = (times,
+    forces)`` (grey, the plan's, beside a measured one), both at the tip.
+    The recording loops."""
     context = diagram.CreateDefaultContext()
     plant = robot.plant
     plant_context = plant.GetMyMutableContextFromRoot(context)
@@ -82,6 +98,9 @@ def record_playback(meshcat: Meshcat, diagram, robot: RobotModel,
         meshcat.SetLine("/softcto/desired_path",
                         np.asarray(desired_path, dtype=float).T, 3.0,
                         Rgba(0.1, 0.1, 0.1, 1.0))
+    if reference_forces is not None:
+        meshcat.SetObject(_REFERENCE_ARROW, Cylinder(0.0045, 1.0),
+                          Rgba(0.4, 0.4, 0.4, 0.5))
     if forces is not None:
         meshcat.SetObject(_ARROW, Cylinder(0.003, 1.0),
                           Rgba(0.85, 0.1, 0.1, 1.0))
@@ -96,16 +115,27 @@ def record_playback(meshcat: Meshcat, diagram, robot: RobotModel,
         plant.SetPositions(plant_context, robot.iiwa, q_trj[i])
         context.SetTime(t)
         diagram.ForcedPublish(context)
-        if forces is not None and tip_positions is not None:
-            F = np.asarray(forces[i], dtype=float)
-            meshcat.SetTransform(_ARROW, _arrow_pose(tip_positions[i], F),
-                                 t)
-            meshcat.SetProperty(_ARROW, "scale",
-                                [1.0, max(np.linalg.norm(F), 1e-6)
-                                 * FORCE_SCALE, 1.0], t)
-            meshcat.SetTransform("/softcto/tip",
-                                 RigidTransform(tip_positions[i]), t)
+        if tip_positions is not None:
+            arrows = [(_ARROW, times, forces)]
+            if reference_forces is not None:
+                arrows.append((_REFERENCE_ARROW, *reference_forces))
+            for path, t_values, values in arrows:
+                if values is None:
+                    continue
+                j = min(int(np.searchsorted(t_values, t, side="right")) - 1,
+                        len(values) - 1)
+                F = np.asarray(values[max(j, 0)], dtype=float)
+                meshcat.SetTransform(path, _arrow_pose(tip_positions[i], F),
+                                     t)
+                meshcat.SetProperty(path, "scale",
+                                    [1.0, max(np.linalg.norm(F), 1e-6)
+                                     * FORCE_SCALE, 1.0], t)
+            if forces is not None:
+                meshcat.SetTransform("/softcto/tip",
+                                     RigidTransform(tip_positions[i]), t)
     meshcat.StopRecording()
+    meshcat.get_mutable_recording().set_loop_mode(
+        MeshcatAnimation.LoopMode.kLoopRepeat)
     meshcat.PublishRecording()
 
 
@@ -121,7 +151,8 @@ def playback_html(path: str | Path, tool: ToolParameters,
                   desired_path: np.ndarray | None = None,
                   tip_positions: np.ndarray | None = None,
                   forces: np.ndarray | None = None,
-                  meshcat: Meshcat | None = None) -> Path:
+                  meshcat: Meshcat | None = None,
+                  reference_forces: tuple | None = None) -> Path:
     """One call: visual diagram, recording, HTML file.
 
     The Meshcat made here serves nothing (the file is the result), so its
@@ -137,6 +168,7 @@ def playback_html(path: str | Path, tool: ToolParameters,
     meshcat.Delete()
     meshcat.DeleteRecording()
     diagram, robot = make_visual_diagram(meshcat, tool, pad)
+    frame_camera(meshcat, pad)
     record_playback(meshcat, diagram, robot, times, q_trj, desired_path,
-                    tip_positions, forces)
+                    tip_positions, forces, reference_forces=reference_forces)
     return save_html(meshcat, path)
