@@ -64,7 +64,9 @@ Stopping conditions (``DDPResult.status``):
   that reduced the cost (the iterate is kept);
 * ``diverged``: the cost or the trajectory became non-finite, or
   ``Q_uu`` stayed indefinite up to ``max_regularization``;
-* ``numerical_failure``: no finite initial rollout;
+* ``numerical_failure``: no finite initial rollout, or the local model
+  (``calc_diff``) could not be computed at an iterate (e.g. an implicit
+  step without solution there): the last iterate is returned;
 * ``time_limit``: ``time_limit`` seconds passed.
 """
 
@@ -296,9 +298,14 @@ class DDPSolver:
                 iteration -= 1
                 break
             if model is None:
-                model = p.calc_diff(x, u)
-                hessians = (p.dynamics_hessians(x, u) if o.second_order
-                            else None)
+                try:
+                    model = p.calc_diff(x, u)
+                    hessians = (p.dynamics_hessians(x, u)
+                                if o.second_order else None)
+                except (ArithmeticError, RuntimeError, ValueError) as error:
+                    return self._result(
+                        x, u, cost, "numerical_failure", iteration,
+                        f"the local model failed: {error}", trace, k, K)
             while True:
                 backward = self.backward_pass(model, hessians, u)
                 if backward is not None:
@@ -349,12 +356,16 @@ class DDPSolver:
                 status, message = "converged", "cost change below tolerance"
                 break
         if status != "converged" and x is not None and math.isfinite(cost):
-            if model is None:
-                model = p.calc_diff(x, u)
-                hessians = (p.dynamics_hessians(x, u) if o.second_order
-                            else None)
+            try:
+                if model is None:
+                    model = p.calc_diff(x, u)
+                    hessians = (p.dynamics_hessians(x, u)
+                                if o.second_order else None)
+            except (ArithmeticError, RuntimeError, ValueError):
+                model = None  # no measure: not stationary
             # The measure at (x, u), with mu grown until Q_uu is PD.
-            while (self.backward_pass(model, hessians, u) is None
+            while (model is not None
+                   and self.backward_pass(model, hessians, u) is None
                    and self.regularization <= o.max_regularization):
                 self._increase()
         return self._result(x, u, cost, status, iteration, message, trace, k,
@@ -372,7 +383,10 @@ class DDPSolver:
         feedback gains) and the pass is repeated.
         """
         p, o = self.problem, self.options
-        model = p.calc_diff(x_ref, u_ref)
+        try:
+            model = p.calc_diff(x_ref, u_ref)
+        except (ArithmeticError, RuntimeError, ValueError):
+            return None
         while self.regularization <= o.max_regularization:
             backward = self.backward_pass(model, u_bar=u_ref)
             if backward is not None:

@@ -161,3 +161,20 @@ def test_control_limited_ddp_matches_the_qp_on_input_boxes():
     np.testing.assert_allclose(result.u_trj, u_qp, atol=1e-6)
     np.testing.assert_allclose(result.x_trj, x_qp, atol=1e-6)
     assert np.max(np.abs(result.u_trj)) <= u_max
+
+
+def test_a_model_that_fails_is_a_status_not_an_exception():
+    class Failing(_DDPView):
+        calls = 0
+
+        def calc_diff(self, x, u):
+            Failing.calls += 1
+            if Failing.calls > 1:
+                raise RuntimeError("the implicit step has no solution here")
+            return super().calc_diff(x, u)
+
+    result = DDPSolver(Failing(LQProblem()), DDPOptions(
+        max_iterations=5)).solve(np.zeros((N, 2)))
+    assert result.status == "numerical_failure"
+    assert "no solution here" in result.message
+    assert result.x_trj is not None and not result.stationary
