@@ -14,7 +14,7 @@ from drake_softcto.planning import plan
 from drake_softcto.problem.config import load_config
 
 BASE = ("task: {{path: circle, size: 0.025{task}}}\n"
-        "solver: {{horizon: 30}}\n{extra}")
+        "solver: {{horizon: 30{solver}}}\n{extra}")
 
 CASES = {
     # ~4 N of friction and inertia needed; 3.5 N allowed.
@@ -38,6 +38,13 @@ CASES = {
     "joint_velocities": (", duration: 2.0",
                          "constraints: {velocity_limit_fraction: 0.3}\n",
                          "joint_limits"),
+    # Joint 2 needs 16.5 % of its 320 N m to hold, 18.6 % on the IK path;
+    # 17.5 % allowed. (With the default residual-balancing ratio 2 rho
+    # flip-flops between 0.4 and 0.8 every iteration and 200 iterations
+    # do not converge; Boyd's 10 does, in 23.)
+    "effort": (", duration: 2.0",
+               "constraints: {effort_limit_fraction: 0.175}\n",
+               "input_limits", ", balancing_ratio: 10.0"),
     # The circle in 0.6 s: 0.49 m/s at its peak, where m |kappa| v^2 <=
     # mu F_z allows 0.43 m/s.
     "centripetal_friction": (", duration: 0.6", "",
@@ -47,14 +54,33 @@ CASES = {
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_binding_set_is_found_met_and_reported(name):
-    task, extra, violation = CASES[name]
-    result = plan(load_config(text=BASE.format(task=task, extra=extra)))
+    task, extra, violation, *solver = CASES[name]
+    result = plan(load_config(text=BASE.format(
+        task=task, extra=extra, solver=solver[0] if solver else "")))
     assert result.status == "converged", result.message
     assert result.active_constraints[name] > 0
     # In the constraint's own unit (N).
     assert result.violations[violation] <= 1e-4
     assert result.max_constraint_violation <= 1e-4
     assert result.iterations <= 120
+    # The certificate: SNOPT started at the ADMM's answer (same problem,
+    # same judge) finds no cost lower by 0.1 % at equal or smaller
+    # violation.
+    _certify(result, plan(result.config, "snopt",
+                          warm_start=(result.x_trj, result.u_trj)))
+
+
+def _certify(admm, nlp) -> None:
+    # SNOPT's info 3 ("requested accuracy could not be achieved") is a
+    # point it cannot improve; the cost test below still applies (seen on
+    # the friction case: 1 major iteration, cost -1e-7 relative; IPOPT
+    # certifies the same plan in 191 iterations, +5e-9).
+    assert nlp.status == "converged" or "SNOPT info 3" in nlp.message, (
+        nlp.message)
+    lower = nlp.cost < admm.cost * (1 - 1e-3)
+    as_feasible = (nlp.max_constraint_violation
+                   <= admm.max_constraint_violation + 1e-6)
+    assert not (lower and as_feasible), (nlp.cost, admm.cost)
 
 
 # Tiny horizons for the NLP certificate (IPOPT is slow on the long ones:
@@ -83,9 +109,5 @@ def test_nlp_started_at_the_admm_answer_finds_nothing_better(name):
     assert admm.active_constraints[name] > 0
     assert admm.max_constraint_violation <= 1e-4
     nlp = plan(config, "ipopt", warm_start=(admm.x_trj, admm.u_trj))
-    assert nlp.status == "converged", nlp.message
-    lower = nlp.cost < admm.cost * (1 - 1e-3)
-    as_feasible = (nlp.max_constraint_violation
-                   <= admm.max_constraint_violation + 1e-6)
-    assert not (lower and as_feasible), (nlp.cost, admm.cost)
+    _certify(admm, nlp)
     assert nlp.active_constraints[name] > 0
