@@ -97,6 +97,12 @@ def run_plan(args: argparse.Namespace) -> int:
     from drake_softcto.solvers.callbacks import ADMMLog
 
     check_output_directory(args.out)
+    if args.html:
+        from drake_softcto.visualization.meshcat import (
+            check_meshcat_allowed,
+        )
+
+        check_meshcat_allowed()
     config = resolve_config(args)
     warm_start = None
     if args.warm_start is not None:

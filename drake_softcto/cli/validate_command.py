@@ -158,6 +158,12 @@ def run_validate(args: argparse.Namespace) -> int:
     )
 
     check_output_directory(args.out)
+    if args.html:
+        from drake_softcto.visualization.meshcat import (
+            check_meshcat_allowed,
+        )
+
+        check_meshcat_allowed()
     tasks = args.task or [None]
     if args.plan is not None and len(tasks) > 1:
         raise UsageError("--plan takes one task")

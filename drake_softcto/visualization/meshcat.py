@@ -13,6 +13,7 @@ Nothing here needs a browser.
 from __future__ import annotations
 
 import logging
+import os
 from pathlib import Path
 
 import numpy as np
@@ -146,6 +147,19 @@ def save_html(meshcat: Meshcat, path: str | Path) -> Path:
     return path
 
 
+def check_meshcat_allowed() -> None:
+    """``ValueError`` (one line, what to do) when ``DRAKE_ALLOW_NETWORK``
+    disables Drake's Meshcat, which the HTML recordings need. Meshcat
+    serves on this machine only: ``DRAKE_ALLOW_NETWORK=meshcat`` allows it
+    and still forbids downloads."""
+    value = os.environ.get("DRAKE_ALLOW_NETWORK")
+    if value is not None and "meshcat" not in value.split(":"):
+        raise ValueError(
+            f"--html needs Drake's Meshcat, which DRAKE_ALLOW_NETWORK="
+            f"{value} disables; set DRAKE_ALLOW_NETWORK=meshcat (a local "
+            "server only, no downloads) or drop --html")
+
+
 def playback_html(path: str | Path, tool: ToolParameters,
                   pad: PadParameters, times: np.ndarray, q_trj: np.ndarray,
                   desired_path: np.ndarray | None = None,
@@ -158,6 +172,7 @@ def playback_html(path: str | Path, tool: ToolParameters,
     The Meshcat made here serves nothing (the file is the result), so its
     "listening for connections" notice is not printed."""
     if meshcat is None:
+        check_meshcat_allowed()
         drake_log = logging.getLogger("drake")
         level = drake_log.level
         drake_log.setLevel(logging.WARNING)

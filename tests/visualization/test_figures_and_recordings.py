@@ -1,5 +1,6 @@
 """Figures and recordings a person can read (the new-user defects)."""
 
+import os
 import subprocess
 import sys
 
@@ -54,3 +55,15 @@ def test_stiffness_sweep_has_a_panel_per_task(tmp_path, monkeypatch):
     titles = [ax.get_title() for ax in fig.axes]
     assert titles == ["line", "circle", "eight"]  # identical curves, all
     assert all(len(ax.lines) == 2 for ax in fig.axes)
+
+
+def test_html_refused_before_solving_when_meshcat_is_disabled(tmp_path):
+    done = subprocess.run(
+        [sys.executable, "-m", "drake_softcto", "plan", "--task", "line",
+         "--html", "--out", str(tmp_path / "out")],
+        capture_output=True, text=True, timeout=120,
+        env={**os.environ, "DRAKE_ALLOW_NETWORK": "none"})
+    assert done.returncode == 2
+    assert "DRAKE_ALLOW_NETWORK=meshcat" in done.stderr
+    assert "Traceback" not in done.stderr
+    assert not (tmp_path / "out").exists()
