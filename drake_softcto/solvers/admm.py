@@ -71,17 +71,18 @@ Stopping conditions (``ADMMResult.status``, with the rule that fired in
   the stationarity test, and the largest path-constraint
   violation (natural units) ``<= coupling_tolerance``. With ``polish``
   (default) the iterate is then polished (:meth:`ADMMSolver._polish`);
-  the polished iterate replaces it only if it passes the same three
-  tests itself (its primal residual against its own projection, its DDP
-  stationarity, its coupling) and does not raise the cost (rule
-  ``residuals+polish``); otherwise the ADMM iterate, which passed them,
-  is returned and ``message`` says why the polish was rejected;
-* ``converged``, rule ``early_polish``: while no projection is active and
-  the residuals are within ``early_polish_factor`` (100) of their
-  tolerances, a polish is tried every ``early_polish_interval``
-  iterations; its iterate is returned if it passes the three tests
-  above (no inequality active: a stationary, feasible point of the
-  problem with its coupling met);
+  the polished iterate replaces it only if it passes the polish's tests
+  (rule ``residuals+polish``); otherwise the ADMM iterate, which passed
+  the rules above, is returned and ``message`` says why the polish was
+  rejected;
+* ``converged``, rule ``early_polish``: while the residuals are within
+  ``early_polish_factor`` (100) of their tolerances, a polish (the
+  active set held as equalities) is tried every
+  ``early_polish_interval`` (5) iterations; its iterate is returned if
+  it passes the polish's tests (those of ``residuals`` on its own, and
+  its multipliers' signs: a KKT point of the active set). This is what
+  ends ADMM's linear tail on active sets (the N = 50 wrench-limit circle:
+  39 iterations, against 144 with a polish only at the end);
 * ``max_iterations``: ``max_iterations`` ADMM iterations done;
 * ``infeasible``: some block's ``rho`` is at its maximum, ``r`` has not
   decreased for ``stall_iterations`` iterations and is above ``1000
