@@ -101,7 +101,8 @@ def admm_options(config: cfg.Config) -> ADMMOptions:
         coupling_tolerance=s.coupling_tolerance, rho=s.rho,
         coupling_penalty=s.coupling_penalty,
         residual_balancing=s.residual_balancing,
-        balancing_ratio=s.balancing_ratio, time_limit=s.time_limit,
+        balancing_ratio=s.balancing_ratio,
+        balancing_hold=s.balancing_hold, time_limit=s.time_limit,
         second_order=s.second_order, polish=s.polish,
         polish_iterations=s.polish_iterations)
 

@@ -209,6 +209,7 @@ class SolverConfig:
     coupling_penalty: float = 0.01
     residual_balancing: bool = True
     balancing_ratio: float = 2.0
+    balancing_hold: int = 5
     time_limit: float = 600.0
     workers: int = 2
     second_order: bool = False
@@ -389,6 +390,9 @@ def resolve(config: Config) -> Config:
         raise ConfigError("solver.initial_guess must be one of "
                           f"{', '.join(INITIAL_GUESSES)} "
                           f"(got {s.initial_guess!r})")
+    if s.balancing_hold < 0:
+        raise ConfigError("solver.balancing_hold must be >= 0 (got "
+                          f"{s.balancing_hold})")
     for name in ("max_iterations", "ddp_iterations", "workers",
                  "nlp_max_iterations", "polish_iterations"):
         value = getattr(s, name)

@@ -56,7 +56,12 @@ Tolerances
 Penalty updates: residual balancing (Sec. 3.4.1) per block: a block's
 ``rho`` doubles when its ``r > mu s`` and halves when ``s > mu r`` (``mu =
 balancing_ratio``, 2 by default: Boyd's 10 reacts too late here), and its
-scaled duals are rescaled by the inverse factor. The coupling's
+scaled duals are rescaled by the inverse factor; a block's ``rho`` that
+just moved does not move back for ``balancing_hold`` (5) iterations.
+Measured (circle, N = 30, effort limited to 17.5 %): without the hold
+rho flip-flopped between 0.4 and 0.8 every iteration and 200 iterations
+did not converge; with it, 55. Every binding case of the tests converges
+with the same settings (``docs/results/planning.md``). The coupling's
 ``rho_c`` follows the method of multipliers instead (Nocedal and Wright,
 Alg. 17.4): it doubles (up to ``coupling_penalty_max``, ``y`` rescaled)
 when the coupling residual did not fall below ``coupling_decrease`` times
@@ -128,6 +133,7 @@ class ADMMOptions:
     residual_balancing: bool = True
     balancing_ratio: float = 2.0
     balancing_factor: float = 2.0
+    balancing_hold: int = 5
     stall_iterations: int = 10
     over_relaxation: float = 1.6
     time_limit: float = 600.0
@@ -284,6 +290,8 @@ class ADMMSolver:
                         dtype=int)
         n_blocks = int(max(bx.max(initial=-1), bu.max(initial=-1))) + 1
         rho = np.full(n_blocks, float(o.rho))
+        last_change = np.zeros(n_blocks)  # +1 grew, -1 shrank, per block
+        last_changed = np.full(n_blocks, -(10**9))
         dx, du = aug.dx, aug.du
         u = np.array(u_init, dtype=float)
         x = x_init
@@ -438,8 +446,18 @@ class ADMMSolver:
                 factor = o.balancing_factor
                 grow = (r_b > o.balancing_ratio * s_b) & (rho < o.rho_max)
                 shrink = (s_b > o.balancing_ratio * r_b) & (rho > o.rho_min)
+                # A block's rho that just moved one way does not move back
+                # for balancing_hold iterations (without this it can
+                # flip-flop between two values every iteration).
+                direction = np.where(grow, 1.0, np.where(shrink, -1.0, 0.0))
+                hold = (direction * last_change < 0.0) & (
+                    iteration - last_changed < o.balancing_hold)
+                grow, shrink = grow & ~hold, shrink & ~hold
                 change = np.where(grow, factor, np.where(shrink,
                                                          1.0 / factor, 1.0))
+                moved = change != 1.0
+                last_change = np.where(moved, direction, last_change)
+                last_changed = np.where(moved, iteration, last_changed)
                 rho = rho * change
                 wx, wu = wx / change[bx], wu / change[bu]
             if has_c and r_c > 0.0:

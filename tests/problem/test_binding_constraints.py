@@ -14,7 +14,7 @@ from drake_softcto.planning import plan
 from drake_softcto.problem.config import load_config
 
 BASE = ("task: {{path: circle, size: 0.025{task}}}\n"
-        "solver: {{horizon: 30{solver}}}\n{extra}")
+        "solver: {{horizon: 30}}\n{extra}")
 
 CASES = {
     # ~4 N of friction and inertia needed; 3.5 N allowed.
@@ -39,12 +39,11 @@ CASES = {
                          "constraints: {velocity_limit_fraction: 0.3}\n",
                          "joint_limits"),
     # Joint 2 needs 16.5 % of its 320 N m to hold, 18.6 % on the IK path;
-    # 17.5 % allowed. (With the default residual-balancing ratio 2 rho
-    # flip-flops between 0.4 and 0.8 every iteration and 200 iterations
-    # do not converge; Boyd's 10 does, in 23.)
+    # 17.5 % allowed. (Without solver.balancing_hold, rho flip-flopped
+    # between 0.4 and 0.8 every iteration here: 200 iterations.)
     "effort": (", duration: 2.0",
                "constraints: {effort_limit_fraction: 0.175}\n",
-               "input_limits", ", balancing_ratio: 10.0"),
+               "input_limits"),
     # The circle in 0.6 s: 0.49 m/s at its peak, where m |kappa| v^2 <=
     # mu F_z allows 0.43 m/s.
     "centripetal_friction": (", duration: 0.6", "",
@@ -54,9 +53,8 @@ CASES = {
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_binding_set_is_found_met_and_reported(name):
-    task, extra, violation, *solver = CASES[name]
-    result = plan(load_config(text=BASE.format(
-        task=task, extra=extra, solver=solver[0] if solver else "")))
+    task, extra, violation = CASES[name]
+    result = plan(load_config(text=BASE.format(task=task, extra=extra)))
     assert result.status == "converged", result.message
     assert result.active_constraints[name] > 0
     # In the constraint's own unit (N).
