@@ -48,16 +48,17 @@ def check_output_directory(out: Path) -> None:
 def resolve_config(args: argparse.Namespace):
     """The config of a command: the ``--config`` file validated whole
     (before any flag overrides it), then ``--task`` merged over it."""
-    text = None
+    text, base = None, None
     if args.config is not None:
         if not args.config.is_file():
             raise UsageError(f"--config: no such file: {args.config}")
-        text = args.config.read_text()
-        load_config(text=text)  # names a bad key or YAML error of the file
+        text, base = args.config.read_text(), args.config.parent
+        # Names a bad key or YAML error of the file.
+        load_config(text=text, base_dir=base)
     if args.task is not None:
         extra = f"\ntask: {{path: {args.task}}}\n"
         text = _merge_task(text, args.task) if text else extra
-    return load_config(text=text)
+    return load_config(text=text, base_dir=base)
 
 
 def _merge_task(text: str, task: str) -> str:

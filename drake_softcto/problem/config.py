@@ -318,13 +318,20 @@ def _check_keys(cls, data, prefix: str) -> None:
 
 
 def load_config(path: str | Path | None = None,
-                text: str | None = None) -> Config:
-    """The default config, with a YAML file (or text) merged over it."""
+                text: str | None = None,
+                base_dir: str | Path | None = None) -> Config:
+    """The default config, with a YAML file (or text) merged over it.
+
+    Relative file names in the config (``task.waypoints_file``) are taken
+    from the config file's folder (``base_dir`` for text; the working
+    directory when neither is known).
+    """
     if path is not None:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"config file not found: {path}")
         text = path.read_text()
+        base_dir = path.parent if base_dir is None else base_dir
     config = Config()
     if text:
         try:
@@ -335,6 +342,10 @@ def load_config(path: str | Path | None = None,
             _check_keys(Config, data, "")
             config = yaml_load_typed(schema=Config, data=text,
                                      defaults=Config())
+    name = config.task.waypoints_file
+    if name and base_dir is not None and not Path(name).is_absolute():
+        config = dataclasses.replace(config, task=dataclasses.replace(
+            config.task, waypoints_file=str(Path(base_dir) / name)))
     return resolve(config)
 
 

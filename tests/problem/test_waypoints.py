@@ -61,3 +61,14 @@ def test_a_waypoint_path_is_smoothed_timed_and_tracked(tmp_path):
     np.testing.assert_allclose(ref.v_WE[[0, -1], :2], 0.0, atol=1e-12)
     assert result.metrics["path_rmse_m"] < 1e-3
     assert result.metrics["normal_force_rmse_N"] < 0.05
+
+
+def test_a_relative_waypoints_file_is_found_beside_its_config(tmp_path):
+    folder = tmp_path / "job"
+    folder.mkdir()
+    (folder / "path.csv").write_text("x,y\n0,0\n0.02,0.01\n")
+    config = folder / "job.yaml"
+    config.write_text("task: {path: waypoints, waypoints_file: path.csv}\n")
+    loaded = load_config(config)
+    assert loaded.task.waypoints_file == str(folder / "path.csv")
+    assert loaded.task.duration == 2.0  # 22 mm at 4 cm/s, at least 2 s
