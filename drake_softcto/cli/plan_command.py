@@ -38,11 +38,17 @@ def _add_plan_arguments(parser: argparse.ArgumentParser) -> None:
              "ipopt or snopt, a certificate of another solver's answer")
 
 
-def check_output_directory(out: Path) -> None:
+def check_outputs(out: Path, html: bool) -> None:
     """Refuse, before any work, an output path that cannot be a
-    directory."""
+    directory, and ``--html`` where Drake's Meshcat is disabled."""
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out: {out} exists and is not a directory")
+    if html:
+        from drake_softcto.visualization.meshcat import (
+            check_meshcat_allowed,
+        )
+
+        check_meshcat_allowed()
 
 
 def resolve_config(args: argparse.Namespace):
@@ -97,13 +103,7 @@ def run_plan(args: argparse.Namespace) -> int:
     from drake_softcto.planning import plan
     from drake_softcto.solvers.callbacks import ADMMLog
 
-    check_output_directory(args.out)
-    if args.html:
-        from drake_softcto.visualization.meshcat import (
-            check_meshcat_allowed,
-        )
-
-        check_meshcat_allowed()
+    check_outputs(args.out, args.html)
     config = resolve_config(args)
     warm_start = None
     if args.warm_start is not None:

@@ -150,20 +150,14 @@ def _validate_one(args, task: str, out: Path, trajectory: dict | None
 @command("validate", "execute plans in Drake's soft-contact simulation",
          _add_arguments)
 def run_validate(args: argparse.Namespace) -> int:
-    from drake_softcto.cli.plan_command import check_output_directory
+    from drake_softcto.cli.plan_command import check_outputs
     from drake_softcto.results import read_trajectory, write_json
     from drake_softcto.visualization.figures import (
         stiffness_sweep_figure,
         validation_figure,
     )
 
-    check_output_directory(args.out)
-    if args.html:
-        from drake_softcto.visualization.meshcat import (
-            check_meshcat_allowed,
-        )
-
-        check_meshcat_allowed()
+    check_outputs(args.out, args.html)
     tasks = args.task or [None]
     if args.plan is not None and len(tasks) > 1:
         raise UsageError("--plan takes one task")

@@ -194,19 +194,25 @@ class ConstraintSets:
                          ("wrench_force", L.W_FORCE),
                          ("effort", L.TAU_U)):
             counts[name] = near(u[:, sl], -limit[sl], limit[sl], units[sl])
-        f = x[1:, L.F] @ self.normal
+        f, margin, a = self._contact_margins(x)
         counts["min_normal_force"] = int(np.count_nonzero(
             f - self.min_normal_force <= tolerance))
         counts["max_normal_force"] = int(np.count_nonzero(
             self.max_normal_force - f <= tolerance))
-        v_E = x[1:, L.V_E]
-        v_t = v_E - np.outer(v_E @ self.normal, self.normal)
-        a = self.tool_mass * np.abs(self.kappa[1:x.shape[0]])
-        margin = (self.friction_coefficient * f + self.rolling_friction
-                  - a * np.sum(v_t * v_t, axis=1))
         counts["centripetal_friction"] = int(np.count_nonzero(
             (a > 0.0) & (margin <= tolerance)))
         return counts
+
+    def _contact_margins(self, x: np.ndarray) -> tuple:
+        """``(N.F, mu N.F + G - m |kappa| |v_t|^2, m |kappa|)`` at knots
+        1..N of a trajectory."""
+        f = x[1:, L.F] @ self.normal
+        v = x[1:, L.V_E]
+        v_t = v - np.outer(v @ self.normal, self.normal)
+        a = self.tool_mass * np.abs(self.kappa[1:x.shape[0]])
+        margin = (self.friction_coefficient * f + self.rolling_friction
+                  - a * np.sum(v_t * v_t, axis=1))
+        return f, margin, a
 
     # -- violations ---------------------------------------------------------
     def violation(self, x: np.ndarray, u: np.ndarray) -> dict:
@@ -216,13 +222,7 @@ class ConstraintSets:
         n = self._n_q
         box = np.maximum(z[:, :n] - self._box_upper,
                          self._box_lower - z[:, :n])
-        v, F = z[:, n:n + 3], z[:, n + 3:n + 6]
-        f = F @ self.normal
-        v_t = v - np.outer(v @ self.normal, self.normal)
-        s2 = np.sum(v_t * v_t, axis=1)
-        a = self.tool_mass * np.abs(self.kappa[1:x.shape[0]])
-        friction = a * s2 - self.friction_coefficient * f - (
-            self.rolling_friction)
+        f, margin, _ = self._contact_margins(x)
         inputs = np.abs(u) - self._u_limit
         return {
             "joint_limits": float(max(np.max(box), 0.0)),
@@ -231,7 +231,7 @@ class ConstraintSets:
                                           0.0)),
             "max_normal_force": float(max(np.max(f - self.max_normal_force),
                                           0.0)),
-            "centripetal_friction": float(max(np.max(friction), 0.0)),
+            "centripetal_friction": float(max(np.max(-margin), 0.0)),
         }
 
 

@@ -172,9 +172,9 @@ class SoftContactProblem:
         return self.dynamics.hessians(x, u)
 
     def project(self, zx: np.ndarray, zu: np.ndarray) -> tuple:
-        if zu.shape[-1] == 0:  # the input boxes are the DDP block's
-            return self.sets.project(zx, zu, project_inputs=False)
-        return self.sets.project(zx, zu)
+        # With input_bounds the input boxes are the DDP block's.
+        return self.sets.project(zx, zu,
+                                 project_inputs=self.input_bounds is None)
 
     def path_constraint_violation(self, x: np.ndarray,
                                   c: np.ndarray | None = None) -> float:

@@ -496,8 +496,8 @@ class ADMMSolver:
                                  "iterate that fails its stopping rules: "
                                  + "; ".join(failed))
 
-    def _residuals_of(self, aug, x, u) -> tuple[float, float]:
-        """``(r, path violation)`` of an iterate against its own
+    def _residuals_of(self, aug, x, u) -> tuple[float, float, float]:
+        """``(r, path violation, cost)`` of an iterate against its own
         projection (polished iterates have no ADMM splitting of their
         own): the scaled distance to the sets and the band, and the
         largest path-constraint violation in natural units."""
@@ -505,14 +505,14 @@ class ADMMSolver:
         zx, zu = x[:, aug.sx], u[:, aug.su]
         px, pu = p.project(zx, zu)
         r = max(_amax((zx[1:] - px[1:]) * aug.dx), _amax((zu - pu) * aug.du))
-        _, c = p.calc(x, u)
+        cost, c = p.calc(x, u)
         path = 0.0
         if c is not None:
             band = np.asarray(p.path_band, dtype=float)
             r = max(r, float(np.max(np.abs(c[1:] - np.clip(c[1:], -band,
                                                            band)))))
             path = float(p.path_constraint_violation(x, c))
-        return r, path
+        return r, path, float(cost)
 
     @staticmethod
     def _active(aug, wx, wu) -> tuple[np.ndarray, np.ndarray]:
@@ -558,8 +558,12 @@ class ADMMSolver:
         # Held components: penalty factor * rho with the multiplier rho w
         # (scaled: target z_hat - m / factor).
         factor = o.polish_penalty_factor
-        aug.wx = np.where(active_x, factor * rho[bx] * aug.dx**2, 0.0)
-        aug.wu = np.where(active_u, factor * rho[bu] * aug.du**2, 0.0)
+
+        def hold(active_x, active_u) -> None:
+            aug.wx = np.where(active_x, factor * rho[bx] * aug.dx**2, 0.0)
+            aug.wu = np.where(active_u, factor * rho[bu] * aug.du**2, 0.0)
+
+        hold(active_x, active_u)
         mx, mu_ = wx.copy(), wu.copy()
         options = ddp.options
         saved = (options.max_iterations, options.tolerance)
@@ -608,16 +612,11 @@ class ADMMSolver:
                     zx_hat = np.where(new_x, px, zx_hat)
                     zu_hat = np.where(new_u, pu, zu_hat)
                     hold_x, active_u = hold_x | new_x, active_u | new_u
-                    active_x = hold_x[1:]
-                    aug.wx = np.where(active_x, factor * rho[bx]
-                                      * aug.dx**2, 0.0)
-                    aug.wu = np.where(active_u, factor * rho[bu]
-                                      * aug.du**2, 0.0)
+                    hold(hold_x[1:], active_u)
         finally:
             options.max_iterations, options.tolerance = saved
-        r, path = self._residuals_of(aug, xp, up)
+        r, path, cost_after = self._residuals_of(aug, xp, up)
         cost_before = p.calc(x, u)[0]
-        cost_after = p.calc(xp, up)[0]
         violation_before = float(p.constraint_violation(x, u))
         violation_after = float(p.constraint_violation(xp, up))
         # Dual feasibility of the held set: each multiplier in the normal
@@ -662,14 +661,13 @@ class ADMMSolver:
                         if c is not None else 0.0)
         else:
             cost, violation, coupling = math.inf, math.inf, math.inf
-        out = ADMMResult(x, u, status, message, run.iterations,
-                         run.ddp_iterations, time.perf_counter() - start,
-                         float(cost), float(run.r_pri), float(run.s_dual),
-                         violation, run.trace, rho)
-        out.ddp_statuses = dict(run.statuses)
-        out.stationarity = float(run.stationarity)
-        out.coupling_violation = coupling
-        return out
+        return ADMMResult(
+            x, u, status, message, run.iterations, run.ddp_iterations,
+            time.perf_counter() - start, float(cost), float(run.r_pri),
+            float(run.s_dual), violation, run.trace, rho,
+            ddp_statuses=dict(run.statuses),
+            stationarity=float(run.stationarity),
+            coupling_violation=coupling)
 
 
 @dataclass

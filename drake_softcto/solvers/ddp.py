@@ -150,7 +150,6 @@ class DDPSolver:
                  else np.asarray(scale, dtype=float))
         #: ``S^-2``: the regularization's metric on the inputs.
         self.regularization_metric = np.diag(1.0 / scale**2)
-        self.input_scale = scale
         self.expected_reduction = math.inf  # of the last backward pass
         bounds = getattr(problem, "input_bounds", None)
         if bounds is not None:
@@ -299,9 +298,7 @@ class DDPSolver:
                 break
             if model is None:
                 try:
-                    model = p.calc_diff(x, u)
-                    hessians = (p.dynamics_hessians(x, u)
-                                if o.second_order else None)
+                    model, hessians = self._local_model(x, u)
                 except (ArithmeticError, RuntimeError, ValueError) as error:
                     return self._result(
                         x, u, cost, "numerical_failure", iteration,
@@ -358,9 +355,7 @@ class DDPSolver:
         if status != "converged" and x is not None and math.isfinite(cost):
             try:
                 if model is None:
-                    model = p.calc_diff(x, u)
-                    hessians = (p.dynamics_hessians(x, u)
-                                if o.second_order else None)
+                    model, hessians = self._local_model(x, u)
             except (ArithmeticError, RuntimeError, ValueError):
                 model = None  # no measure: not stationary
             # The measure at (x, u), with mu grown until Q_uu is PD.
@@ -370,6 +365,13 @@ class DDPSolver:
                 self._increase()
         return self._result(x, u, cost, status, iteration, message, trace, k,
                             K, measured=model is not None)
+
+    def _local_model(self, x, u):
+        """``(calc_diff, dynamics Hessians or None)`` at ``(x, u)``."""
+        p = self.problem
+        model = p.calc_diff(x, u)
+        return model, (p.dynamics_hessians(x, u)
+                       if self.options.second_order else None)
 
     def _threshold(self, cost: float) -> float:
         o = self.options
@@ -444,18 +446,20 @@ def box_qp(H: np.ndarray, g: np.ndarray, lower: np.ndarray,
     def value(z):
         return 0.5 * z @ H @ z + g @ z
 
-    free = np.ones(k.shape, dtype=bool)
+    def free_set(z):
+        grad = g + H @ z
+        clamped = ((z <= lower) & (grad > 0.0)) | ((z >= upper) & (grad
+                                                                   < 0.0))
+        return ~clamped, grad
+
     for _ in range(max_iterations):
-        grad = g + H @ k
-        clamped = (((k <= lower) & (grad > 0.0))
-                   | ((k >= upper) & (grad < 0.0)))
-        free = ~clamped
+        free, grad = free_set(k)
         if not free.any():
+            break
+        if np.max(np.abs(grad[free])) <= 1e-13 * (1.0 + np.max(np.abs(g))):
             break
         step = np.zeros_like(k)
         step[free] = -np.linalg.solve(H[np.ix_(free, free)], grad[free])
-        if np.max(np.abs(grad[free])) <= 1e-13 * (1.0 + np.max(np.abs(g))):
-            break
         f0, alpha = value(k), 1.0
         while True:
             candidate = np.clip(k + alpha * step, lower, upper)
@@ -463,11 +467,9 @@ def box_qp(H: np.ndarray, g: np.ndarray, lower: np.ndarray,
                     alpha < 1e-12):
                 break
             alpha *= 0.5
-        if np.max(np.abs(candidate - k)) <= 1e-15 * (1.0 + np.max(
-                np.abs(k))):
-            k = candidate
-            break
+        moved = np.max(np.abs(candidate - k)) > 1e-15 * (1.0 + np.max(
+            np.abs(k)))
         k = candidate
-    grad = g + H @ k
-    free = ~(((k <= lower) & (grad > 0.0)) | ((k >= upper) & (grad < 0.0)))
-    return k, free
+        if not moved:
+            break
+    return k, free_set(k)[0]
