@@ -21,6 +21,7 @@ import numpy as np
 
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.ocp import SoftContactProblem
+from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
 from drake_softcto.provenance import package_version
 from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
 from drake_softcto.solvers.evaluation import evaluate_solution
@@ -55,6 +56,10 @@ class PlanResult:
     ddp_statuses: dict = field(default_factory=dict)
     active_constraints: dict = field(default_factory=dict)
     limits: dict = field(default_factory=dict)
+    #: The trajectory in the planner's own layout (``model.kind``);
+    #: ``x_trj``/``u_trj`` are always the paper's 29 states/13 inputs.
+    model_x: np.ndarray | None = None
+    model_u: np.ndarray | None = None
 
     @property
     def converged(self) -> bool:
@@ -88,7 +93,15 @@ class PlanResult:
             "min_normal_force_N": self.metrics["min_normal_force_N"],
             "horizon": int(self.config.solver.horizon),
             "dt": float(self.config.solver.dt),
+            "model": self.config.model.kind,
         }
+
+
+def make_problem(config: cfg.Config, workers: int | None = None):
+    """The planning problem of ``config.model.kind``."""
+    if config.model.kind == "welded":
+        return WeldedSoftContactProblem(config, workers)
+    return SoftContactProblem(config, workers)
 
 
 def admm_options(config: cfg.Config) -> ADMMOptions:
@@ -136,7 +149,11 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
         raise ValueError(f"--solver must be one of {', '.join(SOLVERS)} "
                          f"(got {solver!r})")
     own = problem is None
-    problem = problem or SoftContactProblem(config)
+    problem = problem or make_problem(config)
+    if solver != "admm" and getattr(problem, "model_kind",
+                                    "paper") != "paper":
+        raise ValueError(f"--solver {solver} needs model.kind: paper (the "
+                         "transcription is written for the paper's model)")
     try:
         if warm_start is not None:
             x_init, u_init = check_warm_start(problem, *warm_start)
@@ -159,16 +176,22 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
         if x is None:
             x, u = x_init, u_init
         quality = evaluate_solution(problem, x, u)
+        metrics = problem.metrics(x, u)
+        model_x, model_u = x, u
+        if hasattr(problem, "to_paper_layout"):
+            # Every consumer of a plan reads the paper's layout.
+            x, u = problem.to_paper_layout(x, u)
         return PlanResult(
             config, solver, result.status, result.message, x, u,
             problem.reference.times, result.iterations,
             getattr(result, "ddp_iterations", 0), result.solve_time,
             quality.cost, result.primal_residual, result.dual_residual,
             quality.max_constraint_violation, quality.violations,
-            problem.metrics(x, u), problem.reference, trace,
+            metrics, problem.reference, trace,
             getattr(result, "stopping_rule", "") or result.status,
             getattr(result, "ddp_statuses", {}),
-            problem.sets.active_counts(x, u), problem.sets.limits())
+            problem.sets.active_counts(x, u), problem.sets.limits(),
+            model_x, model_u)
     finally:
         if own:
             problem.close()

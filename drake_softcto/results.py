@@ -64,6 +64,8 @@ def write_plan(result, out: str | Path) -> Path:
              state_names=np.array(L.STATE_NAMES),
              input_names=np.array(L.INPUT_NAMES),
              task=np.array(result.config.task.path),
+             model=np.array(result.config.model.kind),
+             model_states=result.model_x, model_inputs=result.model_u,
              **{f"limit_{k}": v for k, v in result.limits.items()})
     return out
 

@@ -110,7 +110,10 @@ def run_plan(args: argparse.Namespace) -> int:
         from drake_softcto.results import read_trajectory
 
         saved = read_trajectory(args.warm_start)
-        warm_start = (saved["states"], saved["inputs"])
+        if str(saved.get("model", "paper")) == config.model.kind:
+            warm_start = (saved["model_states"], saved["model_inputs"])
+        else:
+            warm_start = (saved["states"], saved["inputs"])
     print(f"planning '{config.task.path}' with {args.solver}: N = "
           f"{config.solver.horizon}, dt = {config.solver.dt:g} s, F_d = "
           f"{config.task.desired_normal_force:g} N", file=sys.stderr)

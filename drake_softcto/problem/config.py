@@ -48,6 +48,9 @@ INITIAL_GUESSES = ("hold", "ik")
 INPUT_LIMIT_HANDLING = ("ddp", "admm")
 OBJECTIVES = ("task_space", "trajectory")
 FORCE_PROFILES = ("constant", "ramp", "sine")
+#: The planner's model: the paper's 29 states or the welded 17.
+MODEL_KINDS = ("paper", "welded")
+MODEL_DERIVATIVES = ("drake_autodiff",)
 #: Task durations [s] when neither task.duration nor two of the time keys
 #: are given (peak tip speeds ~0.07-0.12 m/s at the default sizes).
 DEFAULT_DURATIONS = {"line": 3.0, "circle": 4.0, "eight": 6.0}
@@ -241,7 +244,22 @@ class ControllerConfig:
 
 
 @dataclass
+class ModelConfig:
+    """The planner's dynamics model. ``kind``: ``paper`` (default; the
+    paper's 29 states: arm, free tool held by a coupling constraint,
+    contact force; inputs the flange wrench and the joint torques) or
+    ``welded`` (17 states: the tool welded to the arm, contact force;
+    inputs the joint torques; the wrench is recovered from the plan; see
+    ``drake_softcto.problem.welded_ocp``). ``derivatives``: the arm's
+    derivative backend (Drake AutoDiffXd)."""
+
+    kind: str = "paper"
+    derivatives: str = "drake_autodiff"
+
+
+@dataclass
 class Config:
+    model: ModelConfig = field(default_factory=ModelConfig)
     material: MaterialConfig = field(default_factory=MaterialConfig)
     tool: ToolConfig = field(default_factory=ToolConfig)
     pad: PadConfig = field(default_factory=PadConfig)
@@ -393,6 +411,17 @@ def resolve(config: Config) -> Config:
     default_duration = DEFAULT_DURATIONS.get(k.path)
     if k.path == "waypoints":
         default_duration = _check_waypoints(config)
+    for key, value, valid in (
+            ("model.kind", config.model.kind, MODEL_KINDS),
+            ("model.derivatives", config.model.derivatives,
+             MODEL_DERIVATIVES)):
+        if value not in valid:
+            raise ConfigError(f"{key} must be one of {', '.join(valid)} "
+                              f"(got {value!r})")
+    if config.model.kind == "welded" and (
+            config.cost.objective != "task_space"):
+        raise ConfigError("model.kind: welded supports cost.objective: "
+                          f"task_space only (got {config.cost.objective!r})")
     if s.input_limits not in INPUT_LIMIT_HANDLING:
         raise ConfigError("solver.input_limits must be one of "
                           f"{', '.join(INPUT_LIMIT_HANDLING)} "

@@ -91,6 +91,50 @@ class Kinematics:
         return self.V_WE_x[:, :3, 7:]
 
 
+def fk_pose_cost(kin: Kinematics, p_target: np.ndarray,
+                 w: CostConfig, orientation_weight: float | None = None
+                 ) -> np.ndarray:
+    """Per-knot pose terms of the arm's tool frame (module docstring):
+    the smooth norm ``W_p (sqrt(|e|^2 + delta^2) - delta)`` of the tip
+    error and ``1/2 w_R |log R_WT|^2``."""
+    e = kin.p_WE - p_target
+    delta = w.pose_tracking_smoothing
+    w_R = (w.orientation_tracking if orientation_weight is None
+           else orientation_weight)
+    theta = so3.log(kin.R_WT)
+    return (w.pose_tracking * (np.sqrt(np.sum(e * e, axis=1) + delta**2)
+                               - delta)
+            + 0.5 * w_R * np.sum(theta * theta, axis=1))
+
+
+def fk_pose_cost_derivatives(kin: Kinematics, p_target: np.ndarray,
+                             w: CostConfig,
+                             orientation_weight: float | None = None
+                             ) -> tuple[np.ndarray, np.ndarray]:
+    """Gradient (n, 14) and Hessian (n, 14, 14) of :func:`fk_pose_cost`
+    w.r.t. the arm states: the smooth norm's exact (PSD) Hessian through
+    ``dp/dx``, Gauss-Newton for the orientation with ``d log(R) = J_l^-1
+    J_w dq``."""
+    e = kin.p_WE - p_target
+    delta = w.pose_tracking_smoothing
+    root = np.sqrt(np.sum(e * e, axis=1) + delta**2)
+    g_e = w.pose_tracking * e / root[:, None]
+    H_e = w.pose_tracking * (
+        np.eye(3)[None] / root[:, None, None]
+        - np.einsum("ki,kj->kij", e, e) / root[:, None, None] ** 3)
+    J_p = kin.p_WE_x  # (n1, 3, 14)
+    g = np.einsum("kij,ki->kj", J_p, g_e)
+    H = np.einsum("kia,kij,kjb->kab", J_p, H_e, J_p)
+    theta = so3.log(kin.R_WT)
+    J_theta = np.einsum("kij,kjq->kiq", so3.left_jacobian_inverse(theta),
+                        kin.angular_jacobian())
+    w_R = (w.orientation_tracking if orientation_weight is None
+           else orientation_weight)
+    g[:, :7] += w_R * np.einsum("kiq,ki->kq", J_theta, theta)
+    H[:, :7, :7] += w_R * np.einsum("kia,kib->kab", J_theta, J_theta)
+    return g, H
+
+
 @dataclass
 class CostTargets:
     """Per-knot targets of the cost terms (module docstring)."""
@@ -178,13 +222,7 @@ class TrackingCost:
         cost = np.zeros(x.shape[0])
         for r, weight, _ in self._state_residuals(x, k):
             cost += 0.5 * np.sum(weight * r * r, axis=1)
-        e = kin.p_WE - self.ref.p_WE[k]
-        delta = self.w.pose_tracking_smoothing
-        cost += self.w.pose_tracking * (
-            np.sqrt(np.sum(e * e, axis=1) + delta**2) - delta)
-        theta = so3.log(kin.R_WT)
-        cost += 0.5 * self.w.orientation_tracking * np.sum(theta * theta,
-                                                           axis=1)
+        cost += fk_pose_cost(kin, self.ref.p_WE[k], self.w)
         cost *= self.knot_weight[k]
         rows = self._input_knots(k, u)
         du = u - self.ref.u[k[rows]]
@@ -203,25 +241,9 @@ class TrackingCost:
             l_x[:, sl] += weight * r
             idx = np.arange(sl.start, sl.stop)
             l_xx[:, idx, idx] += weight
-        # Smooth pose-tracking norm (exact, PSD Hessian) through FK.
-        e = kin.p_WE - self.ref.p_WE[k]
-        delta = self.w.pose_tracking_smoothing
-        root = np.sqrt(np.sum(e * e, axis=1) + delta**2)
-        g_e = self.w.pose_tracking * e / root[:, None]
-        H_e = self.w.pose_tracking * (
-            np.eye(3)[None] / root[:, None, None]
-            - np.einsum("ki,kj->kij", e, e) / root[:, None, None] ** 3)
-        J_p = kin.p_WE_x  # (n1, 3, 14)
-        l_x[:, L.ARM] += np.einsum("kij,ki->kj", J_p, g_e)
-        l_xx[:, L.ARM, L.ARM] += np.einsum("kia,kij,kjb->kab", J_p, H_e, J_p)
-        # Orientation of the arm's tool frame: d log(R) = J_l^-1 J_w dq.
-        theta = so3.log(kin.R_WT)
-        J_theta = np.einsum("kij,kjq->kiq", so3.left_jacobian_inverse(theta),
-                            kin.angular_jacobian())
-        w_R = self.w.orientation_tracking
-        l_x[:, L.Q] += w_R * np.einsum("kiq,ki->kq", J_theta, theta)
-        l_xx[:, L.Q, L.Q] += w_R * np.einsum("kia,kib->kab", J_theta,
-                                             J_theta)
+        g, H = fk_pose_cost_derivatives(kin, self.ref.p_WE[k], self.w)
+        l_x[:, L.ARM] += g
+        l_xx[:, L.ARM, L.ARM] += H
         l_x *= self.knot_weight[k, None]
         l_xx *= self.knot_weight[k, None, None]
         du = u - self.ref.u[k[self._input_knots(k, u)]]
@@ -230,3 +252,108 @@ class TrackingCost:
         idu = np.arange(L.NU)
         l_uu[:, idu, idu] = self.R
         return l_x, l_u, l_xx, l_uu
+
+
+class WeldedTrackingCost:
+    """The cost of the module docstring on the welded model (17 states,
+    7 torques; :mod:`drake_softcto.problem.welded_ocp`).
+
+    The free tool's terms act on the arm's FK: the tip position (the
+    quadratic ``tip_position`` term besides the smooth pose norm) and
+    velocity, the tool frame's orientation (``tool_orientation`` on ``log
+    R_WT``, with ``orientation_tracking``) and angular velocity. The
+    effort term is the paper's ``R`` on ``(W_u, tau)``, with the flange
+    wrench ``W_u(x, u)`` recovered from the step (Gauss-Newton through its
+    Jacobian, hence an ``l_ux``). ``targets.u`` holds ``[W_hold,
+    tau_hold]``.
+    """
+
+    def __init__(self, weights: CostConfig, reference: Reference,
+                 targets: CostTargets):
+        self.w = weights
+        self.ref = targets
+        n = reference.horizon
+        self.horizon = n
+        self.knot_weight = np.ones(n + 1)
+        self.knot_weight[n] = weights.terminal_factor
+        self.W_F = np.array([weights.tangential_force,
+                             weights.tangential_force, weights.normal_force])
+        self.R_W = np.concatenate([np.full(3, weights.wrench_torque),
+                                   np.full(3, weights.wrench_force)])
+        self.R_tau = np.full(7, weights.joint_torque)
+        self.w_R = weights.orientation_tracking + weights.tool_orientation
+
+    def _residuals(self, x: np.ndarray, kin: Kinematics,
+                   jacobians: bool = True):
+        """(residual, weight, d residual / d x or None) of the state
+        terms."""
+        ref, w, n1 = self.ref, self.w, x.shape[0]
+        eye = np.zeros((n1, 3, 17))
+        eye[:, :, 14:17] = np.eye(3)
+        arm = np.zeros((n1, 7, 17))
+        arm[:, :, :7] = np.eye(7)
+        rate = np.zeros((n1, 7, 17))
+        rate[:, :, 7:14] = np.eye(7)
+
+        def fk(J14):
+            if not jacobians:
+                return None
+            out = np.zeros((n1, J14.shape[1], 17))
+            out[:, :, :14] = J14
+            return out
+
+        return [
+            (x[:, 14:17] - ref.force, self.W_F, eye),
+            (kin.p_WE - ref.p_WE, w.tip_position, fk(kin.p_WE_x)),
+            (kin.v_WE - ref.v_WE, w.tip_velocity,
+             fk(kin.V_WE_x[:, 3:]) if jacobians else None),
+            (kin.w_WT, w.tool_angular_velocity,
+             fk(kin.V_WE_x[:, :3]) if jacobians else None),
+            (x[:, :7] - ref.q, w.joint_posture, arm),
+            (x[:, 7:14] - ref.qdot, w.joint_velocity, rate),
+        ]
+
+    def calc(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
+             wrench: np.ndarray) -> np.ndarray:
+        """Cost per knot (knots 0..N, inputs 0..N-1)."""
+        cost = np.zeros(x.shape[0])
+        for r, weight, _ in self._residuals(x, kin, jacobians=False):
+            cost += 0.5 * np.sum(weight * r * r, axis=1)
+        cost += fk_pose_cost(kin, self.ref.p_WE, self.w, self.w_R)
+        cost *= self.knot_weight
+        n = u.shape[0]
+        e_W = wrench - self.ref.u[:n, :6]
+        e_tau = u - self.ref.u[:n, 6:]
+        cost[:n] += 0.5 * (np.sum(self.R_W * e_W * e_W, axis=1)
+                           + np.sum(self.R_tau * e_tau * e_tau, axis=1))
+        return cost
+
+    def calc_diff(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
+                  wrench: np.ndarray, wrench_x: np.ndarray,
+                  wrench_u: np.ndarray) -> tuple:
+        """``(l_x, l_u, l_xx, l_uu, l_ux)``, Gauss-Newton but for the
+        smooth pose norm (exact)."""
+        n1, n = x.shape[0], u.shape[0]
+        l_x = np.zeros((n1, 17))
+        l_xx = np.zeros((n1, 17, 17))
+        for r, weight, J in self._residuals(x, kin):
+            wr = weight * r
+            l_x += np.einsum("kri,kr->ki", J, wr)
+            l_xx += np.einsum("kri,r,krj->kij", J,
+                              np.broadcast_to(weight, r.shape[1:]), J)
+        g, H = fk_pose_cost_derivatives(kin, self.ref.p_WE, self.w,
+                                        self.w_R)
+        l_x[:, :14] += g
+        l_xx[:, :14, :14] += H
+        l_x *= self.knot_weight[:, None]
+        l_xx *= self.knot_weight[:, None, None]
+        e_W = self.R_W * (wrench - self.ref.u[:n, :6])
+        l_x[:n] += np.einsum("kwi,kw->ki", wrench_x, e_W)
+        l_xx[:n] += np.einsum("kwi,w,kwj->kij", wrench_x, self.R_W,
+                              wrench_x)
+        l_u = (self.R_tau * (u - self.ref.u[:n, 6:])
+               + np.einsum("kwu,kw->ku", wrench_u, e_W))
+        l_uu = np.einsum("kwu,w,kwv->kuv", wrench_u, self.R_W, wrench_u)
+        l_uu[:, np.arange(7), np.arange(7)] += self.R_tau
+        l_ux = np.einsum("kwu,w,kwi->kui", wrench_u, self.R_W, wrench_x)
+        return l_x, l_u, l_xx, l_uu, l_ux

@@ -24,6 +24,9 @@ Two loaders:
   tool is a separate rigid body in the dynamics, so its mass must not be
   in this plant). Massless frames ``tool_base`` (T) and ``tool_tip`` (E)
   are attached to the flange for forward kinematics.
+* :func:`make_welded_plant`: the arm with the tool welded at its flange,
+  the tool's mass and inertia part of the arm (the welded model's
+  dynamics, no geometry);
 * :func:`add_arm_with_tool`: the arm with the tool welded at its flange and,
   optionally, the pad (simulation and visualization).
 """
@@ -345,6 +348,27 @@ def make_arm_plant(tool: ToolParameters | None = None,
         "tool_tip", tool_frame, RigidTransform(tool.p_TE)))
     plant.Finalize()
     return RobotModel(plant, iiwa, flange, tool_frame, tip_frame, tool)
+
+
+def make_welded_plant(tool: ToolParameters | None = None) -> RobotModel:
+    """The arm with the tool welded at the flange (continuous, finalized).
+
+    The tool's body comes from the same SDF as the simulation's
+    (:func:`tool_sdf`, so its inertia is identical); no SceneGraph is
+    registered, so its geometry is ignored.
+    """
+    tool = tool or ToolParameters()
+    plant = MultibodyPlant(0.0)
+    parser = make_parser(plant)
+    iiwa = add_iiwa(plant, parser)
+    (tool_instance,) = parser.AddModelsFromString(tool_sdf(tool), "sdf")
+    flange = plant.GetFrameByName(FLANGE_FRAME, iiwa)
+    tool_frame = plant.GetFrameByName("tool_base", tool_instance)
+    plant.WeldFrames(flange, tool_frame, X_FT)
+    plant.Finalize()
+    return RobotModel(plant, iiwa, flange, tool_frame,
+                      plant.GetFrameByName("tool_tip", tool_instance), tool,
+                      tool_instance)
 
 
 def add_arm_with_tool(builder: DiagramBuilder,

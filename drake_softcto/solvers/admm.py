@@ -5,11 +5,13 @@ The problem (no robot knowledge here) provides, besides ``x0``,
 
 * ``calc(x_trj, u_trj) -> (cost, c)`` and ``calc_diff(x_trj, u_trj) ->
   (QuadraticModel, c, c_x)``: the cost and, optionally, nonlinear path
-  constraints on the states, normalized (``(N+1, n_c)``, with Jacobians
-  ``(N+1, n_c, nx)``; ``None`` if there are none) to satisfy the band
-  ``|c(x)| <= path_band`` componentwise (an equality is the limit of a
-  tight band); ``path_constraint_violation(x_trj)`` gives their largest
-  violation in natural units;
+  constraints, normalized (``(N+1, n_c)``, with Jacobians ``c_x``
+  ``(N+1, n_c, nx)``, or a pair ``(c_x, c_u)`` with ``c_u`` ``(N, n_c,
+  nu)`` for constraints that depend on the knot's input too; ``None`` if
+  there are none) to satisfy ``path_lower <= c <= path_upper``
+  componentwise (or the band ``|c| <= path_band``; an equality is the
+  limit of a tight band); ``path_constraint_violation(x_trj, c)`` gives
+  their largest violation in natural units;
 * the projection block: ``state_selection`` and ``input_selection``
   (indices of the state and input components ``z = (S_x x, S_u u)`` that
   are constrained), ``state_scale`` and ``input_scale`` (their units, so
@@ -79,7 +81,9 @@ Stopping conditions (``ADMMResult.status``, with the rule that fired in
   the polished iterate replaces it only if it passes the polish's tests
   (rule ``residuals+polish``); otherwise the ADMM iterate, which passed
   the rules above, is returned and ``message`` says why the polish was
-  rejected;
+  rejected. With nothing active (no active projection, every path
+  constraint strictly inside its bounds) there is nothing to hold and no
+  polish is tried (early or final);
 * ``converged``, rule ``early_polish``: while the residuals are within
   ``early_polish_factor`` (100) of their tolerances, a polish (the
   active set held as equalities) is tried every
@@ -238,15 +242,33 @@ class _AugmentedProblem:
         l_xx[1:, self.sx, self.sx] += self.wx
         l_u[:, self.su] += self.wu * (u[:, self.su] - self.target_u)
         l_uu[:, self.su, self.su] += self.wu
+        l_ux = model.l_ux
         if c is not None:
+            c_x, c_u = c_x if isinstance(c_x, tuple) else (c_x, None)
             e = c - self.target_c
             l_x += self.rho_c * np.einsum("kcx,kc->kx", c_x, e)
             l_xx += self.rho_c * np.einsum("kcx,kcy->kxy", c_x, c_x)
+            if c_u is not None:
+                n = c_u.shape[0]
+                l_u += self.rho_c * np.einsum("kcu,kc->ku", c_u, e[:n])
+                l_uu += self.rho_c * np.einsum("kcu,kcv->kuv", c_u, c_u)
+                l_ux = l_ux + self.rho_c * np.einsum("kcu,kcx->kux", c_u,
+                                                     c_x[:n])
         return QuadraticModel(model.F_x, model.F_u, l_x, l_u, l_xx, l_uu,
-                              model.l_ux)
+                              l_ux)
 
     def dynamics_hessians(self, x, u):
         return self.base.dynamics_hessians(x, u)
+
+
+def path_bounds(problem) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` of a problem's path constraints (its
+    ``path_lower``/``path_upper``, or ``-+path_band``)."""
+    if hasattr(problem, "path_lower"):
+        return (np.asarray(problem.path_lower, dtype=float),
+                np.asarray(problem.path_upper, dtype=float))
+    band = np.asarray(problem.path_band, dtype=float)
+    return -band, band
 
 
 def _amax(values: np.ndarray) -> float:
@@ -309,8 +331,8 @@ class ADMMSolver:
         _, c = p.calc(x, u)
         has_c = c is not None
         if has_c:
-            band = np.asarray(p.path_band, dtype=float)
-            c_hat, y = np.clip(c, -band, band), np.zeros_like(c)
+            c_lower, c_upper = path_bounds(p)
+            c_hat, y = np.clip(c, c_lower, c_upper), np.zeros_like(c)
         rho_c = o.coupling_penalty
         best_primal, stalled = math.inf, 0
         next_polish = 1
@@ -364,14 +386,14 @@ class ADMMSolver:
             if has_c:
                 c_prev = c_hat
                 rc = a * c + (1.0 - a) * c_prev
-                c_hat = np.clip(rc + y, -band, band)
+                c_hat = np.clip(rc + y, c_lower, c_upper)
                 y = y + rc - c_hat
-                r_c = float(np.max(np.abs(c[1:] - c_hat[1:])))
-                s_c = rho_c * float(np.max(np.abs(c_hat[1:] - c_prev[1:])))
+                # All knots: a constraint on the first input is free.
+                r_c = _amax(c - c_hat)
+                s_c = rho_c * _amax(c_hat - c_prev)
                 c_max = float(p.path_constraint_violation(x, c))
-                level = max(level, float(np.max(np.abs(c[1:]))))
-                dual_level = max(dual_level,
-                                 rho_c * float(np.max(np.abs(y[1:]))))
+                level = max(level, _amax(c))
+                dual_level = max(dual_level, rho_c * _amax(y))
             g = float(result.expected_reduction)
             stationary = bool(result.stationary)
             r_box, s_box = float(np.max(r_b)), float(np.max(s_b))
@@ -401,7 +423,10 @@ class ADMMSolver:
                     and c_max <= o.coupling_tolerance):
                 status, rule = "converged", "residuals"
                 message = "primal and dual residuals below tolerance"
-                if o.polish:
+                if o.polish and not self._anything_active(
+                        aug, wx, wu, y if has_c else None):
+                    message += "; nothing active to polish"
+                elif o.polish:
                     polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat,
                                             wx, wu, rho, bx, bu, start, run,
                                             y if has_c else None)
@@ -418,7 +443,9 @@ class ADMMSolver:
                     and r_pri <= o.early_polish_factor * eps_pri
                     and s_dual <= o.early_polish_factor * eps_dual
                     and c_max <= o.early_polish_factor
-                    * o.coupling_tolerance):
+                    * o.coupling_tolerance
+                    and self._anything_active(aug, wx, wu,
+                                              y if has_c else None)):
                 next_polish = iteration + o.early_polish_interval
                 polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat, wx,
                                         wu, rho, bx, bu, start, run,
@@ -508,11 +535,18 @@ class ADMMSolver:
         cost, c = p.calc(x, u)
         path = 0.0
         if c is not None:
-            band = np.asarray(p.path_band, dtype=float)
-            r = max(r, float(np.max(np.abs(c[1:] - np.clip(c[1:], -band,
-                                                           band)))))
+            r = max(r, _amax(c - np.clip(c, *path_bounds(p))))
             path = float(p.path_constraint_violation(x, c))
         return r, path, float(cost)
+
+    @classmethod
+    def _anything_active(cls, aug, wx, wu, y) -> bool:
+        """Whether the polish has an active set to hold: an active
+        projection, or a path constraint at a bound (nonzero multiplier;
+        an equality's tight band always is)."""
+        active_x, active_u = cls._active(aug, wx, wu)
+        return bool(active_x.any() or active_u.any()
+                    or (y is not None and np.any(np.abs(y) > 1e-12)))
 
     @staticmethod
     def _active(aug, wx, wu) -> tuple[np.ndarray, np.ndarray]:
@@ -586,11 +620,10 @@ class ADMMSolver:
                 xp, up = result.x_trj, result.u_trj
                 if y is not None:
                     c = p.calc(xp, up)[1]
-                    band = np.asarray(p.path_band, dtype=float)
-                    c_hat = np.clip(c + y, -band, band)
+                    c_hat = np.clip(c + y, *path_bounds(p))
                     y = y + c - c_hat
                     aug.target_c = c_hat - y
-                    c_gap = _amax(c[1:] - c_hat[1:])
+                    c_gap = _amax(c - c_hat)
                 else:
                     c_gap = 0.0
                 ex = np.where(hold_x, xp[:, aug.sx] - zx_hat, 0.0)

@@ -352,7 +352,10 @@ class DDPSolver:
             if abs(old_cost - cost) < self._threshold(cost):
                 status, message = "converged", "cost change below tolerance"
                 break
-        if status != "converged" and x is not None and math.isfinite(cost):
+        # The measure at the returned iterate (a stop on the cost change
+        # has no model there yet).
+        if (status != "converged" or model is None) and x is not None \
+                and math.isfinite(cost):
             try:
                 if model is None:
                     model, hessians = self._local_model(x, u)

@@ -1,0 +1,253 @@
+"""The planning problem on the welded model (``model.kind: welded``).
+
+Same task, reference, cost terms and constraint sets as
+:class:`~drake_softcto.problem.ocp.SoftContactProblem`, on the 17-state
+model of :mod:`drake_softcto.robot.welded_dynamics` (state ``[q, qdot,
+F_e]``, input the joint torques). What the paper's model has as states
+or inputs is here a function of them:
+
+* the tool's pose and twist are the arm's forward kinematics, so the
+  tool-tracking terms of the cost act on FK (tip position and velocity,
+  the tool frame's orientation and angular velocity) and there is no
+  coupling constraint;
+* the flange wrench ``W_u`` is the tool's inverse dynamics at each step
+  (:func:`~drake_softcto.robot.welded_dynamics.tool_wrench`); its effort
+  term is Gauss-Newton through its Jacobian.
+
+Constraint sets. The joint-position and joint-rate boxes and the effort
+box are the projection block's (linear selections of ``x`` and ``u``);
+the contact set (normal force within ``[F_min, F_max]``, centripetal
+friction on the FK tip velocity) and the wrench boxes on the recovered
+``W_u`` are nonlinear path constraints ``c(x, u)`` with bounds, which the
+ADMM handles by its augmented-Lagrangian split (:mod:`drake_softcto.
+solvers.admm`). Violations and active counts are those of the plan in
+the paper's layout (:meth:`to_paper_layout`), so both models report the
+same quantities.
+
+Only ``cost.objective: task_space`` and the DDP-ADMM solver are wired
+for this model; the others raise an error naming the key.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_softcto.problem import config as cfg
+from drake_softcto.problem.constraints import ConstraintSets
+from drake_softcto.problem.costs import CostTargets, WeldedTrackingCost
+from drake_softcto.problem.references import (
+    ForceProfile,
+    Reference,
+    make_reference,
+)
+from drake_softcto.problem.waypoints import read_waypoints
+from drake_softcto.robot import state_layout as L
+from drake_softcto.robot import welded_layout as W
+from drake_softcto.robot.models import joint_limits, make_welded_plant
+from drake_softcto.robot.welded_dynamics import WeldedDynamics
+from drake_softcto.solvers.ddp import QuadraticModel
+
+#: Units of the path-constraint rows: normal force and friction margin
+#: [N], wrench torque [0.1 N m] and force [1 N].
+PATH_SCALE = np.array([1.0, 1.0, 0.1, 0.1, 0.1, 1.0, 1.0, 1.0])
+
+
+class WeldedSoftContactProblem:
+    """The planning problem of one task on the welded model."""
+
+    nx, nu = W.NX, W.NU
+    evaluation_errors: tuple = ()
+    model_kind = "welded"
+
+    def __init__(self, config: cfg.Config, workers: int | None = None):
+        self.config = config
+        task, solver = config.task, config.solver
+        if config.cost.objective != "task_space":
+            raise ValueError("model.kind: welded supports cost.objective: "
+                             f"task_space only (got "
+                             f"{config.cost.objective!r})")
+        self.tool = cfg.tool_parameters(config)
+        self.pad = cfg.pad_parameters(config)
+        self.contact = cfg.contact_parameters(config)
+        self.robot = make_welded_plant(self.tool)
+        self.horizon = int(solver.horizon)
+        self.dt = float(solver.dt)
+        profile = ForceProfile(task.force_profile, task.desired_normal_force,
+                               task.force_amplitude, task.force_period)
+        waypoints = (read_waypoints(task.waypoints_file)
+                     if task.path == "waypoints" else None)
+        self.reference: Reference = make_reference(
+            self.robot, self.contact, self.pad, task.path, task.duration,
+            self.horizon, profile, task.size, waypoints)
+        self.dynamics = WeldedDynamics(
+            self.robot, self.contact, self.dt, self.horizon,
+            kappa=self.reference.kappa)
+        x_ref = self.reference.x[0]
+        self.x0 = np.concatenate([x_ref[L.Q], x_ref[L.V], x_ref[L.F]])
+        self.dynamics.check_time_step(self.x0[W.Q])
+        self.u_hold = self.dynamics.quasi_static_input(self.x0)
+        n = self.horizon
+        self.wrench_hold = self.dynamics.wrench(
+            np.tile(self.x0, (2, 1)), self.u_hold[None])[0]
+        targets = CostTargets.of("task_space", self.reference,
+                                 np.concatenate([self.wrench_hold,
+                                                 self.u_hold]))
+        self.cost = WeldedTrackingCost(config.cost, self.reference, targets)
+        limits = joint_limits(self.robot.plant, self.robot.iiwa)
+        c = config.constraints
+        margin = c.joint_limit_margin
+        force, torque = c.wrench_force_limit, c.wrench_torque_limit
+        # The paper's sets, for reports on the plan in the paper's layout.
+        self.sets = ConstraintSets(
+            q_lower=limits["position_lower"] + margin,
+            q_upper=limits["position_upper"] - margin,
+            v_limit=(c.velocity_limit_fraction * limits["velocity"]
+                     if c.enforce_velocity_limits else None),
+            wrench_limit=np.array([torque] * 3 + [force] * 3),
+            effort_limit=c.effort_limit_fraction * limits["effort"],
+            min_normal_force=task.min_normal_force,
+            max_normal_force=task.max_normal_force,
+            friction_coefficient=config.material.friction_coefficient,
+            rolling_friction=config.material.rolling_friction,
+            tool_mass=self.tool.mass, kappa=self.reference.kappa)
+        sets = self.sets
+        n_box = 14 if sets.v_limit is not None else 7
+        self.state_selection = np.arange(n_box)
+        self.state_blocks = np.zeros(n_box, dtype=int)
+        self.state_scale = np.ones(n_box)
+        self._x_lower = np.concatenate(
+            [sets.q_lower] + ([-sets.v_limit] if n_box == 14 else []))
+        self._x_upper = np.concatenate(
+            [sets.q_upper] + ([sets.v_limit] if n_box == 14 else []))
+        self._u_limit = sets.effort_limit
+        self.input_selection = np.arange(W.NU)
+        self.input_blocks = np.ones(W.NU, dtype=int)
+        self.input_scale = np.full(W.NU, 10.0)
+        self.regularization_scale = self.input_scale
+        self.input_bounds = None
+        if solver.input_limits == "ddp":
+            self.input_bounds = (-self._u_limit, self._u_limit)
+            self.input_selection = np.zeros(0, dtype=int)
+            self.input_blocks = np.zeros(0, dtype=int)
+            self.input_scale = np.zeros(0)
+        f_lower, f_upper = sets.contact_bounds()
+        w_limit = sets.wrench_limit
+        self.path_lower = np.concatenate([f_lower, -w_limit]) / PATH_SCALE
+        self.path_upper = np.concatenate([f_upper, w_limit]) / PATH_SCALE
+        self._linearized = None
+        del n
+
+    def close(self) -> None:
+        pass
+
+    # -- the solver protocol ------------------------------------------------
+    def step(self, x: np.ndarray, u: np.ndarray, i: int) -> np.ndarray:
+        return self.dynamics.step(x, u, i)
+
+    def linearize(self, x: np.ndarray, u: np.ndarray):
+        """The dynamics' linearization, cached on the last ``(x, u)``."""
+        key = (x.tobytes(), u.tobytes())
+        if self._linearized is None or self._linearized[0] != key:
+            self._linearized = (key, self.dynamics.linearize(x, u))
+        return self._linearized[1]
+
+    def _path(self, x: np.ndarray, kin, wrench: np.ndarray) -> np.ndarray:
+        """Path constraints (N+1, 8), normalized: contact rows at every
+        knot, the wrench at knots 0..N-1 (0 at N)."""
+        g, _, _ = self.sets.contact_constraints(
+            kin.v_WE, x[:, W.F], self.reference.kappa[:x.shape[0]])
+        c = np.zeros((x.shape[0], PATH_SCALE.size))
+        c[:, :2] = g
+        c[:-1, 2:] = wrench
+        return c / PATH_SCALE
+
+    def calc(self, x: np.ndarray, u: np.ndarray) -> tuple[float, np.ndarray]:
+        kin = self.dynamics.kinematics(x)
+        wrench = self.dynamics.wrench(x, u)
+        cost = float(np.sum(self.cost.calc(x, u, kin, wrench)))
+        return cost, self._path(x, kin, wrench)
+
+    def calc_diff(self, x: np.ndarray, u: np.ndarray) -> tuple:
+        lin = self.linearize(x, u)
+        kin = lin.kinematics
+        l_x, l_u, l_xx, l_uu, l_ux = self.cost.calc_diff(
+            x, u, kin, lin.wrench, lin.wrench_x, lin.wrench_u)
+        model = QuadraticModel(lin.F_x, lin.F_u, l_x, l_u, l_xx, l_uu,
+                               l_ux)
+        n1 = x.shape[0]
+        c = self._path(x, kin, lin.wrench)
+        c_x = np.zeros((n1, PATH_SCALE.size, W.NX))
+        _, g_v, g_F = self.sets.contact_constraints(
+            kin.v_WE, x[:, W.F], self.reference.kappa[:n1])
+        c_x[:, :2, W.ARM] = np.einsum("kci,kix->kcx", g_v,
+                                      kin.V_WE_x[:, 3:])
+        c_x[:, :2, W.F] = g_F
+        c_x[:-1, 2:] = lin.wrench_x
+        c_u = np.zeros((n1 - 1, PATH_SCALE.size, W.NU))
+        c_u[:, 2:] = lin.wrench_u
+        return (model, c, (c_x / PATH_SCALE[None, :, None],
+                           c_u / PATH_SCALE[None, :, None]))
+
+    def dynamics_hessians(self, x, u):
+        raise ValueError("solver.second_order is not available with "
+                         "model.kind: welded")
+
+    def project(self, zx: np.ndarray, zu: np.ndarray) -> tuple:
+        zx = np.clip(zx, self._x_lower, self._x_upper)
+        if self.input_bounds is None:
+            zu = np.clip(zu, -self._u_limit, self._u_limit)
+        return zx, zu
+
+    def path_constraint_violation(self, x: np.ndarray,
+                                  c: np.ndarray | None = None) -> float:
+        """Largest violation of the path constraints' bounds in natural
+        units (N, N m)."""
+        if c is None:
+            c = self.calc(x, np.zeros((x.shape[0] - 1, W.NU)))[1]
+        excess = np.maximum(c - self.path_upper, self.path_lower - c)
+        return float(max(np.max(excess * PATH_SCALE), 0.0))
+
+    def to_paper_layout(self, x: np.ndarray, u: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """The plan as the paper's 29 states and 13 inputs (what
+        ``trajectory.npz``, validation and the figures read)."""
+        return self.dynamics.to_paper_layout(x, u)
+
+    def violations(self, x: np.ndarray, u: np.ndarray) -> dict:
+        return self.sets.violation(*self.to_paper_layout(x, u))
+
+    def constraint_violation(self, x: np.ndarray, u: np.ndarray) -> float:
+        return float(max(self.violations(x, u).values()))
+
+    def active_counts(self, x: np.ndarray, u: np.ndarray) -> dict:
+        return self.sets.active_counts(*self.to_paper_layout(x, u))
+
+    # -- starting point and reports ----------------------------------------
+    def initial_guess(self, kind: str | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """``hold``: ``x0`` at every knot with the torques that hold it
+        (a rollout, to round-off); ``ik``: the IK trajectory's arm
+        states and forces with the hold torques."""
+        kind = kind or self.config.solver.initial_guess
+        n = self.horizon
+        u = np.tile(self.u_hold, (n, 1))
+        if kind == "hold":
+            return np.tile(self.x0, (n + 1, 1)), u
+        if kind == "ik":
+            ref = self.reference.x
+            return (np.hstack([ref[:, L.Q], ref[:, L.V], ref[:, L.F]]), u)
+        raise ValueError("solver.initial_guess must be one of "
+                         f"{', '.join(cfg.INITIAL_GUESSES)} (got {kind!r})")
+
+    def metrics(self, x: np.ndarray, u: np.ndarray) -> dict:
+        ref = self.reference
+        F_z = x[:, W.F] @ self.sets.normal
+        p = self.dynamics.kinematics(x).p_WE
+        return {
+            "normal_force_rmse_N": float(np.sqrt(np.mean(
+                (F_z - ref.normal_force) ** 2))),
+            "path_rmse_m": float(np.sqrt(np.mean(np.sum(
+                (p - ref.p_WE) ** 2, axis=1)))),
+            "max_normal_force_N": float(np.max(F_z)),
+            "min_normal_force_N": float(np.min(F_z)),
+        }

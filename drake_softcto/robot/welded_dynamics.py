@@ -1,0 +1,441 @@
+"""The welded model ``x[i+1] = F(x[i], u[i])`` (17 states, 7 torques).
+
+The tool is welded to the flange (:func:`~drake_softcto.robot.models.
+make_welded_plant`); the state is ``[q, qdot, F_e]``
+(:mod:`drake_softcto.robot.welded_layout`). One step of length ``dt``:
+
+* arm, semi-implicit Euler: ``qddot+ = M^-1 (tau - ID_0 + J_v^T F+)``,
+  ``qdot+ = qdot + dt qddot+``, ``q+ = q + dt qdot+``
+  (:mod:`drake_softcto.robot.welded_arm`);
+* contact, linearly implicit (:mod:`drake_softcto.robot.
+  linearly_implicit_contact`): the tip's end-of-step velocity is
+  ``v+ = J_v (qdot + dt qddot+) = v_f + dt Lambda F+`` with the mobility
+  ``Lambda = J_v M^-1 J_v^T``; ``F+`` is one Newton step of the implicit
+  contact equation from ``F``, a single 3x3 solve per knot.
+
+Stability bound. The contact's spring and dampers are implicit, so they
+bound nothing; the joint damping ``D`` of the URDF is explicit, stable for
+``dt < 2 / lambda_max(M^-1 D)`` (:meth:`WeldedDynamics.max_time_step`,
+checked against ``solver.dt`` at the start posture). There is no
+unstable mode of the model itself: the free tool's tilt of the paper's
+29-state model does not exist here.
+
+Derivatives (:meth:`WeldedDynamics.linearize`): the arm's terms by Drake
+AutoDiffXd (two inverse-dynamics passes, ``dJ/dq``, ``d(Jdot qdot)``),
+the contact step by BatchDual on its task-space inputs ``(v_E, F, v_p)``
+with the mobility's derivative contracted in closed form
+(``d(Lambda delta) = dJ_v (M^-1 J_v^T delta) + J_v (d qddot+ - d
+qddot_F)``, both from the inverse-dynamics passes), and the chain rule
+vectorized over knots. The flange wrench the plan needs (the commanded
+FRI wrench ``W_u`` of the paper's model) is the tool's inverse dynamics
+(:func:`tool_wrench`), with its derivatives.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
+
+from drake_softcto.autodiff import BatchDual, ops
+from drake_softcto.contact.force_model import ContactParameters
+from drake_softcto.problem.costs import Kinematics
+from drake_softcto.robot import state_layout as L
+from drake_softcto.robot import welded_layout as W
+from drake_softcto.robot.linearly_implicit_contact import (
+    linearly_implicit_force,
+)
+from drake_softcto.robot.models import RobotModel
+from drake_softcto.robot.tool_dynamics import (
+    ToolInertia,
+    rpy_rates_from_angular_velocity,
+)
+from drake_softcto.robot.welded_arm import DrakeWeldedArm, WeldedArmTerms
+
+_EYE3 = np.eye(3)
+
+
+def _vec(a: np.ndarray) -> tuple:
+    return tuple(a[..., i] for i in range(3))
+
+
+def _mat(a: np.ndarray) -> tuple:
+    return tuple(tuple(a[..., i, j] for j in range(3)) for i in range(3))
+
+
+def _skew(w: np.ndarray) -> np.ndarray:
+    """``[w]x`` of (..., 3) vectors, (..., 3, 3)."""
+    S = np.zeros(w.shape[:-1] + (3, 3))
+    S[..., 0, 1], S[..., 0, 2] = -w[..., 2], w[..., 1]
+    S[..., 1, 0], S[..., 1, 2] = w[..., 2], -w[..., 0]
+    S[..., 2, 0], S[..., 2, 1] = -w[..., 1], w[..., 0]
+    return S
+
+
+def tool_wrench(R: tuple, w: tuple, w_dot: tuple, a_E: tuple, F: tuple,
+                tool: ToolInertia) -> tuple:
+    """``(tau_B, f_B)``: the flange's wrench on the tool at its base B
+    (world), from the tool's motion and the contact force ``F`` at the tip
+    (Newton-Euler about the centre of mass C, :mod:`~drake_softcto.robot.
+    tool_dynamics` solved for the wrench)::
+
+        f_B   = m (a_C - g) - F,
+        tau_B = I_W w_dot + w x I_W w - r_CB x f_B - r_CE x F,
+        a_C   = a_E + w_dot x r_EC + w x (w x r_EC).
+
+    Scalar-generic (:mod:`drake_softcto.autodiff.ops`).
+    """
+    r_CE = ops.matvec(R, tool.p_CE_T)
+    r_CB = ops.matvec(R, tool.p_CB_T)
+    r_EC = ops.scale(-1.0, r_CE)
+    a_C = ops.add(a_E, ops.cross(w_dot, r_EC),
+                  ops.cross(w, ops.cross(w, r_EC)))
+    f_B = tuple(tool.mass * (a_C[i] - tool.gravity[i]) - F[i]
+                for i in range(3))
+
+    def inertia_times(x):
+        x_T = ops.matTvec(R, x)
+        return ops.matvec(R, tuple(tool.inertia_T[i] * x_T[i]
+                                   for i in range(3)))
+
+    tau_B = ops.sub(ops.sub(ops.add(inertia_times(w_dot),
+                                    ops.cross(w, inertia_times(w))),
+                            ops.cross(r_CB, f_B)), ops.cross(r_CE, F))
+    return tau_B + f_B
+
+
+@dataclass
+class WeldedLinearization:
+    """Jacobians of a trajectory's steps: ``F_x`` (n, 17, 17), ``F_u``
+    (n, 17, 7), ``x_next`` (n, 17); the tool-frame kinematics at knots
+    0..n with their derivatives (``kinematics``); the flange wrench at
+    knots 0..n-1 (``wrench`` (n, 6)) with ``wrench_x`` (n, 6, 17) and
+    ``wrench_u`` (n, 6, 7)."""
+
+    F_x: np.ndarray
+    F_u: np.ndarray
+    x_next: np.ndarray
+    kinematics: Kinematics
+    wrench: np.ndarray
+    wrench_x: np.ndarray
+    wrench_u: np.ndarray
+
+
+@dataclass
+class _Step:
+    """Float intermediates of the step at n knots."""
+
+    terms: WeldedArmTerms
+    B: np.ndarray  # M^-1 J_v^T (n, 7, 3)
+    mobility_dt: np.ndarray  # dt Lambda (n, 3, 3)
+    v_E: np.ndarray  # J_v qdot (n, 3)
+    w_pred: np.ndarray  # qdot + dt qddot_F (n, 7)
+    v_pred: np.ndarray  # (n, 3)
+    F_next: np.ndarray
+    qddot_next: np.ndarray
+    x_next: np.ndarray
+    contact: tuple  # (F+ duals or values, S, Phi_v, keep)
+
+
+class WeldedDynamics:
+    """The 17-state discrete model of one planning problem.
+
+    Args:
+        robot: the welded model (:func:`~drake_softcto.robot.models.
+            make_welded_plant`).
+        contact: the contact parameters.
+        dt: time step [s] (``solver.dt``).
+        horizon: number of intervals N (contexts for N+1 knots).
+        kappa: signed path curvature at the knots (zeros if None).
+        surface_normal: N in world.
+        arm: the arm backend (default :class:`~.welded_arm.
+            DrakeWeldedArm`).
+    """
+
+    nx, nu = W.NX, W.NU
+
+    def __init__(self, robot: RobotModel, contact: ContactParameters,
+                 dt: float, horizon: int, kappa=None,
+                 surface_normal=(0.0, 0.0, 1.0), arm=None):
+        if not (isinstance(horizon, int) and horizon >= 1):
+            raise ValueError(f"solver.horizon must be an integer >= 1 "
+                             f"(got {horizon!r})")
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"solver.dt must be > 0 (got {dt!r})")
+        self.robot, self.contact = robot, contact
+        self.dt, self.horizon = float(dt), horizon
+        self.tool = ToolInertia.from_parameters(robot.tool)
+        self.arm = arm or DrakeWeldedArm(robot, horizon + 1)
+        self.N = tuple(float(c) for c in surface_normal)
+        kappa = np.zeros(horizon + 1) if kappa is None else np.asarray(
+            kappa, dtype=float)
+        if kappa.shape[0] == horizon:
+            kappa = np.append(kappa, kappa[-1])
+        if kappa.shape[0] < horizon + 1:
+            raise ValueError(f"kappa needs {horizon} knot values "
+                             f"(got {kappa.shape[0]})")
+        self.kappa = kappa
+        plant = robot.plant
+        self.damping = np.array([
+            plant.get_joint(j).default_damping()
+            for j in plant.GetJointIndices(robot.iiwa)
+            if plant.get_joint(j).num_velocities() == 1])
+
+    def max_time_step(self, q: np.ndarray) -> float:
+        """``2 / lambda_max(M^-1 D)`` at posture ``q`` (module doc)."""
+        terms = self.arm.terms([0], q[None], np.zeros((1, 7)),
+                               np.zeros((1, 7)), np.zeros((1, 3)))
+        rates = np.linalg.eigvals(terms.M_inv[0] @ np.diag(self.damping))
+        return 2.0 / float(np.max(rates.real))
+
+    def check_time_step(self, q: np.ndarray) -> None:
+        bound = self.max_time_step(q)
+        if self.dt > bound:
+            raise ValueError(
+                f"solver.dt = {self.dt:g} s exceeds the stability bound "
+                f"{bound:.4g} s of the welded model's explicit joint "
+                "damping (see drake_softcto.robot.welded_dynamics); use a "
+                "smaller solver.dt (a larger solver.horizon)")
+
+    # -- values ---------------------------------------------------------
+    def _advance(self, terms: WeldedArmTerms, x: np.ndarray,
+                 knots: np.ndarray, seed: bool) -> _Step:
+        """The step at n knots from the float terms (``seed``: carry
+        BatchDual derivatives w.r.t. ``(v_E, F, v_p)`` through the
+        contact)."""
+        dt = self.dt
+        v, F = x[:, W.V], x[:, W.F]
+        J_v = terms.J[:, 3:]
+        B = np.einsum("nij,nkj->nik", terms.M_inv, J_v)
+        mobility_dt = dt * np.einsum("nij,njk->nik", J_v, B)
+        v_E = np.einsum("nij,nj->ni", J_v, v)
+        w_pred = v + dt * terms.qddot
+        v_pred = np.einsum("nij,nj->ni", J_v, w_pred)
+        if seed:
+            y = BatchDual.seed(np.hstack([v_E, F, v_pred]))
+            args = (tuple(y[3:6]), tuple(y[0:3]), tuple(y[6:9]))
+            kappa = self.kappa[knots]
+        elif x.shape[0] == 1:  # one knot: plain floats are fastest
+            args = tuple(tuple(float(c) for c in a[0])
+                         for a in (F, v_E, v_pred))
+            kappa = float(self.kappa[knots[0]])
+        else:
+            args = (_vec(F), _vec(v_E), _vec(v_pred))
+            kappa = self.kappa[knots]
+        mob = (tuple(tuple(float(e) for e in row) for row in mobility_dt[0])
+               if (x.shape[0] == 1 and not seed) else _mat(mobility_dt))
+        out = linearly_implicit_force(args[0], args[1], args[2], mob, kappa,
+                                      dt, self.contact, self.N)
+        F_next = (BatchDual.values(list(out[0])) if seed
+                  else np.array(out[0], dtype=float).reshape(3, -1).T)
+        qddot_next = terms.qddot + np.einsum("nij,nj->ni", B, F_next - F)
+        x_next = np.empty_like(x)
+        x_next[:, W.V] = v + dt * qddot_next
+        x_next[:, W.Q] = x[:, W.Q] + dt * x_next[:, W.V]
+        x_next[:, W.F] = F_next
+        return _Step(terms, B, mobility_dt, v_E, w_pred, v_pred, F_next,
+                     qddot_next, x_next, out)
+
+    def step(self, x: np.ndarray, u: np.ndarray, knot: int = 0
+             ) -> np.ndarray:
+        x = np.asarray(x, dtype=float)[None]
+        terms = self.arm.terms([knot], x[:, W.Q], x[:, W.V],
+                               np.asarray(u, dtype=float)[None], x[:, W.F])
+        return self._advance(terms, x, np.array([knot]), False).x_next[0]
+
+    def rollout(self, x0: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
+        x0 = W.check(x0, W.NX, "x0")
+        u_trj = W.check(u_trj, W.NU, "u_trj")
+        x_trj = np.empty((u_trj.shape[0] + 1, W.NX))
+        x_trj[0] = x0
+        for i, u in enumerate(u_trj):
+            x_trj[i + 1] = self.step(x_trj[i], u, i)
+        return x_trj
+
+    def quasi_static_input(self, x: np.ndarray, knot: int = 0
+                           ) -> np.ndarray:
+        """Torques with ``qddot = 0`` at state ``x`` (with ``qdot = 0`` and
+        a normal force, the step then keeps ``x``)."""
+        terms = self.arm.terms([knot], x[None, W.Q], x[None, W.V],
+                               np.zeros((1, 7)), x[None, W.F])
+        # With zero torques qddot = M^-1 (J_v^T F - ID_0): cancel it.
+        return -np.linalg.solve(terms.M_inv[0], terms.qddot[0])
+
+    # -- kinematics and the wrench (float) -------------------------------
+    def kinematics(self, x: np.ndarray, first_knot: int = 0) -> Kinematics:
+        """Float tool-frame kinematics at every knot of ``x``."""
+        n1 = x.shape[0]
+        terms = self.arm.terms(first_knot + np.arange(n1), x[:, W.Q],
+                               x[:, W.V])
+        return self._kinematics(terms, x)
+
+    @staticmethod
+    def _kinematics(terms: WeldedArmTerms, x: np.ndarray,
+                    J_q: np.ndarray | None = None) -> Kinematics:
+        V_WE = np.einsum("nij,nj->ni", terms.J, x[:, W.V])
+        kin = Kinematics(terms.p_WE, terms.R_WT, V_WE[:, :3], V_WE[:, 3:],
+                         terms.p_WE, terms.R_WT)
+        if J_q is None:
+            return kin
+        n1 = x.shape[0]
+        J_w, J_v = terms.J[:, :3], terms.J[:, 3:]
+        kin.p_WE_x = np.concatenate([J_v, np.zeros((n1, 3, 7))], axis=2)
+        # dR/dq_k = [J_w[:, k]]x R.
+        dR = np.einsum("nkab,nbc->nack",
+                       _skew(np.transpose(J_w, (0, 2, 1))), terms.R_WT)
+        kin.R_WT_x = np.concatenate([dR.reshape(n1, 9, 7),
+                                     np.zeros((n1, 9, 7))], axis=2)
+        kin.V_WE_x = np.concatenate(
+            [np.einsum("nrjk,nj->nrk", J_q, x[:, W.V]), terms.J], axis=2)
+        return kin
+
+    def wrench(self, x_trj: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
+        """The flange wrench ``W_u`` (n, 6) of each step (float)."""
+        n = u_trj.shape[0]
+        knots = np.arange(n)
+        terms = self.arm.terms(knots, x_trj[:n, W.Q], x_trj[:n, W.V],
+                               u_trj, x_trj[:n, W.F])
+        s = self._advance(terms, x_trj[:n], knots, False)
+        return self._wrench_values(s, x_trj[:n])
+
+    def _wrench_inputs(self, s: _Step, x: np.ndarray) -> np.ndarray:
+        """``[R (9), w, w_dot, a_E, F+]`` (n, 21) of the wrench."""
+        A = np.einsum("nij,nj->ni", s.terms.J, s.qddot_next) + s.terms.bias
+        w = np.einsum("nij,nj->ni", s.terms.J[:, :3], x[:, W.V])
+        n = x.shape[0]
+        return np.hstack([s.terms.R_WT.reshape(n, 9), w, A, s.F_next])
+
+    def _wrench_of(self, P) -> list:
+        R = (tuple(P[0:3]), tuple(P[3:6]), tuple(P[6:9]))
+        return list(tool_wrench(R, tuple(P[9:12]), tuple(P[12:15]),
+                                tuple(P[15:18]), tuple(P[18:21]),
+                                self.tool))
+
+    def _wrench_values(self, s: _Step, x: np.ndarray) -> np.ndarray:
+        P = self._wrench_inputs(s, x)
+        return np.stack(self._wrench_of(list(P.T)), axis=1)
+
+    # -- derivatives -------------------------------------------------------
+    def linearize(self, x_trj: np.ndarray, u_trj: np.ndarray,
+                  first_knot: int = 0) -> WeldedLinearization:
+        """Jacobians of every step of a trajectory (module docstring);
+        ``x_trj`` (n+1) and ``u_trj`` (n) may be a window starting at
+        ``first_knot``."""
+        x_trj = W.check(x_trj, W.NX, "x_trj")
+        u_trj = W.check(u_trj, W.NU, "u_trj")
+        n, dt = u_trj.shape[0], self.dt
+        if x_trj.shape[0] != n + 1:
+            raise ValueError(f"x_trj needs {n + 1} knots for {n} inputs "
+                             f"(got {x_trj.shape[0]})")
+        knots = first_knot + np.arange(n)
+        x = x_trj[:n]
+        q, v, F = x[:, W.Q], x[:, W.V], x[:, W.F]
+        terms = self.arm.terms(knots, q, v, u_trj, F)
+        s = self._advance(terms, x, knots, True)
+        F_next_dual, S, phi_v, keep = s.contact
+        M_inv, J = terms.M_inv, terms.J
+        J_v = J[:, 3:]
+        d = self.arm.derivatives(q, v, [(terms.qddot, F),
+                                        (s.qddot_next, s.F_next)], M_inv)
+        last = self.arm.derivatives(x_trj[n:, W.Q], x_trj[n:, W.V], None,
+                                    None)
+        d_a0, d_qn = d.qddot_x[:, 0], d.qddot_x[:, 1]
+        J_v_q = d.J_q[:, 3:]
+        # Inputs of the contact step w.r.t. z = (q, qdot, F, tau).
+        nz = W.NX + W.NU
+        dy = np.zeros((n, 9, nz))
+        dy[:, 0:3, 0:7] = np.einsum("nrjk,nj->nrk", J_v_q, v)
+        dy[:, 0:3, 7:14] = J_v
+        dy[:, 3:6, 14:17] = _EYE3
+        J_v_da0 = np.einsum("nij,njk->nik", J_v, d_a0)
+        dy[:, 6:9, 0:7] = (np.einsum("nrjk,nj->nrk", J_v_q, s.w_pred)
+                           + dt * J_v_da0[:, :, :7])
+        dy[:, 6:9, 7:14] = J_v + dt * J_v_da0[:, :, 7:]
+        dy[:, 6:9, 14:17] = s.mobility_dt
+        dy[:, 6:9, 17:] = dt * np.einsum("nij,njk->nik", J_v, M_inv)
+        dF_next = np.einsum("niy,nyz->niz",
+                            BatchDual.jacobian(list(F_next_dual)), dy)
+        # The mobility's derivative, contracted with delta = F+ - F.
+        B_delta = np.einsum("nij,nj->ni", s.B, s.F_next - F)
+        dL_delta = dt * (np.einsum("nrjk,nj->nrk", J_v_q, B_delta)
+                         + np.einsum("nij,njk->nik", J_v,
+                                     d_qn[:, :, :7] - d_a0[:, :, :7]))
+        S_inv_phi = np.linalg.solve(np.array(S).transpose(2, 0, 1)
+                                    if np.ndim(S[0][0]) else np.array(S),
+                                    np.array(phi_v).transpose(2, 0, 1))
+        keep = np.asarray(keep, dtype=bool).reshape(-1)
+        dF_next[:, :, 0:7] += np.where(
+            keep[:, None, None],
+            np.einsum("nij,njk->nik", S_inv_phi, dL_delta), 0.0)
+        d_qddot = np.zeros((n, 7, nz))
+        d_qddot[:, :, :14] = d_qn
+        d_qddot[:, :, 17:] = M_inv
+        d_qddot += np.einsum("nij,njz->niz", s.B, dF_next)
+        d_v = dt * d_qddot
+        d_v[:, :, 7:14] += np.eye(7)
+        d_q = dt * d_v
+        d_q[:, :, 0:7] += np.eye(7)
+        Z = np.concatenate([d_q, d_v, dF_next], axis=1)
+        # Kinematics at knots 0..n (cost) and the wrench (constraints).
+        all_terms = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
+                                   x_trj[n:, W.V])
+        stacked = WeldedArmTerms(*(np.concatenate([getattr(terms, f),
+                                                   getattr(all_terms, f)])
+                                   for f in ("M_inv", "J", "bias", "qddot",
+                                             "p_WE", "R_WT")))
+        kin = self._kinematics(stacked, x_trj,
+                               np.concatenate([d.J_q, last.J_q]))
+        wrench, dW = self._wrench_derivatives(s, x, d, d_qddot, dF_next,
+                                              kin)
+        return WeldedLinearization(Z[:, :, :W.NX], Z[:, :, W.NX:],
+                                   s.x_next, kin, wrench, dW[:, :, :W.NX],
+                                   dW[:, :, W.NX:])
+
+    def _wrench_derivatives(self, s: _Step, x, d, d_qddot, dF_next, kin
+                            ) -> tuple[np.ndarray, np.ndarray]:
+        n = x.shape[0]
+        nz = W.NX + W.NU
+        P = BatchDual.seed(self._wrench_inputs(s, x))
+        out = self._wrench_of(P)
+        values = BatchDual.values(out)
+        dW_dP = BatchDual.jacobian(out)  # (n, 6, 21)
+        dP = np.zeros((n, 21, nz))
+        dP[:, 0:9, :14] = kin.R_WT_x[:n]
+        dP[:, 9:12, :14] = kin.V_WE_x[:n, :3]
+        J, J_q = s.terms.J, d.J_q
+        dA = np.einsum("nij,njz->niz", J, d_qddot)
+        dA[:, :, 0:7] += np.einsum("nrjk,nj->nrk", J_q, s.qddot_next)
+        dA[:, :, :14] += d.bias_x
+        dP[:, 12:18] = dA
+        dP[:, 18:21] = dF_next
+        return values, np.einsum("niy,nyz->niz", dW_dP, dP)
+
+    # -- the paper's layout ------------------------------------------------
+    def to_paper_layout(self, x_trj: np.ndarray, u_trj: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """The plan in the paper's 29-state / 13-input layout.
+
+        The tool's states are the forward kinematics of the arm (tip
+        position and velocity, RollPitchYaw of ``R_WT`` and its rates), the
+        wrench ``W_u`` the tool's inverse dynamics (:func:`tool_wrench`),
+        and ``tau_u = tau``: the arm-alone equation ``M_a qddot + h_a =
+        tau_u - J_B^T W_u`` and the welded ``M qddot + h = tau + J_E^T F``
+        differ exactly by the tool's Newton-Euler equation.
+        """
+        n1 = x_trj.shape[0]
+        kin = self.kinematics(x_trj)
+        x29 = np.zeros((n1, L.NX))
+        x29[:, L.Q], x29[:, L.V] = x_trj[:, W.Q], x_trj[:, W.V]
+        x29[:, L.P_E], x29[:, L.V_E] = kin.p_WE, kin.v_WE
+        x29[:, L.F] = x_trj[:, W.F]
+        for i in range(n1):
+            rpy = RollPitchYaw(RotationMatrix(kin.R_WT[i])).vector()
+            x29[i, L.RPY] = rpy
+            x29[i, L.RPY_DOT] = rpy_rates_from_angular_velocity(
+                tuple(rpy), tuple(kin.w_WT[i]))
+        u13 = np.zeros((u_trj.shape[0], L.NU))
+        u13[:, L.W_U] = self.wrench(x_trj, u_trj)
+        u13[:, L.TAU_U] = u_trj
+        return x29, u13
