@@ -1,6 +1,15 @@
-"""Benchmark of the 29-state linearization (a script, not a test).
+"""Benchmark of the models' linearizations (a script, not a test).
 
 Measures, in one run on one trajectory:
+
+* ``models.{paper,welded}``: per-knot linearization and float step of
+  the paper's 29-state model and of the welded 17-state model
+  (:mod:`drake_softcto.robot.welded_dynamics`, single process, Drake
+  AutoDiffXd), on the same arm states, forces and torques;
+* ``solve.{paper,welded}``: the circle (N = 100, default config and
+  guess) planned with each model in the same run: time, iterations,
+  tracking errors, and the welded plan's distance from the paper's
+  (tip path and normal force);
 
 * ``linearize_us_per_knot``: wall time of
   :meth:`~drake_softcto.robot.discrete.DiscreteDynamics.linearize` on a
@@ -30,8 +39,13 @@ from drake_softcto.contact.material import MaterialParameters
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.discrete import DiscreteDynamics
 from drake_softcto.robot.kinematics import consistent_state, solve_tip_ik
-from drake_softcto.robot.models import PadParameters, make_arm_plant
+from drake_softcto.robot.models import (
+    PadParameters,
+    make_arm_plant,
+    make_welded_plant,
+)
 from drake_softcto.robot.tool import ToolParameters
+from drake_softcto.robot.welded_dynamics import WeldedDynamics
 
 
 def circle_trajectory(dynamics: DiscreteDynamics, knots: int,
@@ -104,10 +118,32 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
         # unstable free tool would leave the reference).
         steps = _median_time(lambda: [inline.step(x[i], u[i], i)
                                       for i in range(knots)], repeats)
+        welded = WeldedDynamics(make_welded_plant(tool), contact, dt, knots,
+                                kappa=np.full(knots, 20.0))
+        xw = np.hstack([x[:, L.Q], x[:, L.V], x[:, L.F]])
+        uw = u[:, L.TAU_U]
+        welded.linearize(xw, uw)
+        welded_lin = _median_time(lambda: welded.linearize(xw, uw), repeats)
+        welded_steps = _median_time(lambda: [welded.step(xw[i], uw[i], i)
+                                             for i in range(knots)],
+                                    repeats)
     finally:
         dynamics.close()
         inline.close()
     per = 1e6 / knots
+    models = {
+        "paper": {"linearize_us_per_knot": fast * per,
+                  "linearize_single_process_us_per_knot": single * per,
+                  "step_us_per_knot": steps * per,
+                  "backend": f"drake_autodiff, {workers} processes"},
+        "welded": {"linearize_us_per_knot": welded_lin * per,
+                   "step_us_per_knot": welded_steps * per,
+                   "backend": "drake_autodiff, 1 process"},
+    }
+    models["welded_vs_paper_linearize_speedup"] = (
+        models["paper"]["linearize_us_per_knot"]
+        / models["welded"]["linearize_us_per_knot"])
+    models["welded_vs_paper_single_process_speedup"] = single / welded_lin
     return {
         "knots": knots,
         "dt_s": dt,
@@ -124,9 +160,46 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
             "tool_block_batch_dual": tool_block * per,
             "assembly_and_other": (single - a - tool_block) * per,
         },
+        "models": models,
         "targets": {"linearize_us_per_knot_max": 300.0,
                     "linearize_speedup_vs_naive_min": 3.0},
     }
+
+
+def solve_both_models(task: str = "circle", horizon: int = 100,
+                      progress=None) -> dict:
+    """Plan ``task`` with each model (default config and guess) in this
+    run; the welded plan's distance from the paper's plan."""
+    from drake_softcto.planning import plan
+    from drake_softcto.problem.config import load_config
+
+    out, plans = {}, {}
+    for kind in ("paper", "welded"):
+        if progress:
+            progress(f"solving the {task} (N = {horizon}) with the {kind} "
+                     "model")
+        result = plan(load_config(text=(
+            f"task: {{path: {task}}}\nsolver: {{horizon: {horizon}}}\n"
+            f"model: {{kind: {kind}}}\n")))
+        plans[kind] = result
+        out[kind] = {"status": result.status,
+                     "time_s": result.solve_time,
+                     "iterations": result.iterations,
+                     "cost": result.cost,
+                     "normal_force_rmse_N": result.metrics[
+                         "normal_force_rmse_N"],
+                     "path_rmse_mm": 1e3 * result.metrics["path_rmse_m"],
+                     "max_constraint_violation":
+                         result.max_constraint_violation}
+    a, b = plans["paper"].x_trj, plans["welded"].x_trj
+    out["welded_vs_paper"] = {
+        "speedup": out["paper"]["time_s"] / out["welded"]["time_s"],
+        "tip_path_difference_max_mm": 1e3 * float(np.max(np.linalg.norm(
+            a[:, L.P_E] - b[:, L.P_E], axis=1))),
+        "normal_force_difference_max_N": float(np.max(np.abs(
+            a[:, L.F][:, 2] - b[:, L.F][:, 2]))),
+    }
+    return out
 
 
 def format_table(section: dict) -> str:
@@ -145,4 +218,29 @@ def format_table(section: dict) -> str:
     ]
     for name, value in section["profile_us_per_knot_single_process"].items():
         lines.append(f"    {name:30s} {value:8.1f} us")
+    models, solve = section.get("models"), section.get("solve")
+    per_model = []
+    if models:
+        lines.append("  models (same trajectory, per knot):")
+        per_model.append((models, "    {kind:7s} linearize "
+                          "{linearize_us_per_knot:8.1f} us, step "
+                          "{step_us_per_knot:7.1f} us ({backend})"))
+    if solve:
+        per_model.append((solve, "  solve {kind:7s}: {status}, "
+                          "{iterations} iterations, {time_s:.2f} s, F RMSE "
+                          "{normal_force_rmse_N:.2e} N, path RMSE "
+                          "{path_rmse_mm:.3f} mm"))
+    for data, row in per_model:
+        lines += [row.format(kind=kind, **data[kind])
+                  for kind in ("paper", "welded")]
+    if models:
+        lines.append("  welded vs paper linearization: "
+                     f"{models['welded_vs_paper_linearize_speedup']:.2f}x "
+                     f"({models['welded_vs_paper_single_process_speedup']:.2f}"
+                     "x against the paper's single process)")
+    if solve:
+        d = solve["welded_vs_paper"]
+        lines.append(f"  welded vs paper solve: {d['speedup']:.2f}x; plans "
+                     f"differ by <= {d['tip_path_difference_max_mm']:.3f} mm"
+                     f", <= {d['normal_force_difference_max_N']:.2e} N")
     return "\n".join(lines)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from drake_softcto.cli.main import EXIT_OK, UsageError, command
@@ -67,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
         from drake_softcto.benchmarks import derivatives
 
         section = derivatives.run(knots=args.knots, workers=args.workers)
+        section["solve"] = derivatives.solve_both_models(
+            progress=lambda m: print(m, file=sys.stderr, flush=True))
         print(derivatives.format_table(section))
         _merge(path, "derivatives", section)
     if "solvers" in sections:

@@ -93,28 +93,29 @@ class Kinematics:
 
 def fk_pose_cost(kin: Kinematics, p_target: np.ndarray,
                  w: CostConfig, orientation_weight: float | None = None
-                 ) -> np.ndarray:
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-knot pose terms of the arm's tool frame (module docstring):
     the smooth norm ``W_p (sqrt(|e|^2 + delta^2) - delta)`` of the tip
-    error and ``1/2 w_R |log R_WT|^2``."""
+    error, and ``1/2 w_R |log R_WT|^2``."""
     e = kin.p_WE - p_target
     delta = w.pose_tracking_smoothing
     w_R = (w.orientation_tracking if orientation_weight is None
            else orientation_weight)
     theta = so3.log(kin.R_WT)
     return (w.pose_tracking * (np.sqrt(np.sum(e * e, axis=1) + delta**2)
-                               - delta)
-            + 0.5 * w_R * np.sum(theta * theta, axis=1))
+                               - delta),
+            0.5 * w_R * np.sum(theta * theta, axis=1))
 
 
 def fk_pose_cost_derivatives(kin: Kinematics, p_target: np.ndarray,
                              w: CostConfig,
                              orientation_weight: float | None = None
-                             ) -> tuple[np.ndarray, np.ndarray]:
-    """Gradient (n, 14) and Hessian (n, 14, 14) of :func:`fk_pose_cost`
-    w.r.t. the arm states: the smooth norm's exact (PSD) Hessian through
-    ``dp/dx``, Gauss-Newton for the orientation with ``d log(R) = J_l^-1
-    J_w dq``."""
+                             ) -> tuple:
+    """Derivatives of :func:`fk_pose_cost`'s two terms: the position
+    term's gradient (n, 14) and Hessian (n, 14, 14) w.r.t. the arm states
+    (the smooth norm's exact, PSD Hessian through ``dp/dx``), the
+    orientation term's (n, 7) and (n, 7, 7) w.r.t. ``q`` (Gauss-Newton,
+    ``d log(R) = J_l^-1 J_w dq``)."""
     e = kin.p_WE - p_target
     delta = w.pose_tracking_smoothing
     root = np.sqrt(np.sum(e * e, axis=1) + delta**2)
@@ -130,9 +131,8 @@ def fk_pose_cost_derivatives(kin: Kinematics, p_target: np.ndarray,
                         kin.angular_jacobian())
     w_R = (w.orientation_tracking if orientation_weight is None
            else orientation_weight)
-    g[:, :7] += w_R * np.einsum("kiq,ki->kq", J_theta, theta)
-    H[:, :7, :7] += w_R * np.einsum("kia,kib->kab", J_theta, J_theta)
-    return g, H
+    return (g, H, w_R * np.einsum("kiq,ki->kq", J_theta, theta),
+            w_R * np.einsum("kia,kib->kab", J_theta, J_theta))
 
 
 @dataclass
@@ -222,7 +222,9 @@ class TrackingCost:
         cost = np.zeros(x.shape[0])
         for r, weight, _ in self._state_residuals(x, k):
             cost += 0.5 * np.sum(weight * r * r, axis=1)
-        cost += fk_pose_cost(kin, self.ref.p_WE[k], self.w)
+        position, orientation = fk_pose_cost(kin, self.ref.p_WE[k], self.w)
+        cost += position
+        cost += orientation
         cost *= self.knot_weight[k]
         rows = self._input_knots(k, u)
         du = u - self.ref.u[k[rows]]
@@ -241,9 +243,12 @@ class TrackingCost:
             l_x[:, sl] += weight * r
             idx = np.arange(sl.start, sl.stop)
             l_xx[:, idx, idx] += weight
-        g, H = fk_pose_cost_derivatives(kin, self.ref.p_WE[k], self.w)
+        g, H, g_R, H_R = fk_pose_cost_derivatives(kin, self.ref.p_WE[k],
+                                                  self.w)
         l_x[:, L.ARM] += g
         l_xx[:, L.ARM, L.ARM] += H
+        l_x[:, L.Q] += g_R
+        l_xx[:, L.Q, L.Q] += H_R
         l_x *= self.knot_weight[k, None]
         l_xx *= self.knot_weight[k, None, None]
         du = u - self.ref.u[k[self._input_knots(k, u)]]
@@ -319,7 +324,7 @@ class WeldedTrackingCost:
         cost = np.zeros(x.shape[0])
         for r, weight, _ in self._residuals(x, kin, jacobians=False):
             cost += 0.5 * np.sum(weight * r * r, axis=1)
-        cost += fk_pose_cost(kin, self.ref.p_WE, self.w, self.w_R)
+        cost += sum(fk_pose_cost(kin, self.ref.p_WE, self.w, self.w_R))
         cost *= self.knot_weight
         n = u.shape[0]
         e_W = wrench - self.ref.u[:n, :6]
@@ -341,10 +346,12 @@ class WeldedTrackingCost:
             l_x += np.einsum("kri,kr->ki", J, wr)
             l_xx += np.einsum("kri,r,krj->kij", J,
                               np.broadcast_to(weight, r.shape[1:]), J)
-        g, H = fk_pose_cost_derivatives(kin, self.ref.p_WE, self.w,
-                                        self.w_R)
+        g, H, g_R, H_R = fk_pose_cost_derivatives(kin, self.ref.p_WE,
+                                                  self.w, self.w_R)
         l_x[:, :14] += g
         l_xx[:, :14, :14] += H
+        l_x[:, :7] += g_R
+        l_xx[:, :7, :7] += H_R
         l_x *= self.knot_weight[:, None]
         l_xx *= self.knot_weight[:, None, None]
         e_W = self.R_W * (wrench - self.ref.u[:n, :6])

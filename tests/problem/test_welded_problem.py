@@ -1,0 +1,81 @@
+"""Planning on the welded model (``model.kind: welded``)."""
+
+import numpy as np
+import pytest
+
+from drake_softcto.planning import make_problem, plan
+from drake_softcto.problem.config import ConfigError, load_config
+from drake_softcto.robot import state_layout as L
+from drake_softcto.robot import welded_layout as W
+
+
+@pytest.fixture(scope="module")
+def circle():
+    config = load_config(text="task: {path: circle}\n"
+                         "solver: {horizon: 50}\nmodel: {kind: welded}\n")
+    return config, plan(config)
+
+
+def test_circle_converges_from_hold_and_tracks(circle):
+    _, result = circle
+    assert result.status == "converged", result.message
+    assert result.metrics["normal_force_rmse_N"] < 0.05  # 1 % of F_d
+    assert result.metrics["path_rmse_m"] < 1e-3
+    assert result.max_constraint_violation <= 1e-6
+    # The plan comes out in the paper's layout (what validation reads).
+    assert result.x_trj.shape == (51, L.NX)
+    assert result.u_trj.shape == (50, L.NU)
+    assert result.model_x.shape == (51, W.NX)
+
+
+def test_open_loop_rollout_follows_the_plan(circle):
+    """No unstable mode: the planned torques replayed from the start
+    state, and from a start 1 um / 1 urad / 1 mN off it, stay on the
+    planned tip path."""
+    config, result = circle
+    problem = make_problem(config)
+    dyn = problem.dynamics
+    planned = dyn.kinematics(result.model_x).p_WE
+    for offset in (0.0, 1e-6):
+        x0 = result.model_x[0] + offset
+        rolled = dyn.rollout(x0, result.model_u)
+        tip = dyn.kinematics(rolled).p_WE
+        assert np.max(np.linalg.norm(tip - planned, axis=1)) < 1e-3
+
+
+def test_paper_layout_is_the_forward_kinematics(circle):
+    config, result = circle
+    problem = make_problem(config)
+    kin = problem.dynamics.kinematics(result.model_x)
+    assert np.allclose(result.x_trj[:, L.P_E], kin.p_WE, atol=1e-12)
+    assert np.allclose(result.x_trj[:, L.V_E], kin.v_WE, atol=1e-12)
+    assert np.allclose(result.u_trj[:, L.TAU_U], result.model_u)
+    # The flange wrench holds the tool against gravity and the pad.
+    assert np.all(np.abs(result.u_trj[:, L.W_FORCE][:, 2]
+                         - (problem.tool.mass * 9.81 - 5.0)) < 0.2)
+
+
+def test_binding_force_bound_is_met_through_the_path_constraints():
+    """A sine profile peaking at 6 N under a 5.5 N cap: the contact set is
+    a nonlinear path constraint of the welded problem."""
+    result = plan(load_config(text=(
+        "task: {path: circle, size: 0.025, duration: 2.0, "
+        "force_profile: sine, force_amplitude: 1.0, force_period: 1.0, "
+        "max_normal_force: 5.5}\nsolver: {horizon: 30}\n"
+        "model: {kind: welded}\n")))
+    assert result.status == "converged", result.message
+    assert result.active_constraints["max_normal_force"] > 0
+    assert result.violations["max_normal_force"] <= 1e-4
+
+
+def test_bad_model_keys_are_named():
+    with pytest.raises(ConfigError, match="model.kind"):
+        load_config(text="model: {kind: rigid}\n")
+    with pytest.raises(ConfigError, match="task_space"):
+        load_config(text="model: {kind: welded}\n"
+                    "cost: {objective: trajectory}\n")
+    config = load_config(text="model: {kind: welded}\n"
+                         "solver: {horizon: 10, dt: 0.3}\n"
+                         "task: {path: line}\n")
+    with pytest.raises(ValueError, match="model.kind: paper"):
+        plan(config, "ipopt")

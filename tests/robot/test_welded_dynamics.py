@@ -1,0 +1,151 @@
+"""The welded model's step, derivatives and recovered wrench."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+
+from drake_softcto.contact.material import MaterialParameters
+from drake_softcto.robot.linearly_implicit_contact import (
+    linearly_implicit_force,
+)
+from drake_softcto.robot.models import make_welded_plant
+from drake_softcto.robot.tool import ToolParameters
+from drake_softcto.robot.tool_dynamics import (
+    ToolInertia,
+    tool_accelerations,
+    tool_kinematics,
+)
+from drake_softcto.robot.welded_dynamics import WeldedDynamics
+
+Q0 = np.array([0.0, 0.6, 0.0, -1.3, 0.0, 1.2, 0.0])
+
+
+@pytest.fixture(scope="module")
+def dynamics():
+    tool = ToolParameters()
+    contact = MaterialParameters().contact_parameters(tool.radius,
+                                                      tool.mass)
+    return WeldedDynamics(make_welded_plant(tool), contact, 0.04, 10,
+                          kappa=np.full(10, 20.0))
+
+
+def _trajectory(dynamics, n=4, seed=0):
+    """A pressing, sliding trajectory that is not a rollout."""
+    rng = np.random.default_rng(seed)
+    x0 = np.concatenate([Q0, np.zeros(7), [0.0, 0.0, 5.0]])
+    tau = dynamics.quasi_static_input(x0)
+    u = tau + rng.normal(0.0, 2.0, (n, 7))
+    x = dynamics.rollout(x0, u)
+    x[:, :14] += rng.normal(0.0, 1e-3, (n + 1, 14))
+    x[:, 14:] += rng.normal(0.0, 0.05, (n + 1, 3))
+    return x, u
+
+
+def test_hold_input_keeps_the_state(dynamics):
+    x0 = np.concatenate([Q0, np.zeros(7), [0.0, 0.0, 5.0]])
+    x1 = dynamics.step(x0, dynamics.quasi_static_input(x0))
+    assert np.max(np.abs(x1 - x0)) < 1e-12
+
+
+def test_arm_accelerations_match_the_drake_plant(dynamics):
+    """qddot with a tip force against the continuous plant's own
+    dynamics, the force applied through its external-force port."""
+    robot = dynamics.robot
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    q, v = Q0 + 0.1, np.linspace(-0.2, 0.2, 7)
+    tau, F = np.linspace(-5.0, 5.0, 7), np.array([1.0, -2.0, 5.0])
+    plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+    plant.get_actuation_input_port().FixValue(context, tau)
+    body = robot.tip_frame.body()
+    force = ExternallyAppliedSpatialForce()
+    force.body_index = body.index()
+    force.p_BoBq_B = robot.tip_frame.GetFixedPoseInBodyFrame().translation()
+    force.F_Bq_W = SpatialForce(np.zeros(3), F)
+    plant.get_applied_spatial_force_input_port().FixValue(context, [force])
+    expected = plant.EvalTimeDerivatives(context).get_vector().CopyToVector()
+    terms = dynamics.arm.terms([0], q[None], v[None], tau[None], F[None])
+    assert np.max(np.abs(terms.qddot[0] - expected[7:])) < 1e-9
+
+
+def _numerical(function, z, h=1e-6):
+    columns = []
+    for j in range(z.size):
+        e = np.zeros(z.size)
+        e[j] = h
+        columns.append((function(z + e) - function(z - e)) / (2 * h))
+    return np.stack(columns, axis=-1)
+
+
+def test_linearization_matches_finite_differences(dynamics):
+    x, u = _trajectory(dynamics)
+    lin = dynamics.linearize(x, u)
+    for i in range(u.shape[0]):
+        step = lambda z, i=i: dynamics.step(z[:17], z[17:], i)  # noqa: E731
+        wrench = lambda z, i=i: dynamics.wrench(  # noqa: E731
+            np.stack([z[:17], z[:17]]), z[None, 17:])[0]
+        z = np.concatenate([x[i], u[i]])
+        assert np.allclose(lin.x_next[i], step(z), atol=1e-14)
+        jac = _numerical(step, z)
+        scale = np.max(np.abs(jac))
+        assert np.max(np.abs(lin.F_x[i] - jac[:, :17])) < 1e-6 * scale
+        assert np.max(np.abs(lin.F_u[i] - jac[:, 17:])) < 1e-6 * scale
+        jac = _numerical(wrench, z)
+        scale = np.max(np.abs(jac))
+        assert np.max(np.abs(lin.wrench_x[i] - jac[:, :17])) < 1e-6 * scale
+        assert np.max(np.abs(lin.wrench_u[i] - jac[:, 17:])) < 1e-6 * scale
+
+
+def test_recovered_wrench_moves_the_free_tool_as_the_arm_does(dynamics):
+    """The paper's free-tool dynamics, driven by the recovered wrench and
+    the end-of-step force, accelerate the tool exactly as the welded arm
+    moves it (J qddot+ + Jdot qdot)."""
+    x, u = _trajectory(dynamics, n=3, seed=1)
+    n = u.shape[0]
+    terms = dynamics.arm.terms(range(n), x[:n, :7], x[:n, 7:14], u,
+                               x[:n, 14:])
+    step = dynamics._advance(terms, x[:n], np.arange(n), False)
+    W = dynamics.wrench(x, u)
+    tool = ToolInertia.from_parameters(dynamics.robot.tool)
+    for i in range(n):
+        from pydrake.math import RollPitchYaw, RotationMatrix
+
+        R = RotationMatrix(terms.R_WT[i])
+        rpy = RollPitchYaw(R)
+        w = terms.J[i, :3] @ x[i, 7:14]
+        rpy_dot = rpy.CalcRpyDtFromAngularVelocityInParent(w)
+        kin = tool_kinematics(tuple(rpy.vector()), tuple(rpy_dot), tool)
+        a_E, w_dot = tool_accelerations(kin, tool, tuple(W[i, :3]),
+                                        tuple(W[i, 3:]),
+                                        tuple(step.F_next[i]))
+        A = terms.J[i] @ step.qddot_next[i] + terms.bias[i]
+        assert np.allclose(w_dot, A[:3], atol=1e-9)
+        assert np.allclose(a_E, A[3:], atol=1e-9)
+
+
+def test_linearly_implicit_step_is_second_order_in_its_residual():
+    """``F+`` solves the implicit contact equation up to O(dt^2) (the
+    start force is off the friction law by ~3 N, so the residual halves
+    twice per halving of dt only once dt is small: 3.4, 3.7, 3.9)."""
+    tool = ToolParameters()
+    contact = MaterialParameters().contact_parameters(tool.radius,
+                                                      tool.mass)
+    Lambda = np.diag([0.08, 0.08, 0.05])  # a welded arm's tip mobility
+    F = (0.5, -0.3, 5.0)
+    v0 = np.array([0.03, 0.01, 0.0])
+    residuals = []
+    for dt in (0.005, 0.0025, 0.00125):
+        v_f = v0 + dt * np.array([0.5, -0.2, -0.3])
+        mob = dt * Lambda
+        v_p = tuple(v_f + mob @ np.array(F))
+        F_next, _, _, _ = linearly_implicit_force(
+            F, tuple(v0), v_p, tuple(map(tuple, mob)), 20.0, dt, contact)
+        v_next = v_f + mob @ np.array(F_next)
+        # The implicit equation's force at the end-of-step velocity.
+        exact, _, _, _ = linearly_implicit_force(
+            F, tuple(v0), tuple(v_next), ((0.0,) * 3,) * 3, 20.0, dt,
+            contact)
+        residuals.append(np.max(np.abs(np.array(exact) - F_next)))
+    assert residuals[0] / residuals[1] > 3.5
+    assert residuals[1] / residuals[2] > 3.5
