@@ -127,6 +127,21 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
         welded_steps = _median_time(lambda: [welded.step(xw[i], uw[i], i)
                                              for i in range(knots)],
                                     repeats)
+        backends = {}
+        if pinocchio_available():
+            from drake_softcto.robot.welded_arm_pinocchio import (
+                PinocchioWeldedArm,
+            )
+
+            fast_welded = WeldedDynamics(
+                welded.robot, contact, dt, knots, kappa=np.full(knots, 20.0),
+                arm=PinocchioWeldedArm(welded.robot))
+            fast_welded.linearize(xw, uw)
+            backends["pinocchio"] = (
+                _median_time(lambda: fast_welded.linearize(xw, uw),
+                             repeats),
+                _median_time(lambda: [fast_welded.step(xw[i], uw[i], i)
+                                      for i in range(knots)], repeats))
     finally:
         dynamics.close()
         inline.close()
@@ -140,9 +155,15 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
                    "step_us_per_knot": welded_steps * per,
                    "backend": "drake_autodiff, 1 process"},
     }
-    models["welded_vs_paper_linearize_speedup"] = (
-        models["paper"]["linearize_us_per_knot"]
-        / models["welded"]["linearize_us_per_knot"])
+    for name, (lin_time, step_time) in backends.items():
+        models[f"welded_{name}"] = {
+            "linearize_us_per_knot": lin_time * per,
+            "step_us_per_knot": step_time * per,
+            "backend": f"{name}, 1 process"}
+    for kind in [k for k in models if k != "paper"]:
+        models[f"{kind}_vs_paper_linearize_speedup"] = (
+            models["paper"]["linearize_us_per_knot"]
+            / models[kind]["linearize_us_per_knot"])
     models["welded_vs_paper_single_process_speedup"] = single / welded_lin
     return {
         "knots": knots,
@@ -166,23 +187,40 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
     }
 
 
+def pinocchio_available() -> bool:
+    try:
+        import pinocchio  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+#: The model variants of :func:`solve_both_models`: (kind, derivatives).
+MODEL_VARIANTS = {"paper": ("paper", "drake_autodiff"),
+                  "welded": ("welded", "drake_autodiff"),
+                  "welded_pinocchio": ("welded", "pinocchio")}
+
+
 def solve_both_models(task: str = "circle", horizon: int = 100,
                       progress=None) -> dict:
     """Plan ``task`` with each model (default config and guess) in this
-    run; the welded plan's distance from the paper's plan."""
+    run; the welded plans' distance from the paper's plan."""
     from drake_softcto.planning import plan
     from drake_softcto.problem.config import load_config
 
     out, plans = {}, {}
-    for kind in ("paper", "welded"):
+    variants = [v for v in MODEL_VARIANTS
+                if v != "welded_pinocchio" or pinocchio_available()]
+    for variant in variants:
+        kind, backend = MODEL_VARIANTS[variant]
         if progress:
             progress(f"solving the {task} (N = {horizon}) with the {kind} "
-                     "model")
+                     f"model ({backend})")
         result = plan(load_config(text=(
             f"task: {{path: {task}}}\nsolver: {{horizon: {horizon}}}\n"
-            f"model: {{kind: {kind}}}\n")))
-        plans[kind] = result
-        out[kind] = {"status": result.status,
+            f"model: {{kind: {kind}, derivatives: {backend}}}\n")))
+        plans[variant] = result
+        out[variant] = {"status": result.status,
                      "time_s": result.solve_time,
                      "iterations": result.iterations,
                      "cost": result.cost,
@@ -191,14 +229,16 @@ def solve_both_models(task: str = "circle", horizon: int = 100,
                      "path_rmse_mm": 1e3 * result.metrics["path_rmse_m"],
                      "max_constraint_violation":
                          result.max_constraint_violation}
-    a, b = plans["paper"].x_trj, plans["welded"].x_trj
-    out["welded_vs_paper"] = {
-        "speedup": out["paper"]["time_s"] / out["welded"]["time_s"],
-        "tip_path_difference_max_mm": 1e3 * float(np.max(np.linalg.norm(
-            a[:, L.P_E] - b[:, L.P_E], axis=1))),
-        "normal_force_difference_max_N": float(np.max(np.abs(
-            a[:, L.F][:, 2] - b[:, L.F][:, 2]))),
-    }
+    a = plans["paper"].x_trj
+    for variant in variants[1:]:
+        b = plans[variant].x_trj
+        out[f"{variant}_vs_paper"] = {
+            "speedup": out["paper"]["time_s"] / out[variant]["time_s"],
+            "tip_path_difference_max_mm": 1e3 * float(np.max(
+                np.linalg.norm(a[:, L.P_E] - b[:, L.P_E], axis=1))),
+            "normal_force_difference_max_N": float(np.max(np.abs(
+                a[:, L.F][:, 2] - b[:, L.F][:, 2]))),
+        }
     return out
 
 
@@ -222,25 +262,26 @@ def format_table(section: dict) -> str:
     per_model = []
     if models:
         lines.append("  models (same trajectory, per knot):")
-        per_model.append((models, "    {kind:7s} linearize "
+        per_model.append((models, "    {kind:16s} linearize "
                           "{linearize_us_per_knot:8.1f} us, step "
                           "{step_us_per_knot:7.1f} us ({backend})"))
     if solve:
-        per_model.append((solve, "  solve {kind:7s}: {status}, "
+        per_model.append((solve, "  solve {kind:16s}: {status}, "
                           "{iterations} iterations, {time_s:.2f} s, F RMSE "
                           "{normal_force_rmse_N:.2e} N, path RMSE "
                           "{path_rmse_mm:.3f} mm"))
     for data, row in per_model:
         lines += [row.format(kind=kind, **data[kind])
-                  for kind in ("paper", "welded")]
-    if models:
-        lines.append("  welded vs paper linearization: "
-                     f"{models['welded_vs_paper_linearize_speedup']:.2f}x "
-                     f"({models['welded_vs_paper_single_process_speedup']:.2f}"
-                     "x against the paper's single process)")
-    if solve:
-        d = solve["welded_vs_paper"]
-        lines.append(f"  welded vs paper solve: {d['speedup']:.2f}x; plans "
-                     f"differ by <= {d['tip_path_difference_max_mm']:.3f} mm"
-                     f", <= {d['normal_force_difference_max_N']:.2e} N")
+                  for kind in MODEL_VARIANTS if kind in data]
+    for kind in [k for k in MODEL_VARIANTS if k != "paper"]:
+        if models and kind in models:
+            lines.append(
+                f"  {kind} vs paper linearization: "
+                f"{models[f'{kind}_vs_paper_linearize_speedup']:.2f}x")
+        if solve and kind in solve:
+            d = solve[f"{kind}_vs_paper"]
+            lines.append(
+                f"  {kind} vs paper solve: {d['speedup']:.2f}x; plans "
+                f"differ by <= {d['tip_path_difference_max_mm']:.3f} mm, "
+                f"<= {d['normal_force_difference_max_N']:.2e} N")
     return "\n".join(lines)

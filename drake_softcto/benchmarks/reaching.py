@@ -22,6 +22,11 @@ A problem both libraries can state exactly:
 
 Our DDP (Gauss-Newton iLQR, :mod:`drake_softcto.solvers.ddp`) against
 Crocoddyl's FDDP, both to convergence; times exclude building the models.
+Ours runs twice: on Drake (AutoDiffXd, the reference) and on the same
+arm through Pinocchio's analytic ABA derivatives
+(:class:`PinocchioArmReachingProblem`, the welded model's optional
+backend), so that the solver itself is compared with the same
+derivatives Crocoddyl uses.
 """
 
 from __future__ import annotations
@@ -148,6 +153,71 @@ class ArmReachingProblem:
         for k in range(self.horizon):
             x[k + 1] = self.step(x[k], u[k], k)
         return x, u
+
+
+class PinocchioArmReachingProblem(ArmReachingProblem):
+    """The same problem with Pinocchio's dynamics and analytic
+    derivatives (same URDF, armature and damping as Drake's)."""
+
+    def __init__(self, task: ReachingTask, horizon: int):
+        super().__init__(task, horizon, workers=1)
+        import pinocchio
+
+        self.pin = pinocchio
+        self.model, self.frame = _pinocchio_model(self)
+        self.data = self.model.createData()
+        self._D = np.diag(self.damping)
+
+    def step(self, x, u, i):
+        pin = self.pin
+        qddot = pin.aba(self.model, self.data, x[:7], x[7:],
+                        u - self.damping * x[7:])
+        v = x[7:] + self.task.dt * qddot
+        return np.concatenate([x[:7] + self.task.dt * v, v])
+
+    def _tip(self, x: np.ndarray) -> np.ndarray:
+        pin, model, data = self.pin, self.model, self.data
+        out = np.empty((x.shape[0], 3))
+        for k, xk in enumerate(x):
+            pin.framesForwardKinematics(model, data, xk[:7])
+            out[k] = data.oMf[self.frame].translation
+        return out
+
+    def calc_diff(self, x: np.ndarray, u: np.ndarray) -> QuadraticModel:
+        pin, model, data = self.pin, self.model, self.data
+        n, dt = self.horizon, self.task.dt
+        eye = np.eye(7)
+        F_x = np.zeros((n, 14, 14))
+        F_u = np.zeros((n, 14, 7))
+        p = np.empty((n + 1, 3))
+        J = np.zeros((n + 1, 3, 14))
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for k in range(n + 1):
+            q, v = x[k, :7], x[k, 7:]
+            if k < n:
+                pin.computeABADerivatives(model, data, q, v,
+                                          u[k] - self.damping * v)
+                Q_q = data.ddq_dq
+                Q_v = data.ddq_dv - data.Minv @ self._D
+                M_inv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
+                F_x[k, 7:, :7] = dt * Q_q
+                F_x[k, 7:, 7:] = eye + dt * Q_v
+                F_x[k, :7, :7] = eye + dt * dt * Q_q
+                F_x[k, :7, 7:] = dt * (eye + dt * Q_v)
+                F_u[k, 7:] = dt * M_inv
+                F_u[k, :7] = dt * dt * M_inv
+            J[k, :, :7] = pin.computeFrameJacobian(model, data, q,
+                                                   self.frame, world)[:3]
+            p[k] = data.oMf[self.frame].translation
+        w_p, w_x, w_u = self._weights()
+        e = p - self.goal
+        l_x = (w_p[:, None] * np.einsum("kij,ki->kj", J, e)
+               + w_x[:, None] * (x - self.x0))
+        l_xx = (w_p[:, None, None] * np.einsum("kia,kib->kab", J, J)
+                + w_x[:, None, None] * np.eye(14))
+        return QuadraticModel(F_x, F_u, l_x, w_u * (u - self.u_ref), l_xx,
+                              np.repeat(w_u * eye[None], n, axis=0),
+                              np.zeros((n, 7, 14)))
 
 
 def solve_ours(problem: ArmReachingProblem, tolerance: float = 1e-9,
@@ -278,6 +348,12 @@ def run(horizons=(100, 200), workers: int = 2) -> dict:
                    "ours_final_error_m": float(np.linalg.norm(
                        problem._tip(ours["x_trj"][-1:])[0] - problem.goal))}
             if crocoddyl_available():
+                pin_problem = PinocchioArmReachingProblem(ReachingTask(), n)
+                mine = solve_ours(pin_problem)
+                row.update({
+                    "ours_pinocchio_time_s": mine["time_s"],
+                    "ours_pinocchio_iterations": mine["iterations"],
+                    "ours_pinocchio_cost": mine["cost"]})
                 croc = solve_crocoddyl(problem)
                 x_c = croc["x_trj"]
                 row.update({
@@ -290,6 +366,8 @@ def run(horizons=(100, 200), workers: int = 2) -> dict:
                         x_c, croc["u_trj"]),
                     "ours_over_crocoddyl_time":
                         ours["time_s"] / croc["time_s"],
+                    "ours_pinocchio_over_crocoddyl_time":
+                        mine["time_s"] / croc["time_s"],
                     "max_state_difference": float(np.max(np.abs(
                         x_c - ours["x_trj"]))),
                 })

@@ -50,7 +50,7 @@ OBJECTIVES = ("task_space", "trajectory")
 FORCE_PROFILES = ("constant", "ramp", "sine")
 #: The planner's model: the paper's 29 states or the welded 17.
 MODEL_KINDS = ("paper", "welded")
-MODEL_DERIVATIVES = ("drake_autodiff",)
+MODEL_DERIVATIVES = ("drake_autodiff", "pinocchio")
 #: Task durations [s] when neither task.duration nor two of the time keys
 #: are given (peak tip speeds ~0.07-0.12 m/s at the default sizes).
 DEFAULT_DURATIONS = {"line": 3.0, "circle": 4.0, "eight": 6.0}
@@ -250,8 +250,10 @@ class ModelConfig:
     contact force; inputs the flange wrench and the joint torques) or
     ``welded`` (17 states: the tool welded to the arm, contact force;
     inputs the joint torques; the wrench is recovered from the plan; see
-    ``drake_softcto.problem.welded_ocp``). ``derivatives``: the arm's
-    derivative backend (Drake AutoDiffXd)."""
+    ``drake_softcto.problem.welded_ocp``). ``derivatives``: the welded
+    arm's backend, ``drake_autodiff`` (default, the reference) or
+    ``pinocchio`` (analytic derivatives of the same URDF, cross-checked
+    against Drake; needs the ``pin`` package)."""
 
     kind: str = "paper"
     derivatives: str = "drake_autodiff"
@@ -418,6 +420,10 @@ def resolve(config: Config) -> Config:
         if value not in valid:
             raise ConfigError(f"{key} must be one of {', '.join(valid)} "
                               f"(got {value!r})")
+    if (config.model.derivatives != "drake_autodiff"
+            and config.model.kind != "welded"):
+        raise ConfigError("model.derivatives: pinocchio needs model.kind: "
+                          "welded (the paper's model uses Drake AutoDiffXd)")
     if config.model.kind == "welded" and (
             config.cost.objective != "task_space"):
         raise ConfigError("model.kind: welded supports cost.objective: "

@@ -79,9 +79,16 @@ class WeldedSoftContactProblem:
         self.reference: Reference = make_reference(
             self.robot, self.contact, self.pad, task.path, task.duration,
             self.horizon, profile, task.size, waypoints)
+        arm = None
+        if config.model.derivatives == "pinocchio":
+            from drake_softcto.robot.welded_arm_pinocchio import (
+                PinocchioWeldedArm,
+            )
+
+            arm = PinocchioWeldedArm(self.robot)
         self.dynamics = WeldedDynamics(
             self.robot, self.contact, self.dt, self.horizon,
-            kappa=self.reference.kappa)
+            kappa=self.reference.kappa, arm=arm)
         x_ref = self.reference.x[0]
         self.x0 = np.concatenate([x_ref[L.Q], x_ref[L.V], x_ref[L.F]])
         self.dynamics.check_time_step(self.x0[W.Q])
@@ -162,8 +169,7 @@ class WeldedSoftContactProblem:
         return c / PATH_SCALE
 
     def calc(self, x: np.ndarray, u: np.ndarray) -> tuple[float, np.ndarray]:
-        kin = self.dynamics.kinematics(x)
-        wrench = self.dynamics.wrench(x, u)
+        kin, wrench = self.dynamics.kinematics_and_wrench(x, u)
         cost = float(np.sum(self.cost.calc(x, u, kin, wrench)))
         return cost, self._path(x, kin, wrench)
 

@@ -69,6 +69,25 @@ class WeldedArmDerivatives:
     bias_x: np.ndarray
 
 
+def revolute_jacobian_derivative(J: np.ndarray) -> np.ndarray:
+    """``dJ[r, j] / dq_k`` (n, 6, 7, 7) of a serial chain of revolute
+    joints, from its point Jacobian ``J = [J_w; J_v]`` (n, 6, 7) alone.
+
+    Joint k rotates everything beyond it about its axis ``w_k``: for
+    ``k < j`` the columns of joint j turn, ``dJ_j/dq_k = w_k x J_j`` (both
+    rows); for ``k >= j`` the axis ``w_j`` and joint j stay and only the
+    point moves, ``dJ_v,j/dq_k = w_j x J_v,k`` and ``dJ_w,j/dq_k = 0``.
+    """
+    W = np.transpose(J[:, :3], (0, 2, 1))  # (n, 7, 3): w_j
+    V = np.transpose(J[:, 3:], (0, 2, 1))
+    upstream = np.tril(np.ones((7, 7), dtype=bool), -1)[None, :, :, None]
+    d_w = np.where(upstream, np.cross(W[:, None], W[:, :, None]), 0.0)
+    d_v = np.where(upstream, np.cross(W[:, None], V[:, :, None]),
+                   np.cross(W[:, :, None], V[:, None]))
+    return np.concatenate([np.transpose(d_w, (0, 3, 1, 2)),
+                           np.transpose(d_v, (0, 3, 1, 2))], axis=1)
+
+
 class DrakeWeldedArm:
     """Float and AutoDiffXd evaluation of the welded arm (module doc).
 

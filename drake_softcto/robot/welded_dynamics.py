@@ -293,12 +293,28 @@ class WeldedDynamics:
 
     def wrench(self, x_trj: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
         """The flange wrench ``W_u`` (n, 6) of each step (float)."""
+        return self.kinematics_and_wrench(x_trj, u_trj)[1]
+
+    def kinematics_and_wrench(self, x_trj: np.ndarray, u_trj: np.ndarray
+                              ) -> tuple[Kinematics, np.ndarray]:
+        """Float kinematics at knots 0..n and the wrench of steps 0..n-1,
+        from one evaluation of the arm's terms per knot."""
         n = u_trj.shape[0]
         knots = np.arange(n)
         terms = self.arm.terms(knots, x_trj[:n, W.Q], x_trj[:n, W.V],
                                u_trj, x_trj[:n, W.F])
         s = self._advance(terms, x_trj[:n], knots, False)
-        return self._wrench_values(s, x_trj[:n])
+        last = self.arm.terms([n], x_trj[n:, W.Q], x_trj[n:, W.V])
+        kin = self._kinematics(self._stack(terms, last), x_trj[:n + 1])
+        return kin, self._wrench_values(s, x_trj[:n])
+
+    @staticmethod
+    def _stack(terms: WeldedArmTerms, last: WeldedArmTerms
+               ) -> WeldedArmTerms:
+        return WeldedArmTerms(*(np.concatenate([getattr(terms, f),
+                                                getattr(last, f)])
+                                for f in ("M_inv", "J", "bias", "qddot",
+                                          "p_WE", "R_WT")))
 
     def _wrench_inputs(self, s: _Step, x: np.ndarray) -> np.ndarray:
         """``[R (9), w, w_dot, a_E, F+]`` (n, 21) of the wrench."""
@@ -379,13 +395,9 @@ class WeldedDynamics:
         d_q[:, :, 0:7] += np.eye(7)
         Z = np.concatenate([d_q, d_v, dF_next], axis=1)
         # Kinematics at knots 0..n (cost) and the wrench (constraints).
-        all_terms = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
-                                   x_trj[n:, W.V])
-        stacked = WeldedArmTerms(*(np.concatenate([getattr(terms, f),
-                                                   getattr(all_terms, f)])
-                                   for f in ("M_inv", "J", "bias", "qddot",
-                                             "p_WE", "R_WT")))
-        kin = self._kinematics(stacked, x_trj,
+        last_terms = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
+                                    x_trj[n:, W.V])
+        kin = self._kinematics(self._stack(terms, last_terms), x_trj,
                                np.concatenate([d.J_q, last.J_q]))
         wrench, dW = self._wrench_derivatives(s, x, d, d_qddot, dF_next,
                                               kin)

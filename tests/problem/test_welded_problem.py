@@ -79,3 +79,14 @@ def test_bad_model_keys_are_named():
                          "task: {path: line}\n")
     with pytest.raises(ValueError, match="model.kind: paper"):
         plan(config, "ipopt")
+
+
+def test_pinocchio_backend_plans_the_same_circle(circle):
+    config, result = circle
+    other = plan(load_config(text="task: {path: circle}\n"
+                             "solver: {horizon: 50}\nmodel: {kind: welded, "
+                             "derivatives: pinocchio}\n"))
+    assert other.status == "converged", other.message
+    assert np.max(np.abs(other.x_trj - result.x_trj)) < 1e-6
+    with pytest.raises(ConfigError, match="model.kind: welded"):
+        load_config(text="model: {derivatives: pinocchio}\n")

@@ -149,3 +149,35 @@ def test_linearly_implicit_step_is_second_order_in_its_residual():
         residuals.append(np.max(np.abs(np.array(exact) - F_next)))
     assert residuals[0] / residuals[1] > 3.5
     assert residuals[1] / residuals[2] > 3.5
+
+
+def test_pinocchio_backend_matches_drake_autodiff(dynamics):
+    """The optional backend: same URDF (armature, damping, tool added by
+    hand), terms and derivatives equal to Drake's to 1e-8."""
+    from drake_softcto.robot.welded_arm_pinocchio import PinocchioWeldedArm
+
+    drake, pin = dynamics.arm, PinocchioWeldedArm(dynamics.robot)
+    rng = np.random.default_rng(2)
+    n = 4
+    q = Q0 + rng.normal(0.0, 0.3, (n, 7))
+    v = rng.normal(0.0, 0.5, (n, 7))
+    tau = rng.normal(0.0, 5.0, (n, 7))
+    F = rng.normal(0.0, 2.0, (n, 3))
+    a, b = (arm.terms(range(n), q, v, tau, F) for arm in (drake, pin))
+    for name in ("M_inv", "J", "bias", "qddot", "p_WE", "R_WT"):
+        assert np.max(np.abs(getattr(a, name) - getattr(b, name))) < 1e-8
+    pairs = [(a.qddot, F), (0.5 * a.qddot, 2.0 * F)]
+    da = drake.derivatives(q, v, pairs, a.M_inv)
+    db = pin.derivatives(q, v, pairs, b.M_inv)
+    for name in ("qddot_x", "J_q", "bias_x"):
+        assert np.max(np.abs(getattr(da, name) - getattr(db, name))) < 1e-8
+
+
+def test_revolute_jacobian_derivative_matches_autodiff(dynamics):
+    from drake_softcto.robot.welded_arm import revolute_jacobian_derivative
+
+    q = Q0[None] + 0.2
+    terms = dynamics.arm.terms([0], q, np.zeros((1, 7)))
+    exact = dynamics.arm.derivatives(q, np.zeros((1, 7)), None, None).J_q
+    assert np.max(np.abs(revolute_jacobian_derivative(terms.J)
+                         - exact)) < 1e-12
