@@ -5,6 +5,7 @@ from drake_softcto.cli import (  # noqa: F401
     contact_command,
     export_command,
     identify_command,
+    mpc_command,
     plan_command,
     validate_command,
 )

@@ -260,6 +260,20 @@ class ModelConfig:
 
 
 @dataclass
+class MpcConfig:
+    """Receding-horizon control in the station (``softcto mpc``,
+    ``drake_softcto.control.mpc``): a re-plan every ``period`` seconds
+    over ``horizon`` knots of ``solver.dt``, at most ``iterations`` ADMM
+    iterations of ``ddp_iterations`` DDP iterations each, warm-started
+    from the previous solution shifted by the elapsed time."""
+
+    period: float = 0.02
+    horizon: int = 25
+    iterations: int = 2
+    ddp_iterations: int = 1
+
+
+@dataclass
 class Config:
     model: ModelConfig = field(default_factory=ModelConfig)
     material: MaterialConfig = field(default_factory=MaterialConfig)
@@ -270,6 +284,7 @@ class Config:
     constraints: ConstraintConfig = field(default_factory=ConstraintConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
+    mpc: MpcConfig = field(default_factory=MpcConfig)
 
 
 # -- loading ----------------------------------------------------------------
@@ -339,8 +354,10 @@ def _check_keys(cls, data, prefix: str) -> None:
 
 def load_config(path: str | Path | None = None,
                 text: str | None = None,
-                base_dir: str | Path | None = None) -> Config:
-    """The default config, with a YAML file (or text) merged over it.
+                base_dir: str | Path | None = None,
+                defaults: Config | None = None) -> Config:
+    """The default config (or ``defaults``), with a YAML file (or text)
+    merged over it.
 
     Relative file names in the config (``task.waypoints_file``) are taken
     from the config file's folder (``base_dir`` for text; the working
@@ -352,7 +369,7 @@ def load_config(path: str | Path | None = None,
             raise FileNotFoundError(f"config file not found: {path}")
         text = path.read_text()
         base_dir = path.parent if base_dir is None else base_dir
-    config = Config()
+    config = defaults if defaults is not None else Config()
     if text:
         try:
             data = yaml.safe_load(text)
@@ -361,7 +378,7 @@ def load_config(path: str | Path | None = None,
         if data is not None:
             _check_keys(Config, data, "")
             config = yaml_load_typed(schema=Config, data=text,
-                                     defaults=Config())
+                                     defaults=config)
     name = config.task.waypoints_file
     if name and base_dir is not None and not Path(name).is_absolute():
         config = dataclasses.replace(config, task=dataclasses.replace(
@@ -420,6 +437,14 @@ def resolve(config: Config) -> Config:
         if value not in valid:
             raise ConfigError(f"{key} must be one of {', '.join(valid)} "
                               f"(got {value!r})")
+    _check(lambda: require_in_range("mpc.period", config.mpc.period, 1e-3,
+                                    1.0, low_inclusive=True))
+    for name in ("horizon", "iterations", "ddp_iterations"):
+        value = getattr(config.mpc, name)
+        if value < (2 if name == "horizon" else 1):
+            raise ConfigError(f"mpc.{name} must be >= "
+                              f"{2 if name == 'horizon' else 1} (got "
+                              f"{value})")
     if (config.model.derivatives != "drake_autodiff"
             and config.model.kind != "welded"):
         raise ConfigError("model.derivatives: pinocchio needs model.kind: "

@@ -30,6 +30,10 @@ for this model; the others raise an error naming the key.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+from types import SimpleNamespace
+
 import numpy as np
 
 from drake_softcto.problem import config as cfg
@@ -86,9 +90,10 @@ class WeldedSoftContactProblem:
             )
 
             arm = PinocchioWeldedArm(self.robot)
+        self.kappa = self.reference.kappa
         self.dynamics = WeldedDynamics(
             self.robot, self.contact, self.dt, self.horizon,
-            kappa=self.reference.kappa, arm=arm)
+            kappa=self.kappa, arm=arm)
         x_ref = self.reference.x[0]
         self.x0 = np.concatenate([x_ref[L.Q], x_ref[L.V], x_ref[L.F]])
         self.dynamics.check_time_step(self.x0[W.Q])
@@ -147,6 +152,48 @@ class WeldedSoftContactProblem:
     def close(self) -> None:
         pass
 
+    # -- receding horizon ---------------------------------------------------
+    def window(self, horizon: int) -> WeldedSoftContactProblem:
+        """A ``horizon``-knot copy for receding-horizon control: the same
+        robot, weights and sets, its own dynamics (contexts made once,
+        here); :meth:`retarget` sets its start state and targets."""
+        if not (isinstance(horizon, int) and horizon >= 2):
+            raise ValueError(f"mpc.horizon must be an integer >= 2 (got "
+                             f"{horizon!r})")
+        w = copy.copy(self)
+        w.horizon = horizon
+        w.kappa = np.zeros(horizon + 1)
+        w.dynamics = WeldedDynamics(
+            self.robot, self.contact, self.dt, horizon, kappa=w.kappa,
+            arm=type(self.dynamics.arm)(self.robot, horizon + 1))
+        w.cost = WeldedTrackingCost(self.config.cost,
+                                    SimpleNamespace(horizon=horizon),
+                                    self.cost.ref)
+        w._linearized = None
+        w._full = self
+        return w
+
+    def retarget(self, x0: np.ndarray, t0: float) -> None:
+        """Start at state ``x0`` and track the task's reference from time
+        ``t0`` (interpolated at ``t0 + i dt``, held after its end)."""
+        ref, n = self._full.reference, self.horizon
+        t = t0 + self.dt * np.arange(n + 1)
+
+        def at(values):
+            return np.stack([np.interp(t, ref.times, values[:, j])
+                             for j in range(values.shape[1])], axis=1)
+
+        full = self._full.cost.ref
+        self.x0 = np.asarray(x0, dtype=float).copy()
+        self.kappa[:] = np.interp(t, ref.times, ref.kappa)
+        # Posture, rate and effort targets are constant along the task.
+        self.cost.ref = CostTargets(
+            at(full.force), at(full.p_WE), at(full.v_WE),
+            np.tile(full.q[0], (n + 1, 1)), np.tile(full.qdot[0], (n + 1, 1)),
+            np.tile(full.u[0], (n, 1)))
+        self.sets = dataclasses.replace(self._full.sets, kappa=self.kappa)
+        self._linearized = None
+
     # -- the solver protocol ------------------------------------------------
     def step(self, x: np.ndarray, u: np.ndarray, i: int) -> np.ndarray:
         return self.dynamics.step(x, u, i)
@@ -162,7 +209,7 @@ class WeldedSoftContactProblem:
         """Path constraints (N+1, 8), normalized: contact rows at every
         knot, the wrench at knots 0..N-1 (0 at N)."""
         g, _, _ = self.sets.contact_constraints(
-            kin.v_WE, x[:, W.F], self.reference.kappa[:x.shape[0]])
+            kin.v_WE, x[:, W.F], self.kappa[:x.shape[0]])
         c = np.zeros((x.shape[0], PATH_SCALE.size))
         c[:, :2] = g
         c[:-1, 2:] = wrench
@@ -184,7 +231,7 @@ class WeldedSoftContactProblem:
         c = self._path(x, kin, lin.wrench)
         c_x = np.zeros((n1, PATH_SCALE.size, W.NX))
         _, g_v, g_F = self.sets.contact_constraints(
-            kin.v_WE, x[:, W.F], self.reference.kappa[:n1])
+            kin.v_WE, x[:, W.F], self.kappa[:n1])
         c_x[:, :2, W.ARM] = np.einsum("kci,kix->kcx", g_v,
                                       kin.V_WE_x[:, 3:])
         c_x[:, :2, W.F] = g_F

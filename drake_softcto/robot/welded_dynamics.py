@@ -208,11 +208,11 @@ class WeldedDynamics:
         dt = self.dt
         v, F = x[:, W.V], x[:, W.F]
         J_v = terms.J[:, 3:]
-        B = np.einsum("nij,nkj->nik", terms.M_inv, J_v)
-        mobility_dt = dt * np.einsum("nij,njk->nik", J_v, B)
-        v_E = np.einsum("nij,nj->ni", J_v, v)
+        B = terms.M_inv @ np.transpose(J_v, (0, 2, 1))
+        mobility_dt = dt * (J_v @ B)
+        v_E = (J_v @ v[:, :, None])[:, :, 0]
         w_pred = v + dt * terms.qddot
-        v_pred = np.einsum("nij,nj->ni", J_v, w_pred)
+        v_pred = (J_v @ w_pred[:, :, None])[:, :, 0]
         if seed:
             y = BatchDual.seed(np.hstack([v_E, F, v_pred]))
             args = (tuple(y[3:6]), tuple(y[0:3]), tuple(y[6:9]))
@@ -230,7 +230,7 @@ class WeldedDynamics:
                                       dt, self.contact, self.N)
         F_next = (BatchDual.values(list(out[0])) if seed
                   else np.array(out[0], dtype=float).reshape(3, -1).T)
-        qddot_next = terms.qddot + np.einsum("nij,nj->ni", B, F_next - F)
+        qddot_next = terms.qddot + (B @ (F_next - F)[:, :, None])[:, :, 0]
         x_next = np.empty_like(x)
         x_next[:, W.V] = v + dt * qddot_next
         x_next[:, W.Q] = x[:, W.Q] + dt * x_next[:, W.V]

@@ -75,15 +75,23 @@ def execute(config: cfg.Config, desired: DesiredTrajectory,
         raise ValueError(f"settle_time must be >= 0 s (got {settle_time})")
     shifted = desired.shifted(settle_time)
     station = make_station(config, shifted, mode, translational_stiffness)
+    return run_station(station, desired.q[0], float(shifted.times[-1]),
+                       settle_time, mode)
+
+
+def run_station(station, q0: np.ndarray, end_time: float,
+                settle_time: float, mode: str) -> ExecutedRollout:
+    """Simulate a built station from rest at ``q0`` to ``end_time``
+    (station time) and return its logs in plan time."""
     plant, robot = station.plant, station.robot
     simulator = Simulator(station.diagram)
     context = simulator.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(context)
-    plant.SetPositions(plant_context, robot.iiwa, desired.q[0])
+    plant.SetPositions(plant_context, robot.iiwa, q0)
     plant.SetVelocities(plant_context, robot.iiwa, np.zeros(7))
     simulator.Initialize()
     start = time.perf_counter()
-    simulator.AdvanceTo(float(shifted.times[-1]))
+    simulator.AdvanceTo(end_time)
     wall = time.perf_counter() - start
     state = station.state_log.FindLog(context)
     force = station.force_log.FindLog(context)

@@ -359,9 +359,20 @@ def rest_trajectory(config: cfg.Config, height: float = 0.05,
 def make_station(config: cfg.Config, desired: DesiredTrajectory | None = None,
                  mode: str = "position_wrench",
                  translational_stiffness: float | None = None,
-                 meshcat=None) -> Station:
+                 meshcat=None, reference_source=None,
+                 torque_source=None) -> Station:
     """Build the validation station for ``desired`` (module docstring;
     default :func:`rest_trajectory`).
+
+    ``reference_source``: a system that produces the controller's targets
+    itself (output ports ``desired_tool``, ``desired_joints``,
+    ``feedforward_wrench``, ``desired_accelerations``; input ports
+    ``estimated_state`` and ``force`` are connected to the arm's state
+    and the force sensor), in place of the trajectory sources.
+    ``torque_source``: a system with those two inputs and a
+    ``joint_torques`` output that drives the arm's actuation itself, in
+    place of the Cartesian controller (whose output is then unused), e.g.
+    the receding-horizon controller of :mod:`drake_softcto.control.mpc`.
 
     ``mode`` is ``position_wrench`` (the plan's feedforward wrench plus
     feedback) or ``position_only`` (feedback alone). The controller runs
@@ -392,28 +403,34 @@ def make_station(config: cfg.Config, desired: DesiredTrajectory | None = None,
     tool_body = robot.tip_frame.body().index()
     sensor = builder.AddSystem(ContactForceSensor(plant, tool_body))
     sensor.set_name("force_sensor")
-    tool_source, joint_source, wrench_source, accel_source = _sources(
-        builder, desired)
     builder.Connect(plant.get_state_output_port(robot.iiwa),
                     controller.GetInputPort("estimated_state"))
-    builder.Connect(tool_source.get_output_port(),
-                    controller.GetInputPort("desired_tool"))
-    builder.Connect(joint_source.get_output_port(),
-                    controller.GetInputPort("desired_joints"))
-    builder.Connect(wrench_source.get_output_port(),
-                    controller.GetInputPort("feedforward_wrench"))
-    builder.Connect(accel_source.get_output_port(),
-                    controller.GetInputPort("desired_accelerations"))
-    builder.Connect(controller.get_output_port(),
-                    plant.get_actuation_input_port(robot.iiwa))
+    targets = ("desired_tool", "desired_joints", "feedforward_wrench",
+               "desired_accelerations")
+    for source in (reference_source, torque_source):
+        if source is not None:
+            builder.AddSystem(source)
+            builder.Connect(plant.get_state_output_port(robot.iiwa),
+                            source.GetInputPort("estimated_state"))
+            builder.Connect(sensor.get_output_port(),
+                            source.GetInputPort("force"))
+    if reference_source is None:
+        ports = [source.get_output_port()
+                 for source in _sources(builder, desired)]
+    else:
+        ports = [reference_source.GetOutputPort(name) for name in targets]
+    for name, port in zip(targets, ports, strict=True):
+        builder.Connect(port, controller.GetInputPort(name))
+    actuation = (controller.get_output_port() if torque_source is None
+                 else torque_source.GetOutputPort("joint_torques"))
+    builder.Connect(actuation, plant.get_actuation_input_port(robot.iiwa))
     builder.Connect(plant.get_contact_results_output_port(),
                     sensor.GetInputPort("contact_results"))
     state_log = LogVectorOutput(plant.get_state_output_port(robot.iiwa),
                                 builder, time_step)
     force_log = LogVectorOutput(sensor.get_output_port(), builder,
                                 time_step)
-    torque_log = LogVectorOutput(controller.get_output_port(), builder,
-                                 time_step)
+    torque_log = LogVectorOutput(actuation, builder, time_step)
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer
 

@@ -124,6 +124,10 @@ from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
 class ADMMOptions:
     max_iterations: int = 200
     ddp_iterations: int = 5
+    #: The stationarity test (module docstring). Off, no iterate is ever
+    #: ``converged`` (for a fixed iteration budget, e.g. in MPC, it saves
+    #: a local model per DDP block).
+    stationarity_test: bool = True
     ddp_tolerance: float = 1e-6
     absolute_tolerance: float = 1e-4
     relative_tolerance: float = 1e-5
@@ -192,6 +196,9 @@ class ADMMResult:
     ddp_statuses: dict = field(default_factory=dict)
     stationarity: float = math.inf
     coupling_violation: float = math.inf
+    #: The last DDP block's feedback gains ``K`` (N, nu, nx) about the
+    #: returned trajectory (None if no DDP block ran).
+    feedback_gains: np.ndarray | None = None
 
 
 class _AugmentedProblem:
@@ -303,6 +310,7 @@ class ADMMSolver:
         start = time.perf_counter()
         aug = _AugmentedProblem(p)
         ddp = DDPSolver(aug, DDPOptions(
+            measure_stationarity=o.stationarity_test,
             max_iterations=o.ddp_iterations, tolerance=o.ddp_tolerance,
             second_order=o.second_order))
         run = _Run(trace=ADMMTrace())
@@ -700,7 +708,7 @@ class ADMMSolver:
             float(run.s_dual), violation, run.trace, rho,
             ddp_statuses=dict(run.statuses),
             stationarity=float(run.stationarity),
-            coupling_violation=coupling)
+            coupling_violation=coupling, feedback_gains=run.gains)
 
 
 @dataclass
@@ -718,9 +726,13 @@ class _Run:
     stationary: bool = False
     eps_pri: float = 0.0
     eps_dual: float = 0.0
+    gains: np.ndarray | None = None
 
     def count(self, result) -> None:
         self.ddp_iterations += result.iterations
+        if getattr(result, "K_trj", None) is not None and (
+                np.ndim(result.K_trj) == 3):
+            self.gains = result.K_trj
         self.statuses[result.status] = self.statuses.get(result.status,
                                                          0) + 1
 

@@ -108,6 +108,10 @@ class DDPOptions:
     second_order: bool = False
     time_limit: float = math.inf
     verbose: bool = False
+    #: Measure stationarity at the returned iterate when the iteration
+    #: limit stops the solve (one more local model; without it such a
+    #: result is never ``stationary``).
+    measure_stationarity: bool = True
 
 
 @dataclass
@@ -355,7 +359,7 @@ class DDPSolver:
         # The measure at the returned iterate (a stop on the cost change
         # has no model there yet).
         if (status != "converged" or model is None) and x is not None \
-                and math.isfinite(cost):
+                and math.isfinite(cost) and o.measure_stationarity:
             try:
                 if model is None:
                     model, hessians = self._local_model(x, u)

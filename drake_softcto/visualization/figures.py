@@ -309,3 +309,82 @@ def stiffness_sweep_figure(summaries: list[dict], path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+_MODE_STYLES = {"mpc": ("-", "MPC"), "open_loop": ("--", "open loop (plan)"),
+                "position_only": (":", "position only")}
+
+
+def mpc_figure(rollouts: dict, trajectory: dict, updates: np.ndarray,
+               period: float, path: str | Path, title: str = "") -> Path:
+    """Normal force and tip path of the three modes against the task,
+    and the MPC's update times (``updates`` (n, 2): station time [s],
+    compute time [ms])."""
+    fig, axes = plt.subplots(1, 3, figsize=(13.5, 3.9))
+    knots = np.asarray(trajectory["times"])
+    ref_F = np.asarray(trajectory["reference_force"])
+    ref_p = np.asarray(trajectory["reference_tip_position"])
+    ax = axes[0]
+    ax.plot(knots, ref_F[:, 2], "k-", lw=2.5, alpha=0.3, label="desired")
+    for mode, r in rollouts.items():
+        style, label = _MODE_STYLES[mode]
+        m = r.during_plan()
+        ax.plot(r.times[m], r.F_W[m, 2], style, lw=1.1, label=label)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("normal force [N]")
+    ax.ticklabel_format(useOffset=False)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    ax = axes[1]
+    ax.plot(1e3 * ref_p[:, 0], 1e3 * ref_p[:, 1], "k-", lw=2.5, alpha=0.3,
+            label="desired")
+    for mode, r in rollouts.items():
+        style, label = _MODE_STYLES[mode]
+        m = r.during_plan()
+        ax.plot(1e3 * r.p_WE[m, 0], 1e3 * r.p_WE[m, 1], style, lw=1.1,
+                label=label)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax = axes[2]
+    if updates.size:
+        ax.plot(updates[:, 0], updates[:, 1], ".", ms=4, label="update")
+    ax.axhline(1e3 * period, color="r", lw=1, label="period")
+    ax.set_xlabel("station time [s]")
+    ax.set_ylabel("update compute time [ms]")
+    ax.set_ylim(bottom=0.0)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def mpc_sweep_figure(rows: list[dict], path: str | Path) -> Path:
+    """Normal-force RMSE of the three modes against the pad modulus (one
+    line style per mode, one panel per surface offset)."""
+    offsets = sorted({r["height_offset_mm"] for r in rows})
+    fig, axes = plt.subplots(1, len(offsets), figsize=(
+        3.8 * len(offsets) + 0.6, 3.6), sharey=True, squeeze=False)
+    for ax, offset in zip(axes[0], offsets, strict=True):
+        sel = sorted((r for r in rows if r["height_offset_mm"] == offset),
+                     key=lambda r: r["modulus_factor"])
+        factors = [r["modulus_factor"] for r in sel]
+        for mode, (style, label) in _MODE_STYLES.items():
+            ax.plot(factors, [r["modes"][mode]["normal_force_rmse_N"]
+                              for r in sel], style + "o", label=label)
+        ax.set_title(f"surface {offset:+g} mm")
+        ax.set_xlabel("world pad modulus / planner's")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("normal-force RMSE [N]")
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

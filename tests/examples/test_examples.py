@@ -27,3 +27,9 @@ def test_compare_with_drake_solvers(tmp_path):
     out = _run("compare_with_drake_solvers.py", "--solvers", "snopt",
                cwd=tmp_path)
     assert "admm" in out and "snopt" in out and "converged" in out
+
+
+def test_mpc_in_the_loop(tmp_path):
+    out = _run("mpc_in_the_loop.py", "--task", "line", "--duration", "1.0",
+               cwd=tmp_path)
+    assert "MPC updates" in out and "open loop" in out

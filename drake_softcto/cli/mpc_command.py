@@ -1,0 +1,124 @@
+"""``softcto mpc``: receding-horizon control against a mismatched world.
+
+A thin layer over :mod:`drake_softcto.control.evaluation`. Writes in
+``--out``: ``mpc.json`` (update times, overruns, the three modes'
+errors, the sweep if asked), ``mpc.png`` (force, path, update times),
+``trajectory.npz``/``summary.json`` (the offline plan), the rollouts
+(``mpc.npz``, ``open_loop.npz``, ``position_only.npz``), with ``--html``
+their Meshcat recordings, with ``--sweep`` ``mpc_sweep.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from drake_softcto.cli.main import EXIT_OK, UsageError, command
+from drake_softcto.problem.config import PATHS
+
+FILES = ("mpc.json", "mpc.png", "mpc_sweep.png", "mpc.npz", "open_loop.npz",
+         "position_only.npz", "mpc.html", "open_loop.html",
+         "position_only.html", "trajectory.npz", "summary.json")
+
+
+def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--task", choices=PATHS, default=None,
+                        help="the task (default: task.path)")
+    parser.add_argument("--config", type=Path, default=None,
+                        help="the planner's config (its belief); needs "
+                             "model.kind: welded")
+    parser.add_argument("--station-config", type=Path, default=None,
+                        help="partial config merged over --config for the "
+                             "simulated world only (e.g. pad.*)")
+    parser.add_argument("--out", type=Path, default=Path("results/mpc"),
+                        help="output directory (default results/mpc)")
+    parser.add_argument("--html", action="store_true",
+                        help="write the Meshcat recordings as HTML")
+    parser.add_argument("--sweep", action="store_true",
+                        help="also sweep the world's pad modulus (-30 %% "
+                             ".. +30 %%) and surface height (-2 .. +2 mm)")
+
+
+@command("mpc", "MPC in the loop against a world that differs from the "
+         "planner's model", _add_arguments)
+def run(args: argparse.Namespace) -> int:
+    from drake_softcto.cli.plan_command import check_outputs, resolve_config
+    from drake_softcto.control import evaluation
+    from drake_softcto.control.mpc import RecedingHorizonPlanner
+    from drake_softcto.planning import plan
+    from drake_softcto.results import read_trajectory, write_json, write_plan
+
+    check_outputs(args.out, args.html)
+    config = resolve_config(args)
+    if config.model.kind != "welded":
+        raise UsageError("softcto mpc needs model.kind: welded in --config "
+                         f"(got {config.model.kind!r})")
+    station_text = None
+    if args.station_config is not None:
+        if not args.station_config.is_file():
+            raise UsageError("--station-config: no such file: "
+                             f"{args.station_config}")
+        station_text = args.station_config.read_text()
+    world = evaluation.world_config(config, station_text)
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name in FILES:
+        (args.out / name).unlink(missing_ok=True)
+
+    def progress(message: str) -> None:
+        print(message, file=sys.stderr, flush=True)
+
+    progress(f"planning '{config.task.path}' offline (welded model, "
+             f"{config.model.derivatives})")
+    offline = plan(config)
+    if offline.status != "converged":
+        raise UsageError(f"the offline plan did not converge "
+                         f"({offline.status}: {offline.message})")
+    write_plan(offline, args.out)
+    trajectory = read_trajectory(args.out)
+    planner = RecedingHorizonPlanner(config)
+    metrics, rollouts, controller = evaluation.compare_modes(
+        config, world, trajectory, planner, progress)
+    summary = evaluation.mpc_summary(config, controller, metrics)
+    summary["world"] = station_text or ""
+    for mode, rollout in rollouts.items():
+        rollout.save(args.out / f"{mode}.npz")
+    from drake_softcto.visualization.figures import (
+        mpc_figure,
+        mpc_sweep_figure,
+    )
+
+    mpc_figure(rollouts, trajectory, evaluation.update_times(controller),
+               controller.period, args.out / "mpc.png",
+               f"{config.task.path}: planner's model vs the station's pad")
+    if args.sweep:
+        summary["sweep"] = evaluation.mismatch_sweep(
+            config, trajectory, planner, progress=progress)
+        mpc_sweep_figure(summary["sweep"], args.out / "mpc_sweep.png")
+    write_json(args.out / "mpc.json", summary, config)
+    if args.html:
+        _html(args.out, world, trajectory, rollouts)
+    t = summary["update_time_ms"]
+    print(f"updates: {summary['updates']}, median {t['median']:.1f} ms, "
+          f"p95 {t['p95']:.1f} ms, max {t['max']:.1f} ms, overruns "
+          f"{summary['overruns']}, skipped {summary['skipped_updates']}")
+    for mode, m in metrics.items():
+        print(f"{mode:14s} normal-force RMSE {m['normal_force_rmse_N']:.3f} "
+              f"N, path RMSE {m['path_rmse_mm']:.3f} mm")
+    print(f"wrote {args.out}")
+    return EXIT_OK
+
+
+def _html(out: Path, world, trajectory: dict, rollouts: dict) -> None:
+    from drake_softcto.problem import config as cfg
+    from drake_softcto.robot import state_layout as L
+    from drake_softcto.visualization.meshcat import playback_html
+
+    tool, pad = cfg.tool_parameters(world), cfg.pad_parameters(world)
+    x = trajectory["states"]
+    for mode, r in rollouts.items():
+        m = r.during_plan()
+        playback_html(out / f"{mode}.html", tool, pad, r.times[m], r.q[m],
+                      trajectory["reference_tip_position"], r.p_WE[m],
+                      r.F_W[m], reference_forces=(trajectory["times"],
+                                                  x[:, L.F]))

@@ -1,0 +1,1 @@
+"""Feedback control around the planner (receding-horizon MPC)."""

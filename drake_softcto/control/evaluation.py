@@ -1,0 +1,146 @@
+"""MPC against open loop and position control, in a world that differs
+from the planner's model (``softcto mpc``; a library entry for scripts).
+
+:func:`run_mpc` builds the station of ``world`` (the planner's config
+with a partial station config merged over it: pad height, modulus,
+friction, ...) with an :class:`~drake_softcto.control.mpc.MpcController`
+driving the arm, and simulates the task. :func:`compare_modes` runs, in
+the same world, ``mpc``, ``open_loop`` (the offline plan executed as
+``softcto validate`` does, position + wrench) and ``position_only``, and
+measures each with :func:`~drake_softcto.simulation.validation.
+rollout_metrics` against the task's reference (the planner's belief of
+what it should do). :func:`mismatch_sweep` repeats it over a grid of pad
+moduli and surface heights.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from drake_softcto.control.mpc import MpcController, RecedingHorizonPlanner
+from drake_softcto.problem import config as cfg
+from drake_softcto.simulation.execute import (
+    ExecutedRollout,
+    desired_from_plan,
+    execute,
+    run_station,
+)
+from drake_softcto.simulation.station import make_station
+from drake_softcto.simulation.validation import rollout_metrics
+
+MODES = ("mpc", "open_loop", "position_only")
+
+
+def world_config(config: cfg.Config, station_text: str | None
+                 ) -> cfg.Config:
+    """The simulated world: ``station_text`` (partial YAML) merged over
+    the planner's config."""
+    if not station_text:
+        return config
+    return cfg.load_config(text=station_text, defaults=config)
+
+
+def run_mpc(config: cfg.Config, world: cfg.Config,
+            planner: RecedingHorizonPlanner | None = None
+            ) -> tuple[ExecutedRollout, MpcController]:
+    """Simulate the task in ``world`` with the MPC in the loop."""
+    planner = planner or RecedingHorizonPlanner(config)
+    settle = config.controller.settle_time
+    controller = MpcController(planner, settle, config.task.duration)
+    controller.set_name("mpc")
+    station = make_station(world, None, "position_wrench",
+                           torque_source=controller)
+    rollout = run_station(station, planner.full.x0[:7],
+                          settle + config.task.duration, settle, "mpc")
+    return rollout, controller
+
+
+def compare_modes(config: cfg.Config, world: cfg.Config, trajectory: dict,
+                  planner: RecedingHorizonPlanner | None = None,
+                  progress=None) -> tuple[dict, dict, MpcController]:
+    """The three modes in ``world`` (module docstring): ``(metrics per
+    mode, rollouts per mode, the MPC controller)``; ``trajectory`` is
+    the offline plan's ``trajectory.npz`` arrays."""
+    rollouts, metrics = {}, {}
+    settle = config.controller.settle_time
+    for mode in MODES:
+        if progress:
+            progress(f"{config.task.path}: {mode}")
+        if mode == "mpc":
+            rollouts[mode], controller = run_mpc(config, world, planner)
+        else:
+            rollouts[mode] = execute(
+                world, desired_from_plan(trajectory),
+                "position_wrench" if mode == "open_loop" else
+                "position_only", settle_time=settle)
+        m = rollout_metrics(rollouts[mode], trajectory)
+        metrics[mode] = {"normal_force_rmse_N": m["normal_force_rmse_N"],
+                         "path_rmse_mm": 1e3 * m["path_rmse_m"],
+                         "max_normal_force_N": m["max_normal_force_N"],
+                         "min_normal_force_N": m["min_normal_force_N"],
+                         "simulation_wall_time_s":
+                             m["simulation_wall_time_s"]}
+    return metrics, rollouts, controller
+
+
+#: The default mismatch grid: pad modulus factors and height offsets [m].
+MODULUS_FACTORS = (0.7, 1.0, 1.3)
+HEIGHT_OFFSETS = (-0.002, 0.0, 0.002)
+
+
+def mismatch_sweep(config: cfg.Config, trajectory: dict,
+                   planner: RecedingHorizonPlanner | None = None,
+                   moduli=MODULUS_FACTORS, heights=HEIGHT_OFFSETS,
+                   progress=None) -> list[dict]:
+    """RMSE of every mode over a grid of worlds: the pad's hydroelastic
+    modulus times each factor, its surface raised by each offset."""
+    planner = planner or RecedingHorizonPlanner(config)
+    rows = []
+    for factor in moduli:
+        for offset in heights:
+            pad = dataclasses.replace(
+                config.pad,
+                hydroelastic_modulus=factor * config.pad.hydroelastic_modulus,
+                surface_height=config.pad.surface_height + offset)
+            world = dataclasses.replace(config, pad=pad)
+            if progress:
+                progress(f"world: modulus x{factor:g}, surface "
+                         f"{1e3 * offset:+g} mm")
+            metrics, _, controller = compare_modes(config, world,
+                                                   trajectory, planner)
+            rows.append({"modulus_factor": factor,
+                         "height_offset_mm": 1e3 * offset,
+                         "modes": metrics,
+                         "update_time_ms": controller.record.summary(
+                             controller.period)["update_time_ms"]})
+    return rows
+
+
+def mpc_summary(config: cfg.Config, controller: MpcController,
+                metrics: dict) -> dict:
+    """The ``mpc.json`` content (without the sweep)."""
+    record = controller.record.summary(controller.period)
+    return {
+        "task": config.task.path,
+        "horizon": int(config.mpc.horizon),
+        "period_s": float(config.mpc.period),
+        "dt_s": float(config.solver.dt),
+        "iterations_max": int(config.mpc.iterations),
+        "backend": {"model": config.model.kind,
+                    "derivatives": config.model.derivatives},
+        **record,
+        "modes": metrics,
+        "normal_force_rmse_ratio_open_loop_over_mpc": (
+            metrics["open_loop"]["normal_force_rmse_N"]
+            / max(metrics["mpc"]["normal_force_rmse_N"], 1e-12)),
+        "desired_normal_force_N": float(config.task.desired_normal_force),
+    }
+
+
+def update_times(controller: MpcController) -> np.ndarray:
+    """Station times [s] and compute times [ms] of the updates, (n, 2)."""
+    r = controller.record
+    return np.column_stack([np.asarray(r.times),
+                            1e3 * np.asarray(r.compute_s)])

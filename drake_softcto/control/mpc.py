@@ -1,0 +1,284 @@
+"""Receding-horizon MPC in the loop (the paper's next step).
+
+:class:`RecedingHorizonPlanner` (no Drake systems): every update, at
+plan time ``t``, from the measured arm state and contact force, it plans
+``mpc.horizon`` knots of ``solver.dt`` of the welded model toward the
+task's reference from ``t`` (:meth:`~drake_softcto.problem.welded_ocp.
+WeldedSoftContactProblem.window`), warm-started from the previous
+solution shifted by the elapsed time (its inputs rolled out from the
+measurement), with at most ``mpc.iterations`` ADMM iterations of
+``mpc.ddp_iterations`` DDP iterations (no polish, no stationarity test:
+the budget, not a tolerance, ends the solve).
+Its first plan, before the task starts, is solved to convergence from
+the nominal start (as the offline plan is).
+
+:class:`MpcController` (a Drake ``LeafSystem``) runs it in the station
+(:func:`~drake_softcto.simulation.station.make_station` with
+``reference_source``): a periodic update every ``mpc.period`` reads
+``estimated_state`` and ``force``; its outputs are the targets of the
+station's Cartesian wrench controller (the same controller as
+``softcto validate``): the planned tool pose and twist and joint
+positions (first-order hold between knots), the planned flange wrench
+``W_u`` and joint accelerations (per interval). The impedance of that
+controller, at 1 kHz, is the feedback between updates; the DDP gains
+are kept with each plan (``MpcPlan.K``) but not applied.
+
+Honest timing: a plan computed from the measurement at station time
+``s`` (taking ``c`` seconds of wall time) is applied from ``s + max(
+period, c)``; while a solve is running (``s + c``) no new update starts,
+and updates skipped so are counted. ``c > period`` is an overrun.
+
+The controller keeps its plans and records in Python attributes: one
+instance belongs to one simulation (:meth:`MpcController.reset`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from drake_softcto.problem import config as cfg
+from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
+from drake_softcto.robot import state_layout as L
+from drake_softcto.solvers.admm import ADMMSolver
+
+
+@dataclass
+class MpcPlan:
+    """One update's plan, in the paper's layout: ``times`` (H+1) plan
+    times of its knots, ``x`` (H+1, 29), ``u`` (H, 13), the DDP gains
+    ``K`` (H, 7, 17) of the model's layout, and how it was found."""
+
+    times: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    K: np.ndarray
+    status: str
+    iterations: int
+    compute_s: float
+    model_x: np.ndarray | None = None
+    model_u: np.ndarray | None = None
+
+
+class RecedingHorizonPlanner:
+    """Plans from measurements (module docstring)."""
+
+    def __init__(self, config: cfg.Config,
+                 problem: WeldedSoftContactProblem | None = None):
+        from drake_softcto.planning import admm_options
+
+        if config.model.kind != "welded":
+            raise ValueError(
+                "MPC needs model.kind: welded (the paper's model has an "
+                "unstable free-tool mode open loop and solves ~3x slower)")
+        self.config = config
+        self.full = problem or WeldedSoftContactProblem(config)
+        m = config.mpc
+        self.window = self.full.window(m.horizon)
+        self.dt = self.full.dt
+        self._converged_options = admm_options(config)
+        self.options = dataclasses.replace(
+            self._converged_options, max_iterations=m.iterations,
+            ddp_iterations=m.ddp_iterations, polish=False,
+            stationarity_test=False)
+        self._previous: tuple | None = None
+
+    def reset(self) -> None:
+        self._previous = None
+
+    def _guess(self, x0: np.ndarray, times: np.ndarray):
+        w = self.window
+        if self._previous is None:
+            u = np.tile(w.dynamics.quasi_static_input(x0), (w.horizon, 1))
+            return np.tile(x0, (w.horizon + 1, 1)), u
+        t_prev, x_prev, u_prev = self._previous
+
+        def at(t, values):
+            return np.stack([np.interp(t, t_prev[:values.shape[0]],
+                                       values[:, j])
+                             for j in range(values.shape[1])], axis=1)
+
+        x, u = at(times, x_prev), at(times[:-1], u_prev)
+        x[0] = x0
+        return x, u
+
+    def plan_at(self, t: float, q: np.ndarray, v: np.ndarray,
+                F: np.ndarray, converge: bool = False) -> MpcPlan:
+        """A plan from the measured state at plan time ``t``
+        (``converge``: full solver settings, for the first plan)."""
+        start = time.perf_counter()
+        x0 = np.concatenate([q, v, F])
+        w = self.window
+        w.retarget(x0, t)
+        times = t + self.dt * np.arange(w.horizon + 1)
+        x, u = self._guess(x0, times)
+        options = self._converged_options if converge else self.options
+        if self._previous is not None:
+            # The welded model has no unstable mode: the shifted inputs
+            # rolled out from the measurement are the warm start.
+            x = w.dynamics.rollout(x0, u)
+        result = ADMMSolver(w, options).solve(
+            u, x, initial_is_rollout=self._previous is not None)
+        if result.x_trj is not None and np.all(np.isfinite(result.x_trj)):
+            x, u = result.x_trj, result.u_trj
+        self._previous = (times, x, u)
+        x29, u13 = w.to_paper_layout(x, u)
+        K = result.feedback_gains
+        return MpcPlan(times, x29, u13,
+                       np.zeros((w.horizon, 7, 17)) if K is None else K,
+                       result.status, result.iterations,
+                       time.perf_counter() - start, x, u)
+
+
+@dataclass
+class MpcRecord:
+    """What the updates did: station times, compute times [s], overruns
+    and skipped updates, ADMM iterations and statuses per update."""
+
+    times: list = field(default_factory=list)
+    compute_s: list = field(default_factory=list)
+    iterations: list = field(default_factory=list)
+    statuses: list = field(default_factory=list)
+    overruns: int = 0
+    skipped: int = 0
+
+    def summary(self, period: float) -> dict:
+        c = 1e3 * np.asarray(self.compute_s)
+        statuses = {}
+        for s in self.statuses:
+            statuses[s] = statuses.get(s, 0) + 1
+        return {
+            "updates": len(self.times),
+            "update_time_ms": {
+                "median": float(np.median(c)) if c.size else None,
+                "p95": float(np.percentile(c, 95)) if c.size else None,
+                "max": float(np.max(c)) if c.size else None},
+            "overruns": int(self.overruns),
+            "skipped_updates": int(self.skipped),
+            "iterations_per_update": (float(np.mean(self.iterations))
+                                      if self.iterations else None),
+            "statuses": statuses,
+            "period_s": period,
+        }
+
+
+class MpcController(LeafSystem):
+    """The planner in the loop (module docstring).
+
+    Input ports ``estimated_state`` (14) and ``force`` (6, the sensor's
+    ``[F_W, p_WC]``); output ports ``desired_tool`` (12),
+    ``desired_joints`` (7), ``feedforward_wrench`` (6),
+    ``desired_accelerations`` (7). ``settle_time``: station time of plan
+    time 0 (the station settles on the first knot before).
+    """
+
+    def __init__(self, planner: RecedingHorizonPlanner, settle_time: float,
+                 duration: float):
+        super().__init__()
+        self.planner = planner
+        self.period = float(planner.config.mpc.period)
+        self.settle_time = float(settle_time)
+        self.duration = float(duration)
+        self._state = self.DeclareVectorInputPort("estimated_state", 14)
+        self._force = self.DeclareVectorInputPort("force", 6)
+        for name, size, part in (("desired_tool", 12, "tool"),
+                                 ("desired_joints", 7, "q"),
+                                 ("feedforward_wrench", 6, "W"),
+                                 ("desired_accelerations", 7, "a")):
+            self.DeclareVectorOutputPort(
+                name, size, lambda context, out, part=part:
+                out.SetFromVector(self._targets(context)[part]))
+        self.DeclareVectorOutputPort("joint_torques", 7, self._torques)
+        self.DeclarePeriodicPublishEvent(self.period, self.settle_time,
+                                         self._update)
+        self.reset()
+
+    def reset(self) -> None:
+        """Plans and records for a new simulation; the first plan (plan
+        time 0, from the nominal start) is solved to convergence."""
+        self.planner.reset()
+        x0 = self.planner.full.x0
+        first = self.planner.plan_at(0.0, x0[:7], x0[7:14], x0[14:],
+                                     converge=True)
+        self.first_plan = first
+        self.plans = [(-np.inf, first)]
+        self.busy_until = -np.inf
+        self.record = MpcRecord()
+
+    def _update(self, context) -> None:
+        s = context.get_time()
+        t = s - self.settle_time
+        if t > self.duration + 1e-9:
+            return
+        if s < self.busy_until - 1e-12:
+            self.record.skipped += 1
+            return
+        x = self._state.Eval(context)
+        F = self._force.Eval(context)[:3]
+        plan = self.planner.plan_at(t, x[:7], x[7:], F)
+        c = plan.compute_s
+        self.busy_until = s + c
+        self.plans.append((s + max(self.period, c), plan))
+        if c > self.period:
+            self.record.overruns += 1
+        r = self.record
+        r.times.append(s)
+        r.compute_s.append(c)
+        r.iterations.append(plan.iterations)
+        r.statuses.append(plan.status)
+
+    def _active(self, s: float) -> MpcPlan:
+        for apply_at, plan in reversed(self.plans):
+            if apply_at <= s + 1e-12:
+                return plan
+        return self.plans[0][1]
+
+    def _interval(self, plan: MpcPlan, s: float) -> tuple[int, float]:
+        """Knot interval and fraction of plan time ``s - settle``."""
+        t = s - self.settle_time
+        n = plan.u.shape[0]
+        k = int(np.clip(np.floor((t - plan.times[0]) / self.planner.dt),
+                        0, n - 1))
+        return k, float(np.clip((t - plan.times[k]) / self.planner.dt,
+                                0.0, 1.0))
+
+    def _torques(self, context, output) -> None:
+        """``tau = tau_k + K_k (x - x_plan(t))`` with ``x = [q, qdot,
+        F_measured]`` (first-order hold of the planned state; before the
+        task starts, the first knot's hold torques and gains)."""
+        s = context.get_time()
+        plan = self._active(s)
+        if s < self.settle_time:
+            k, a = 0, 0.0
+        else:
+            k, a = self._interval(plan, s)
+        x_plan = (1.0 - a) * plan.model_x[k] + a * plan.model_x[k + 1]
+        x = np.concatenate([self._state.Eval(context),
+                            self._force.Eval(context)[:3]])
+        output.SetFromVector(plan.model_u[k] + plan.K[k] @ (x - x_plan))
+
+    def _targets(self, context) -> dict:
+        s = context.get_time()
+        plan = self._active(s)
+        if s < self.settle_time:
+            # Settling on the first knot at rest, as softcto validate does.
+            x = plan.x[0]
+            zero = np.zeros(3)
+            return {"tool": np.concatenate([x[L.P_E], x[L.RPY], zero,
+                                            zero]),
+                    "q": x[L.Q], "W": plan.u[0, L.W_U], "a": np.zeros(7)}
+        t = s - self.settle_time
+        h = self.planner.dt
+        n = plan.u.shape[0]
+        k = int(np.clip(np.floor((t - plan.times[0]) / h), 0, n - 1))
+        a = float(np.clip((t - plan.times[k]) / h, 0.0, 1.0))
+        x = (1.0 - a) * plan.x[k] + a * plan.x[k + 1]
+        return {"tool": np.concatenate([x[L.P_E], x[L.RPY], x[L.V_E],
+                                        x[L.RPY_DOT]]),
+                "q": x[L.Q], "W": plan.u[k, L.W_U],
+                "a": (plan.x[k + 1, L.V] - plan.x[k, L.V]) / h}
+
