@@ -51,6 +51,7 @@ FORCE_PROFILES = ("constant", "ramp", "sine")
 #: The planner's model: the paper's 29 states or the welded 17.
 MODEL_KINDS = ("paper", "welded")
 MODEL_DERIVATIVES = ("drake_autodiff", "pinocchio")
+CONTACT_STEPS = ("implicit", "linearly_implicit")
 #: Task durations [s] when neither task.duration nor two of the time keys
 #: are given (peak tip speeds ~0.07-0.12 m/s at the default sizes).
 DEFAULT_DURATIONS = {"line": 3.0, "circle": 4.0, "eight": 6.0}
@@ -253,10 +254,20 @@ class ModelConfig:
     ``drake_softcto.problem.welded_ocp``). ``derivatives``: the welded
     arm's backend, ``drake_autodiff`` (default, the reference) or
     ``pinocchio`` (analytic derivatives of the same URDF, cross-checked
-    against Drake; needs the ``pin`` package)."""
+    against Drake; needs the ``pin`` package). ``contact_step``: the
+    paper model's tool-contact step, ``implicit`` (the step equation
+    solved by Newton with a robust fallback) or ``linearly_implicit``
+    (one Newton step, one 3x3 solve; the welded model always uses it).
+    Measured on the paper's model at the default dt (0.03-0.06 s): the
+    linearly implicit step makes the tool block 10x cheaper (52 against
+    522 us per knot) but no task converges with it (circle and line
+    stop at 200 iterations with path errors of 54 and 75 mm, the eight
+    diverges): the free tool's light, stiffly coupled contact needs the
+    solved step there, so it stays the default."""
 
     kind: str = "paper"
     derivatives: str = "drake_autodiff"
+    contact_step: str = "implicit"
 
 
 @dataclass
@@ -433,7 +444,9 @@ def resolve(config: Config) -> Config:
     for key, value, valid in (
             ("model.kind", config.model.kind, MODEL_KINDS),
             ("model.derivatives", config.model.derivatives,
-             MODEL_DERIVATIVES)):
+             MODEL_DERIVATIVES),
+            ("model.contact_step", config.model.contact_step,
+             CONTACT_STEPS)):
         if value not in valid:
             raise ConfigError(f"{key} must be one of {', '.join(valid)} "
                               f"(got {value!r})")

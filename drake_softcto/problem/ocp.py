@@ -80,7 +80,8 @@ class SoftContactProblem:
             self.robot, self.contact, self.dt, self.horizon,
             kappa=self.reference.kappa, kappa_rate=self.reference.kappa_rate,
             max_normal_force=task.max_normal_force,
-            workers=solver.workers if workers is None else workers)
+            workers=solver.workers if workers is None else workers,
+            contact_step=config.model.contact_step)
         self.reference.u = reference_inputs(self.dynamics, self.reference)
         self.x0 = self.reference.x[0].copy()
         #: The input that holds x0 still (effort target, ``hold`` guess).

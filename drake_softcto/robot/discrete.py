@@ -114,12 +114,17 @@ class DiscreteDynamics:
             [N], for the stability bound (default 6 N: 1.2 x the default
             desired force).
         workers: processes for the arm derivatives (1 = inline).
+        contact_step: ``implicit`` (the step equation solved) or
+            ``linearly_implicit`` (one Newton step on it; see
+            :func:`~drake_softcto.robot.tool_contact_step.
+            tool_contact_step`).
     """
 
     def __init__(self, robot: RobotModel, contact: ContactParameters,
                  dt: float, horizon: int, kappa=None, kappa_rate=None,
                  surface_normal=(0.0, 0.0, 1.0),
-                 max_normal_force: float = 6.0, workers: int = 1):
+                 max_normal_force: float = 6.0, workers: int = 1,
+                 contact_step: str = "implicit"):
         if not (isinstance(horizon, int) and horizon >= 1):
             raise ValueError(f"solver.horizon must be an integer >= 1 "
                              f"(got {horizon!r})")
@@ -135,6 +140,10 @@ class DiscreteDynamics:
                 f"up to {max_normal_force:g} N (see drake_softcto.robot."
                 "discrete); use a smaller solver.dt (a larger "
                 "solver.horizon)")
+        if contact_step not in ("implicit", "linearly_implicit"):
+            raise ValueError("model.contact_step must be implicit or "
+                             f"linearly_implicit (got {contact_step!r})")
+        self.linearly_implicit = contact_step == "linearly_implicit"
         self.dt = float(dt)
         self.horizon = horizon
         self.max_time_step = bound
@@ -186,7 +195,8 @@ class DiscreteDynamics:
             tuple(y[0:3]), tuple(y[3:6]), tuple(y[6:9]), tuple(y[9:12]),
             tuple(y[12:15]), tuple(W[0:3]), tuple(W[3:6]),
             float(self.kappa[knot]), float(self.kappa_rate[knot]), self.dt,
-            self.tool, self.contact, self.N, v_guess=self._warm(knot))
+            self.tool, self.contact, self.N, v_guess=self._warm(knot),
+            linearly_implicit=self.linearly_implicit)
         if knot < self._v_warm.shape[0]:
             self._v_warm[knot] = out[2]
         return [c for part in out for c in part]
@@ -386,7 +396,8 @@ class DiscreteDynamics:
                 tuple(s[9:12]), tuple(s[12:15]), tuple(s[15:18]),
                 tuple(s[18:21]), self.kappa[knots], self.kappa_rate[knots],
                 self.dt, self.tool, self.contact, self.N,
-                v_guess=tuple(guess.T))
+                v_guess=tuple(guess.T),
+                linearly_implicit=self.linearly_implicit)
 
         warm = self._v_warm[knots]
         warm = np.where(np.isnan(warm), y[:, 6:9], warm)
@@ -433,7 +444,8 @@ class DiscreteDynamics:
             tuple(y[0:3]), tuple(y[3:6]), tuple(y[6:9]), tuple(y[9:12]),
             tuple(y[12:15]), tuple(W[0:3]), tuple(W[3:6]),
             float(self.kappa[knot]), float(self.kappa_rate[knot]), dt,
-            self.tool, self.contact, self.N)
+            self.tool, self.contact, self.N,
+            linearly_implicit=self.linearly_implicit)
         x_next = np.empty(L.NX, dtype=object)
         x_next[L.Q], x_next[L.V] = q_next, v_next
         x_next[L.TOOL] = [c for part in out for c in part]

@@ -346,7 +346,8 @@ def tool_contact_step(p_E: tuple, rpy: tuple, v_E: tuple, rpy_dot: tuple,
                       dt: float, tool: ToolInertia,
                       contact: ContactParameters,
                       N: tuple = (0.0, 0.0, 1.0),
-                      v_guess: tuple | None = None) -> tuple:
+                      v_guess: tuple | None = None,
+                      linearly_implicit: bool = False) -> tuple:
     """``(p_E, rpy, v_E, rpy_dot, F)`` after one step of length ``dt``.
 
     ``v_guess`` (plain values) warm-starts the solve for the end-of-step
@@ -354,6 +355,12 @@ def tool_contact_step(p_E: tuple, rpy: tuple, v_E: tuple, rpy_dot: tuple,
     the result does not depend on it. ``kappa_rate`` is unused by the step
     (the friction model is algebraic in the curvature) and kept for
     symmetry with the continuous model.
+
+    ``linearly_implicit``: instead of solving the step equation, one
+    Newton step on it from the velocity predicted with the current force,
+    ``v_p = v_f + dt A F`` (:mod:`drake_softcto.robot.
+    linearly_implicit_contact`, with the free tool's mobility ``A``), and
+    ``F+ = (v+ - v_f) / (dt A)``: one 3x3 solve, no loop, no fallback.
     """
     kin = tool_kinematics(rpy, rpy_dot, tool)
     b_E, b_w = tool_accelerations(kin, tool, tau_B, f_B, _ZERO)
@@ -365,6 +372,33 @@ def tool_contact_step(p_E: tuple, rpy: tuple, v_E: tuple, rpy_dot: tuple,
     problem = _StepProblem(
         tuple(tuple(e / dt for e in row) for row in _inverse3(A)), v_f,
         law.depth_from_force(F_s, rate_s), dt, N, kappa, contact)
+    if linearly_implicit:
+        v_pred = ops.add(v_f, ops.scale(dt, ops.matvec(A, F)))
+        v_next = ops.sub(v_pred, ops.solve3(problem.jacobian(v_pred),
+                                            problem.residual(v_pred)))
+        F_next = ops.matvec(problem.H0, ops.sub(v_next, v_f))
+        keep = np.asarray(ops.value_of(active), dtype=bool) & (
+            np.asarray(ops.value_of(ops.dot(N, F_next))) > 0.0)
+        if keep.ndim == 0:
+            keep = bool(keep)
+    else:
+        v_next, keep = _implicit_end_velocity(problem, active, v_f, v_E,
+                                              v_guess)
+        F_next = problem.force(v_next)
+    v_next = tuple(ops.where(keep, v_next[i], v_f[i]) for i in range(3))
+    F_next = tuple(ops.where(keep, e, 0.0 * e) for e in F_next)
+
+    w_dot = ops.add(ops.matvec(angular_mobility(kin, tool), F_next), b_w)
+    rpy_ddot = rpy_accelerations(rpy, kin, w_dot)
+    rpy_dot_next = ops.add(rpy_dot, ops.scale(dt, rpy_ddot))
+    p_next = ops.add(p_E, ops.scale(dt, v_next))
+    rpy_next = ops.add(rpy, ops.scale(dt, rpy_dot_next))
+    return p_next, rpy_next, v_next, rpy_dot_next, F_next
+
+
+def _implicit_end_velocity(problem: _StepProblem, active, v_f, v_E,
+                           v_guess):
+    """The implicit step's end-of-step velocity and contact mask."""
     v_star, exact = _solve_end_velocity(
         problem, v_E if v_guess is None else v_guess, v_E)
     keep = np.asarray(ops.value_of(active), dtype=bool) & (
@@ -380,16 +414,7 @@ def tool_contact_step(p_E: tuple, rpy: tuple, v_E: tuple, rpy_dot: tuple,
     for _ in range(3 if carried else (0 if exact else 1)):
         v_next = ops.sub(v_next, ops.solve3(problem.jacobian(v_next),
                                             problem.residual(v_next)))
-    v_next = tuple(ops.where(keep, v_next[i], v_f[i]) for i in range(3))
-    F_next = tuple(ops.where(keep, e, 0.0 * e)
-                   for e in problem.force(v_next))
-
-    w_dot = ops.add(ops.matvec(angular_mobility(kin, tool), F_next), b_w)
-    rpy_ddot = rpy_accelerations(rpy, kin, w_dot)
-    rpy_dot_next = ops.add(rpy_dot, ops.scale(dt, rpy_ddot))
-    p_next = ops.add(p_E, ops.scale(dt, v_next))
-    rpy_next = ops.add(rpy, ops.scale(dt, rpy_dot_next))
-    return p_next, rpy_next, v_next, rpy_dot_next, F_next
+    return v_next, keep
 
 
 def tool_contact_derivatives(p_E: tuple, rpy: tuple, v_E: tuple,

@@ -433,3 +433,29 @@ def test_the_step_does_not_depend_on_its_warm_start():
                 guess = tuple(y[6:9] + rng.normal(size=3) * scale)
                 np.testing.assert_allclose(step(guess), reference,
                                            rtol=1e-9, atol=1e-11)
+
+
+def test_linearly_implicit_tool_step_jacobians_and_cost():
+    """``contact_step: linearly_implicit`` on the paper's model: its own
+    Jacobians against central differences; one solve, no loop."""
+    dyn = DiscreteDynamics(make_arm_plant(TOOL), CONTACT, 0.02, N_KNOTS,
+                           kappa=np.linspace(-15, 15, N_KNOTS),
+                           kappa_rate=np.full(N_KNOTS, 2.0),
+                           contact_step="linearly_implicit")
+    try:
+        rng = np.random.default_rng(8)
+        x, u = _states(rng, N_KNOTS + 1)
+        lin = dyn.linearize(x, u[:N_KNOTS])
+        for i in range(N_KNOTS):
+            fast = np.hstack([lin.F_x[i], lin.F_u[i]])
+            fd = _fd_jacobian(dyn, x[i], u[i], i)
+            rows, cols = BLOCKS["tool/x"]
+            err = np.linalg.norm(fast[rows, cols] - fd[rows, cols]) / (
+                np.linalg.norm(fd[rows, cols]))
+            assert err < 1e-5, (i, err)
+            assert np.allclose(lin.x_next[i], dyn.step(x[i], u[i], i))
+    finally:
+        dyn.close()
+    with pytest.raises(ValueError, match="model.contact_step"):
+        DiscreteDynamics(make_arm_plant(TOOL), CONTACT, 0.02, 2,
+                         contact_step="newton")
