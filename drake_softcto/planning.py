@@ -150,10 +150,6 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
                          f"(got {solver!r})")
     own = problem is None
     problem = problem or make_problem(config)
-    if solver != "admm" and getattr(problem, "model_kind",
-                                    "paper") != "paper":
-        raise ValueError(f"--solver {solver} needs model.kind: paper (the "
-                         "transcription is written for the paper's model)")
     try:
         if warm_start is not None:
             x_init, u_init = check_warm_start(problem, *warm_start)

@@ -288,10 +288,10 @@ class WeldedTrackingCost:
         self.R_tau = np.full(7, weights.joint_torque)
         self.w_R = weights.orientation_tracking + weights.tool_orientation
 
-    def _residuals(self, x: np.ndarray, kin: Kinematics,
+    def _residuals(self, x: np.ndarray, kin: Kinematics, k: np.ndarray,
                    jacobians: bool = True):
         """(residual, weight, d residual / d x or None) of the state
-        terms."""
+        terms at knots ``k``."""
         ref, w, n1 = self.ref, self.w, x.shape[0]
         eye = np.zeros((n1, 3, 17))
         eye[:, :, 14:17] = np.eye(3)
@@ -308,57 +308,64 @@ class WeldedTrackingCost:
             return out
 
         return [
-            (x[:, 14:17] - ref.force, self.W_F, eye),
-            (kin.p_WE - ref.p_WE, w.tip_position, fk(kin.p_WE_x)),
-            (kin.v_WE - ref.v_WE, w.tip_velocity,
+            (x[:, 14:17] - ref.force[k], self.W_F, eye),
+            (kin.p_WE - ref.p_WE[k], w.tip_position, fk(kin.p_WE_x)),
+            (kin.v_WE - ref.v_WE[k], w.tip_velocity,
              fk(kin.V_WE_x[:, 3:]) if jacobians else None),
             (kin.w_WT, w.tool_angular_velocity,
              fk(kin.V_WE_x[:, :3]) if jacobians else None),
-            (x[:, :7] - ref.q, w.joint_posture, arm),
-            (x[:, 7:14] - ref.qdot, w.joint_velocity, rate),
+            (x[:, :7] - ref.q[k], w.joint_posture, arm),
+            (x[:, 7:14] - ref.qdot[k], w.joint_velocity, rate),
         ]
 
+    def _knots(self, x: np.ndarray, knots) -> np.ndarray:
+        return (np.arange(x.shape[0]) if knots is None
+                else np.atleast_1d(np.asarray(knots, dtype=int)))
+
     def calc(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
-             wrench: np.ndarray) -> np.ndarray:
-        """Cost per knot (knots 0..N, inputs 0..N-1)."""
+             wrench: np.ndarray, knots=None) -> np.ndarray:
+        """Cost per knot (knots 0..N, inputs 0..N-1; or the knots
+        ``knots``, the inputs those of the first ``u.shape[0]``)."""
+        k = self._knots(x, knots)
         cost = np.zeros(x.shape[0])
-        for r, weight, _ in self._residuals(x, kin, jacobians=False):
+        for r, weight, _ in self._residuals(x, kin, k, jacobians=False):
             cost += 0.5 * np.sum(weight * r * r, axis=1)
-        cost += sum(fk_pose_cost(kin, self.ref.p_WE, self.w, self.w_R))
-        cost *= self.knot_weight
+        cost += sum(fk_pose_cost(kin, self.ref.p_WE[k], self.w, self.w_R))
+        cost *= self.knot_weight[k]
         n = u.shape[0]
-        e_W = wrench - self.ref.u[:n, :6]
-        e_tau = u - self.ref.u[:n, 6:]
+        e_W = wrench - self.ref.u[k[:n], :6]
+        e_tau = u - self.ref.u[k[:n], 6:]
         cost[:n] += 0.5 * (np.sum(self.R_W * e_W * e_W, axis=1)
                            + np.sum(self.R_tau * e_tau * e_tau, axis=1))
         return cost
 
     def calc_diff(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
                   wrench: np.ndarray, wrench_x: np.ndarray,
-                  wrench_u: np.ndarray) -> tuple:
+                  wrench_u: np.ndarray, knots=None) -> tuple:
         """``(l_x, l_u, l_xx, l_uu, l_ux)``, Gauss-Newton but for the
-        smooth pose norm (exact)."""
+        smooth pose norm (exact); ``knots`` as in :meth:`calc`."""
+        k = self._knots(x, knots)
         n1, n = x.shape[0], u.shape[0]
         l_x = np.zeros((n1, 17))
         l_xx = np.zeros((n1, 17, 17))
-        for r, weight, J in self._residuals(x, kin):
+        for r, weight, J in self._residuals(x, kin, k):
             wr = weight * r
             l_x += np.einsum("kri,kr->ki", J, wr)
             l_xx += np.einsum("kri,r,krj->kij", J,
                               np.broadcast_to(weight, r.shape[1:]), J)
-        g, H, g_R, H_R = fk_pose_cost_derivatives(kin, self.ref.p_WE,
+        g, H, g_R, H_R = fk_pose_cost_derivatives(kin, self.ref.p_WE[k],
                                                   self.w, self.w_R)
         l_x[:, :14] += g
         l_xx[:, :14, :14] += H
         l_x[:, :7] += g_R
         l_xx[:, :7, :7] += H_R
-        l_x *= self.knot_weight[:, None]
-        l_xx *= self.knot_weight[:, None, None]
-        e_W = self.R_W * (wrench - self.ref.u[:n, :6])
+        l_x *= self.knot_weight[k, None]
+        l_xx *= self.knot_weight[k, None, None]
+        e_W = self.R_W * (wrench - self.ref.u[k[:n], :6])
         l_x[:n] += np.einsum("kwi,kw->ki", wrench_x, e_W)
         l_xx[:n] += np.einsum("kwi,w,kwj->kij", wrench_x, self.R_W,
                               wrench_x)
-        l_u = (self.R_tau * (u - self.ref.u[:n, 6:])
+        l_u = (self.R_tau * (u - self.ref.u[k[:n], 6:])
                + np.einsum("kwu,kw->ku", wrench_u, e_W))
         l_uu = np.einsum("kwu,w,kwv->kuv", wrench_u, self.R_W, wrench_u)
         l_uu[:, np.arange(7), np.arange(7)] += self.R_tau

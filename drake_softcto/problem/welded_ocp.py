@@ -24,8 +24,10 @@ solvers.admm`). Violations and active counts are those of the plan in
 the paper's layout (:meth:`to_paper_layout`), so both models report the
 same quantities.
 
-Only ``cost.objective: task_space`` and the DDP-ADMM solver are wired
-for this model; the others raise an error naming the key.
+Only ``cost.objective: task_space`` is wired for this model (the other
+objective raises an error naming the key). The transcription protocol
+(:mod:`drake_softcto.solvers.mathematical_program`) is implemented too,
+so IPOPT and SNOPT solve the same problem.
 """
 
 from __future__ import annotations
@@ -274,6 +276,73 @@ class WeldedSoftContactProblem:
 
     def active_counts(self, x: np.ndarray, u: np.ndarray) -> dict:
         return self.sets.active_counts(*self.to_paper_layout(x, u))
+
+    # -- the transcription protocol (solvers.mathematical_program) --------
+    def variable_bounds(self) -> tuple:
+        """Boxes ``(x_lower, x_upper, u_lower, u_upper)``; ``x[0] =
+        x0``."""
+        n = self.horizon
+        x_lower = np.full((n + 1, W.NX), -np.inf)
+        x_upper = np.full((n + 1, W.NX), np.inf)
+        m = self._x_lower.size
+        x_lower[:, :m], x_upper[:, :m] = self._x_lower, self._x_upper
+        x_lower[0] = x_upper[0] = self.x0
+        return (x_lower, x_upper, np.tile(-self._u_limit, (n, 1)),
+                np.tile(self._u_limit, (n, 1)))
+
+    def path_constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rows at knot k+1: the contact set at ``x[k+1]`` (2) and the
+        wrench of step k (6), natural units."""
+        return self.path_lower * PATH_SCALE, self.path_upper * PATH_SCALE
+
+    def jacobian_structure(self) -> tuple:
+        """Masks of ``F_x``, ``F_u``, and of the path rows on ``x[k+1]``,
+        on ``x[k]`` and on ``u[k]``."""
+        m = PATH_SCALE.size
+        g_x = np.zeros((m, W.NX), dtype=bool)
+        g_x[:2] = True
+        g_start = np.zeros((m, W.NX), dtype=bool)
+        g_start[2:] = True
+        g_u = np.zeros((m, W.NU), dtype=bool)
+        g_u[2:] = True
+        return (np.ones((W.NX, W.NX), dtype=bool),
+                np.ones((W.NX, W.NU), dtype=bool), g_x, g_start, g_u)
+
+    def evaluate_block(self, x: np.ndarray, u: np.ndarray,
+                       first_knot: int) -> dict:
+        """Cost, steps and path rows of knots ``k0..k0+n`` (see
+        :meth:`~drake_softcto.problem.ocp.SoftContactProblem.
+        evaluate_block`; here the wrench rows depend on the interval's
+        start and input)."""
+        n = u.shape[0]
+        lin = self.dynamics.linearize(x, u, first_knot=first_knot)
+        kin = lin.kinematics
+        knots = first_knot + np.arange(n + 1)
+        rows = (np.arange(n + 1) if first_knot + n == self.horizon
+                else np.arange(n))
+        cost = self.cost.calc(x[rows], u, kin.rows(rows), lin.wrench,
+                              knots[rows])
+        l_x, l_u, _, _, _ = self.cost.calc_diff(
+            x[rows], u, kin.rows(rows), lin.wrench, lin.wrench_x,
+            lin.wrench_u, knots[rows])
+        cost_x = np.zeros((n + 1, W.NX))
+        cost_x[rows] = l_x
+        later = kin.rows(slice(1, None))
+        g_c, g_v, g_F = self.sets.contact_constraints(
+            later.v_WE, x[1:, W.F], self.kappa[knots[1:]])
+        m = PATH_SCALE.size
+        g_x = np.zeros((n, m, W.NX))
+        g_x[:, :2, W.ARM] = np.einsum("kci,kix->kcx", g_v,
+                                      later.V_WE_x[:, 3:])
+        g_x[:, :2, W.F] = g_F
+        g_x_start = np.zeros((n, m, W.NX))
+        g_x_start[:, 2:] = lin.wrench_x
+        g_u = np.zeros((n, m, W.NU))
+        g_u[:, 2:] = lin.wrench_u
+        return {"cost": float(np.sum(cost)), "cost_x": cost_x,
+                "cost_u": l_u, "x_next": lin.x_next, "F_x": lin.F_x,
+                "F_u": lin.F_u, "g": np.hstack([g_c, lin.wrench]),
+                "g_x": g_x, "g_x_start": g_x_start, "g_u": g_u}
 
     # -- starting point and reports ----------------------------------------
     def initial_guess(self, kind: str | None = None

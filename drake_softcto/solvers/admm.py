@@ -67,7 +67,11 @@ with the same settings (``docs/results/planning.md``). The coupling's
 ``rho_c`` follows the method of multipliers instead (Nocedal and Wright,
 Alg. 17.4): it doubles (up to ``coupling_penalty_max``, ``y`` rescaled)
 when the coupling residual did not fall below ``coupling_decrease`` times
-its previous value while above ``eps_pri``. Balancing each block on its
+its previous value while above ``eps_pri``; bounded path constraints
+(``path_lower``/``path_upper``, inequalities) are balanced on their own
+residuals like a block instead (measured on the welded model: with the
+multiplier rule rho_c grew to 4e4 and the dual residual with it).
+Balancing each block on its
 own residuals lets the penalty of a block whose constraints are inactive
 fall away, so that its proximal term stops slowing the DDP block down.
 
@@ -342,6 +346,9 @@ class ADMMSolver:
             c_lower, c_upper = path_bounds(p)
             c_hat, y = np.clip(c, c_lower, c_upper), np.zeros_like(c)
         rho_c = o.coupling_penalty
+        # Bounded (inequality) path constraints are balanced like boxes.
+        path_balancing = hasattr(p, "path_lower")
+        path_change, path_changed = 0.0, -(10**9)
         best_primal, stalled = math.inf, 0
         next_polish = 1
         r_c_prev = math.inf
@@ -495,7 +502,26 @@ class ADMMSolver:
                 last_changed = np.where(moved, iteration, last_changed)
                 rho = rho * change
                 wx, wu = wx / change[bx], wu / change[bu]
-            if has_c and r_c > 0.0:
+            if has_c and path_balancing and o.residual_balancing:
+                # Inequality path constraints: balanced like the boxes
+                # (their dual residual does not vanish; the multiplier
+                # rule below only ever grows rho_c and the dual residual
+                # with it).
+                factor = o.balancing_factor
+                direction = (1.0 if r_c > o.balancing_ratio * s_c else
+                             -1.0 if s_c > o.balancing_ratio * r_c else 0.0)
+                if (direction * path_change < 0.0 and iteration
+                        - path_changed < o.balancing_hold):
+                    direction = 0.0
+                if direction > 0.0 and rho_c < o.coupling_penalty_max:
+                    rho_c, y = rho_c * factor, y / factor
+                elif direction < 0.0 and rho_c > o.rho_min:
+                    rho_c, y = rho_c / factor, y * factor
+                else:
+                    direction = 0.0
+                if direction != 0.0:
+                    path_change, path_changed = direction, iteration
+            elif has_c and r_c > 0.0:
                 # Method-of-multipliers rule for the coupling (its dual
                 # residual vanishes with a zero band, so balancing would
                 # only ever grow rho_c): grow when |c| did not shrink

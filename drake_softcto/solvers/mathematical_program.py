@@ -28,8 +28,10 @@ batch linearization does (1 ms per knot here, 5 ms for a single knot).
 Problem protocol (implemented by :class:`~drake_softcto.problem.ocp.
 SoftContactProblem`; the module knows nothing about robots): ``nx``,
 ``nu``, ``horizon``, ``x0``, ``variable_bounds()``,
-``path_constraint_bounds()``, ``evaluate_block(x, u, first_knot)``, and
-``calc``/``step``/``violations`` for :func:`~.evaluation.
+``path_constraint_bounds()``, ``evaluate_block(x, u, first_knot)`` (path
+rows at knot k+1 may depend on the interval's start state and input:
+``g_x_start``, ``g_u``), and ``calc``/``step``/``violations`` for
+:func:`~.evaluation.
 evaluate_solution`, which judges the answer by the same measure as the
 ADMM's.
 
@@ -205,7 +207,9 @@ class _Window:
                 "x_next": np.full((n, nx), nan),
                 "F_x": np.full((n, nx, nx), nan),
                 "F_u": np.full((n, nx, nu), nan),
-                "g": np.full((n, m), nan), "g_x": np.full((n, m, nx), nan)}
+                "g": np.full((n, m), nan), "g_x": np.full((n, m, nx), nan),
+                "g_x_start": np.full((n, m, nx), nan),
+                "g_u": np.full((n, m, nu), nan)}
 
     def cost(self, z):
         if z.dtype != object:
@@ -247,11 +251,18 @@ class _Window:
             J[rows, self.n_x + j * nu:self.n_x + (j + 1) * nu] = e["F_u"][j]
             rows = slice(n * nx + j * m, n * nx + (j + 1) * m)
             J[rows, (j + 1) * nx:(j + 2) * nx] = e["g_x"][j]
+            if "g_u" in e:  # rows that depend on the interval's start
+                J[rows, j * nx:(j + 1) * nx] = e["g_x_start"][j]
+                J[rows, self.n_x + j * nu:self.n_x + (j + 1) * nu] = (
+                    e["g_u"][j])
         return J
 
     def sparsity(self, F_x_mask: np.ndarray, F_u_mask: np.ndarray,
-                 g_x_mask: np.ndarray) -> list[tuple[int, int]]:
-        """Structural nonzeros of the constraint Jacobian."""
+                 g_x_mask: np.ndarray, g_x_start_mask: np.ndarray | None = None,
+                 g_u_mask: np.ndarray | None = None
+                 ) -> list[tuple[int, int]]:
+        """Structural nonzeros of the constraint Jacobian (the optional
+        masks: path rows on the interval's start state and input)."""
         n, nx, nu = self.n, self.nx, self.nu
         m = g_x_mask.shape[0]
         mask = np.zeros((n * (nx + m), self.n_x + self.n_u), dtype=bool)
@@ -262,6 +273,10 @@ class _Window:
             mask[rows, self.n_x + j * nu:self.n_x + (j + 1) * nu] = F_u_mask
             rows = slice(n * nx + j * m, n * nx + (j + 1) * m)
             mask[rows, (j + 1) * nx:(j + 2) * nx] = g_x_mask
+            if g_u_mask is not None:
+                mask[rows, j * nx:(j + 1) * nx] |= g_x_start_mask
+                mask[rows, self.n_x + j * nu:self.n_x + (j + 1) * nu] = (
+                    g_u_mask)
         rows, cols = np.nonzero(mask)
         return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True)]
 

@@ -74,11 +74,6 @@ def test_bad_model_keys_are_named():
     with pytest.raises(ConfigError, match="task_space"):
         load_config(text="model: {kind: welded}\n"
                     "cost: {objective: trajectory}\n")
-    config = load_config(text="model: {kind: welded}\n"
-                         "solver: {horizon: 10, dt: 0.3}\n"
-                         "task: {path: line}\n")
-    with pytest.raises(ValueError, match="model.kind: paper"):
-        plan(config, "ipopt")
 
 
 def test_pinocchio_backend_plans_the_same_circle(circle):
@@ -90,3 +85,62 @@ def test_pinocchio_backend_plans_the_same_circle(circle):
     assert np.max(np.abs(other.x_trj - result.x_trj)) < 1e-6
     with pytest.raises(ConfigError, match="model.kind: welded"):
         load_config(text="model: {derivatives: pinocchio}\n")
+
+
+SMALL = ("task: {path: line, duration: 0.32, size: 0.005}\n"
+         "solver: {horizon: 4}\nmodel: {kind: welded}\n")
+
+
+def test_window_derivatives_of_the_transcription():
+    """The welded problem through the MathematicalProgram transcription:
+    every row's gradient (the wrench rows on the interval's start and
+    input included) against central differences, and inside the
+    declared sparsity."""
+    from pydrake.autodiffutils import (
+        ExtractGradient,
+        ExtractValue,
+        InitializeAutoDiff,
+    )
+
+    from drake_softcto.solvers.mathematical_program import (
+        Transcription,
+        TranscriptionOptions,
+    )
+
+    problem = make_problem(load_config(text=SMALL))
+    x, u = problem.initial_guess()
+    window = Transcription(problem, TranscriptionOptions(
+        knots_per_binding=2)).windows[1]
+    rng = np.random.default_rng(0)
+    z = np.concatenate([x[2:5].reshape(-1), u[2:4].reshape(-1)])
+    z = z + 1e-3 * rng.standard_normal(z.size) * (np.abs(z) + 0.1)
+    g = window.constraints(InitializeAutoDiff(z).reshape(-1))
+    J, g0 = ExtractGradient(g), ExtractValue(g).reshape(-1)
+    assert np.allclose(g0, window.constraints(z), atol=1e-14)
+    grad = ExtractGradient(np.array([window.cost(
+        InitializeAutoDiff(z).reshape(-1))]))[0]
+    h = 1e-6
+    J_fd, grad_fd = np.zeros_like(J), np.zeros(z.size)
+    for i in range(z.size):
+        e = np.zeros(z.size)
+        e[i] = h
+        J_fd[:, i] = (window.constraints(z + e)
+                      - window.constraints(z - e)) / (2 * h)
+        grad_fd[i] = (window.cost(z + e) - window.cost(z - e)) / (2 * h)
+    assert np.linalg.norm(J - J_fd) / np.linalg.norm(J_fd) < 1e-6
+    assert np.linalg.norm(grad - grad_fd) / np.linalg.norm(grad_fd) < 1e-6
+    declared = np.zeros(J.shape, dtype=bool)
+    rows, cols = zip(*window.sparsity(*problem.jacobian_structure()),
+                     strict=True)
+    declared[list(rows), list(cols)] = True
+    assert np.all(J[~declared] == 0.0)
+
+
+def test_ipopt_certifies_the_welded_admm_plan():
+    config = load_config(text=SMALL)
+    admm = plan(config)
+    assert admm.status == "converged", admm.message
+    ipopt = plan(config, "ipopt", warm_start=(admm.model_x, admm.model_u))
+    assert ipopt.status == "converged", ipopt.message
+    assert ipopt.cost >= admm.cost * (1 - 1e-3)
+    assert ipopt.x_trj.shape == admm.x_trj.shape  # the paper's layout
