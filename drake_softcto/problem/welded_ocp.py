@@ -148,7 +148,7 @@ class WeldedSoftContactProblem:
         w_limit = sets.wrench_limit
         self.path_lower = np.concatenate([f_lower, -w_limit]) / PATH_SCALE
         self.path_upper = np.concatenate([f_upper, w_limit]) / PATH_SCALE
-        self._linearized = None
+        self._linearized = self._calculated = self._converted = None
         del n
 
     def close(self) -> None:
@@ -171,7 +171,7 @@ class WeldedSoftContactProblem:
         w.cost = WeldedTrackingCost(self.config.cost,
                                     SimpleNamespace(horizon=horizon),
                                     self.cost.ref)
-        w._linearized = None
+        w._linearized = w._calculated = w._converted = None
         w._full = self
         return w
 
@@ -194,7 +194,7 @@ class WeldedSoftContactProblem:
             np.tile(full.q[0], (n + 1, 1)), np.tile(full.qdot[0], (n + 1, 1)),
             np.tile(full.u[0], (n, 1)))
         self.sets = dataclasses.replace(self._full.sets, kappa=self.kappa)
-        self._linearized = None
+        self._linearized = self._calculated = self._converted = None
 
     # -- the solver protocol ------------------------------------------------
     def step(self, x: np.ndarray, u: np.ndarray, i: int) -> np.ndarray:
@@ -218,9 +218,14 @@ class WeldedSoftContactProblem:
         return c / PATH_SCALE
 
     def calc(self, x: np.ndarray, u: np.ndarray) -> tuple[float, np.ndarray]:
-        kin, wrench = self.dynamics.kinematics_and_wrench(x, u)
-        cost = float(np.sum(self.cost.calc(x, u, kin, wrench)))
-        return cost, self._path(x, kin, wrench)
+        """Cost and path constraints, cached on the last ``(x, u)`` (the
+        ADMM and its DDP block evaluate the same iterate)."""
+        key = (x.tobytes(), u.tobytes())
+        if self._calculated is None or self._calculated[0] != key:
+            kin, wrench = self.dynamics.kinematics_and_wrench(x, u)
+            cost = float(np.sum(self.cost.calc(x, u, kin, wrench)))
+            self._calculated = (key, cost, self._path(x, kin, wrench))
+        return self._calculated[1], self._calculated[2].copy()
 
     def calc_diff(self, x: np.ndarray, u: np.ndarray) -> tuple:
         lin = self.linearize(x, u)
@@ -265,8 +270,13 @@ class WeldedSoftContactProblem:
     def to_paper_layout(self, x: np.ndarray, u: np.ndarray
                         ) -> tuple[np.ndarray, np.ndarray]:
         """The plan as the paper's 29 states and 13 inputs (what
-        ``trajectory.npz``, validation and the figures read)."""
-        return self.dynamics.to_paper_layout(x, u)
+        ``trajectory.npz``, validation and the figures read); cached on
+        the last ``(x, u)``."""
+        key = (x.tobytes(), u.tobytes())
+        if self._converted is None or self._converted[0] != key:
+            self._converted = (key, self.dynamics.to_paper_layout(x, u))
+        x29, u13 = self._converted[1]
+        return x29.copy(), u13.copy()
 
     def violations(self, x: np.ndarray, u: np.ndarray) -> dict:
         return self.sets.violation(*self.to_paper_layout(x, u))

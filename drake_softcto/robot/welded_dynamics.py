@@ -55,6 +55,7 @@ from drake_softcto.robot.tool_dynamics import (
 from drake_softcto.robot.welded_arm import DrakeWeldedArm, WeldedArmTerms
 
 _EYE3 = np.eye(3)
+_TERM_FIELDS = ("M_inv", "J", "bias", "qddot", "p_WE", "R_WT")
 
 
 def _vec(a: np.ndarray) -> tuple:
@@ -177,6 +178,8 @@ class WeldedDynamics:
             raise ValueError(f"kappa needs {horizon} knot values "
                              f"(got {kappa.shape[0]})")
         self.kappa = kappa
+        #: knot -> ((x, u) bytes, the arm's terms of that step).
+        self._terms_cache: dict = {}
         plant = robot.plant
         self.damping = np.array([
             plant.get_joint(j).default_damping()
@@ -238,11 +241,38 @@ class WeldedDynamics:
         return _Step(terms, B, mobility_dt, v_E, w_pred, v_pred, F_next,
                      qddot_next, x_next, out)
 
+    def _step_terms(self, knots, x: np.ndarray, u: np.ndarray
+                    ) -> WeldedArmTerms:
+        """The arm's terms of steps ``(x[i], u[i])`` at ``knots``: those a
+        step just computed at the same knot, state and input are reused
+        (a rollout's cost and its linearization revisit every step)."""
+        knots = np.asarray(knots).reshape(-1)
+        out = WeldedArmTerms.empty(knots.size)
+        missing = []
+        for i, knot in enumerate(knots):
+            hit = self._terms_cache.get(int(knot))
+            if hit is not None and hit[0] == (x[i].tobytes(),
+                                              u[i].tobytes()):
+                for name, value in hit[1].items():
+                    getattr(out, name)[i] = value
+            else:
+                missing.append(i)
+        if missing:
+            m = np.asarray(missing)
+            fresh = self.arm.terms(knots[m], x[m][:, W.Q], x[m][:, W.V],
+                                   u[m], x[m][:, W.F])
+            for name in _TERM_FIELDS:
+                getattr(out, name)[m] = getattr(fresh, name)
+        return out
+
     def step(self, x: np.ndarray, u: np.ndarray, knot: int = 0
              ) -> np.ndarray:
         x = np.asarray(x, dtype=float)[None]
-        terms = self.arm.terms([knot], x[:, W.Q], x[:, W.V],
-                               np.asarray(u, dtype=float)[None], x[:, W.F])
+        u = np.asarray(u, dtype=float)[None]
+        terms = self._step_terms([knot], x, u)
+        self._terms_cache[int(knot)] = (
+            (x[0].tobytes(), u[0].tobytes()),
+            {name: getattr(terms, name)[0] for name in _TERM_FIELDS})
         return self._advance(terms, x, np.array([knot]), False).x_next[0]
 
     def rollout(self, x0: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
@@ -301,8 +331,7 @@ class WeldedDynamics:
         from one evaluation of the arm's terms per knot."""
         n = u_trj.shape[0]
         knots = np.arange(n)
-        terms = self.arm.terms(knots, x_trj[:n, W.Q], x_trj[:n, W.V],
-                               u_trj, x_trj[:n, W.F])
+        terms = self._step_terms(knots, x_trj[:n], u_trj)
         s = self._advance(terms, x_trj[:n], knots, False)
         last = self.arm.terms([n], x_trj[n:, W.Q], x_trj[n:, W.V])
         kin = self._kinematics(self._stack(terms, last), x_trj[:n + 1])
@@ -313,8 +342,7 @@ class WeldedDynamics:
                ) -> WeldedArmTerms:
         return WeldedArmTerms(*(np.concatenate([getattr(terms, f),
                                                 getattr(last, f)])
-                                for f in ("M_inv", "J", "bias", "qddot",
-                                          "p_WE", "R_WT")))
+                                for f in _TERM_FIELDS))
 
     def _wrench_inputs(self, s: _Step, x: np.ndarray) -> np.ndarray:
         """``[R (9), w, w_dot, a_E, F+]`` (n, 21) of the wrench."""
@@ -348,7 +376,7 @@ class WeldedDynamics:
         knots = first_knot + np.arange(n)
         x = x_trj[:n]
         q, v, F = x[:, W.Q], x[:, W.V], x[:, W.F]
-        terms = self.arm.terms(knots, q, v, u_trj, F)
+        terms = self._step_terms(knots, x, u_trj)
         s = self._advance(terms, x, knots, True)
         F_next_dual, S, phi_v, keep = s.contact
         M_inv, J = terms.M_inv, terms.J
