@@ -144,3 +144,17 @@ def test_ipopt_certifies_the_welded_admm_plan():
     assert ipopt.status == "converged", ipopt.message
     assert ipopt.cost >= admm.cost * (1 - 1e-3)
     assert ipopt.x_trj.shape == admm.x_trj.shape  # the paper's layout
+
+
+def test_binding_friction_set_is_met_through_the_path_constraints():
+    """The circle in 0.6 s needs more centripetal force than friction
+    gives: the friction margin, a bounded path constraint of the welded
+    problem, binds (balanced like a block; the multiplier rule alone had
+    grown its penalty to 4e4 and did not converge in 200 iterations)."""
+    result = plan(load_config(text=(
+        "task: {path: circle, size: 0.025, duration: 0.6}\n"
+        "solver: {horizon: 30}\n"
+        "model: {kind: welded, derivatives: pinocchio}\n")))
+    assert result.status == "converged", result.message
+    assert result.active_constraints["centripetal_friction"] > 0
+    assert result.violations["centripetal_friction"] <= 1e-4
