@@ -48,7 +48,7 @@ whose exact Hessian is positive semidefinite.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -56,39 +56,7 @@ from drake_softcto.problem import so3
 from drake_softcto.problem.config import CostConfig
 from drake_softcto.problem.references import Reference
 from drake_softcto.robot import state_layout as L
-
-
-@dataclass
-class Kinematics:
-    """The arm's tool-frame kinematics at knots 0..N (float arrays);
-    ``*_prev`` at the previous posture ``q - dt qdot``."""
-
-    p_WE: np.ndarray  # (N+1, 3)
-    R_WT: np.ndarray  # (N+1, 3, 3)
-    w_WT: np.ndarray  # (N+1, 3)
-    v_WE: np.ndarray  # (N+1, 3)
-    p_prev: np.ndarray  # (N+1, 3)
-    R_prev: np.ndarray  # (N+1, 3, 3)
-    p_WE_x: np.ndarray | None = None  # (N+1, 3, 14)
-    R_WT_x: np.ndarray | None = None  # (N+1, 9, 14)
-    V_WE_x: np.ndarray | None = None  # (N+1, 6, 14)
-    J_prev: np.ndarray | None = None  # (N+1, 6, 7) [J_w; J_v]
-
-    @classmethod
-    def from_linearization(cls, arm) -> Kinematics:
-        return cls(arm.p_WE, arm.R_WT, arm.w_WT, arm.v_WE, arm.p_prev,
-                   arm.R_prev, arm.p_WE_x, arm.R_WT_x, arm.V_WE_x,
-                   arm.J_prev)
-
-    def rows(self, index) -> Kinematics:
-        """The kinematics at a subset of the knots (slice or indices)."""
-        return Kinematics(*(None if value is None else value[index]
-                            for value in (getattr(self, f.name)
-                                          for f in fields(self))))
-
-    def angular_jacobian(self) -> np.ndarray:
-        """``J_w = d w_WT / d qdot`` (N+1, 3, 7)."""
-        return self.V_WE_x[:, :3, 7:]
+from drake_softcto.robot.frame_kinematics import Kinematics
 
 
 def fk_pose_cost(kin: Kinematics, p_target: np.ndarray,

@@ -28,7 +28,7 @@ import numpy as np
 
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.constraints import ConstraintSets
-from drake_softcto.problem.costs import CostTargets, Kinematics, TrackingCost
+from drake_softcto.problem.costs import CostTargets, TrackingCost
 from drake_softcto.problem.coupling import (
     COUPLING_BAND,
     COUPLING_SCALE,
@@ -44,6 +44,7 @@ from drake_softcto.problem.references import (
 from drake_softcto.problem.waypoints import read_waypoints
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.discrete import DiscreteDynamics
+from drake_softcto.robot.frame_kinematics import Kinematics
 from drake_softcto.robot.models import joint_limits, make_arm_plant
 from drake_softcto.robot.tool_contact_step import ContactStepError
 from drake_softcto.solvers.ddp import QuadraticModel

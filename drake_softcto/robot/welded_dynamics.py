@@ -41,9 +41,9 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_softcto.autodiff import BatchDual, ops
 from drake_softcto.contact.force_model import ContactParameters
-from drake_softcto.problem.costs import Kinematics
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot import welded_layout as W
+from drake_softcto.robot.frame_kinematics import Kinematics
 from drake_softcto.robot.linearly_implicit_contact import (
     linearly_implicit_force,
 )

@@ -7,7 +7,6 @@ from scipy.optimize import NonlinearConstraint, minimize
 from drake_softcto.contact import hertz
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.constraints import _project_friction_set
-from drake_softcto.problem.costs import Kinematics
 from drake_softcto.problem.coupling import coupling, coupling_jacobian
 from drake_softcto.problem.ocp import SoftContactProblem
 from drake_softcto.problem.references import (
@@ -18,6 +17,7 @@ from drake_softcto.problem.references import (
     timing,
 )
 from drake_softcto.robot import state_layout as L
+from drake_softcto.robot.frame_kinematics import Kinematics
 from drake_softcto.robot.models import make_arm_plant
 
 
