@@ -12,14 +12,25 @@ In one process and one run:
   :meth:`~drake_softcto.problem.ocp.SoftContactProblem.initial_guess`):
   the line's and the circle's references are themselves dynamically
   consistent optima, from which every solver stops at once;
-* ``ratios``: solve time of IPOPT and SNOPT over the ADMM's, the cost
-  gap ``(J_solver - J_admm) / |J_admm| * 100`` per case, the ADMM's gap
-  to the best solver (with violation <= 1e-3) relative and absolute, and
-  that gap as a percentage of the initial guess's cost (the line's and
-  circle's optima are ~0, where relative gaps compare round-off);
+* the accuracy criterion, one for all solvers, on each final iterate
+  (judged by :func:`~drake_softcto.solvers.evaluation.
+  evaluate_solution`): max violation <= :data:`ACCURACY_VIOLATION`
+  (1e-4) and cost within :data:`ACCURACY_COST_RELATIVE` (0.1 %) of the
+  best cost of the case (the lowest over the solvers' iterates that meet
+  the violation bound), or within :data:`ACCURACY_COST_ABSOLUTE` (1e-6)
+  when that best is ~0. Per case ``reached_accuracy`` and
+  ``accuracy_time_bound_s`` (the solve time when the final iterate is
+  accurate: an upper bound on the time to accuracy, which needs traces
+  with times of every solver);
+* ``ratios``: solve time of IPOPT and SNOPT over the ADMM's. A ratio in
+  which the other solver did not reach the accuracy is a lower bound
+  (``*_over_admm_lower_bound``, written "> x"); where the ADMM did not,
+  there is no ratio. The cost gap ``(J_solver - J_admm) / |J_admm| *
+  100`` per case, the ADMM's gap to the best solver relative and
+  absolute, and that gap as a percentage of the initial guess's cost;
 * ``scaling_exponent``: per solver, the slope of log(time) against log(N)
-  over the circle horizons (all runs, converged or not; ``converged`` in
-  the cases says which);
+  over the circle horizons, **only over the runs that reached the
+  accuracy** (at least two; ``scaling_runs`` says how many);
 * ``reaching``: :mod:`drake_softcto.benchmarks.reaching` at N = 100, 200.
 
 Written: ``benchmark.json`` (section ``solvers``), ``benchmark.md`` (the
@@ -43,6 +54,10 @@ from drake_softcto.problem.ocp import SoftContactProblem
 
 SOLVERS = ("admm", "ipopt", "snopt")
 HORIZONS = (50, 100, 200, 400)
+#: The accuracy criterion (module docstring).
+ACCURACY_VIOLATION = 1e-4
+ACCURACY_COST_RELATIVE = 1e-3
+ACCURACY_COST_ABSOLUTE = 1e-6
 
 
 def _case(config_text: str, solvers, log) -> list[dict]:
@@ -81,7 +96,29 @@ def _case(config_text: str, solvers, log) -> list[dict]:
     return rows
 
 
+def mark_accuracy(cases: list[dict]) -> None:
+    """Set ``reached_accuracy``, ``best_cost`` and
+    ``accuracy_time_bound_s`` on every case (module docstring)."""
+    for task, horizon in {(c["task"], c["horizon"]) for c in cases}:
+        group = [c for c in cases
+                 if c["task"] == task and c["horizon"] == horizon]
+        feasible = [c["cost"] for c in group
+                    if c["max_constraint_violation"] <= ACCURACY_VIOLATION
+                    and math.isfinite(c["cost"])]
+        best = min(feasible) if feasible else math.nan
+        slack = max(ACCURACY_COST_RELATIVE * abs(best),
+                    ACCURACY_COST_ABSOLUTE)
+        for c in group:
+            ok = bool(feasible) and (
+                c["max_constraint_violation"] <= ACCURACY_VIOLATION
+                and c["cost"] <= best + slack)
+            c["best_cost"] = best
+            c["reached_accuracy"] = ok
+            c["accuracy_time_bound_s"] = c["solve_time_s"] if ok else None
+
+
 def _ratios(cases: list[dict]) -> list[dict]:
+    mark_accuracy(cases)
     out = []
     keys = sorted({(c["task"], c["horizon"]) for c in cases})
     for task, horizon in keys:
@@ -91,10 +128,16 @@ def _ratios(cases: list[dict]) -> list[dict]:
             continue
         admm = by["admm"]
         row = {"task": task, "horizon": horizon}
+        row["admm_reached_accuracy"] = admm["reached_accuracy"]
         for other in ("ipopt", "snopt"):
             if other in by:
-                row[f"{other}_over_admm"] = (by[other]["solve_time_s"]
-                                             / admm["solve_time_s"])
+                # No ratio without an accurate ADMM; a lower bound when
+                # the other solver stopped short of the accuracy.
+                row[f"{other}_over_admm"] = (
+                    by[other]["solve_time_s"] / admm["solve_time_s"]
+                    if admm["reached_accuracy"] else None)
+                row[f"{other}_over_admm_lower_bound"] = not by[other][
+                    "reached_accuracy"]
                 row[f"{other}_cost_gap_pct"] = (
                     (by[other]["cost"] - admm["cost"]) / abs(admm["cost"])
                     * 100.0)
@@ -111,22 +154,32 @@ def _ratios(cases: list[dict]) -> list[dict]:
     return out
 
 
-def _scaling(cases: list[dict], task: str = "circle") -> dict:
-    out = {}
+def _scaling(cases: list[dict], task: str = "circle"
+             ) -> tuple[dict, dict]:
+    """Slopes of log time against log N over the accurate runs, and the
+    number of runs each used."""
+    out, used = {}, {}
     for solver in sorted({c["solver"] for c in cases}):
         rows = sorted((c["horizon"], c["solve_time_s"]) for c in cases
-                      if c["solver"] == solver and c["task"] == task)
+                      if c["solver"] == solver and c["task"] == task
+                      and c.get("reached_accuracy"))
+        used[solver] = len(rows)
         if len({n for n, _ in rows}) >= 2:
             n, t = np.array(rows, dtype=float).T
             out[solver] = float(np.polyfit(np.log(n), np.log(t), 1)[0])
-    return out
+    return out, used
 
 
 def _section(cases: list[dict], initial_guess: str,
              time_limit: float) -> dict:
+    ratios = _ratios(cases)
+    exponents, used = _scaling(cases)
     return {"initial_guess": initial_guess, "time_limit_s": time_limit,
-            "cases": cases, "ratios": _ratios(cases),
-            "scaling_exponent": _scaling(cases)}
+            "accuracy": {"max_violation": ACCURACY_VIOLATION,
+                         "cost_relative": ACCURACY_COST_RELATIVE,
+                         "cost_absolute": ACCURACY_COST_ABSOLUTE},
+            "cases": cases, "ratios": ratios,
+            "scaling_exponent": exponents, "scaling_runs": used}
 
 
 def run(tasks=PATHS, horizons=HORIZONS, solvers=SOLVERS,
@@ -163,15 +216,24 @@ def _fmt(value, spec: str) -> str:
     return format(value, spec)
 
 
+def _ratio(row: dict, other: str) -> str:
+    """``x`` or ``> x`` (a lower bound) or ``-`` (no ratio)."""
+    text = _fmt(row.get(f"{other}_over_admm"), ".1f")
+    if text != "-" and row.get(f"{other}_over_admm_lower_bound"):
+        return "> " + text
+    return text
+
+
 def markdown(section: dict) -> str:
     """The section as tables."""
     lines = ["# Solver benchmark", "",
-             "| task | N | solver | status | time [s] | iterations | cost "
-             "| max violation | F_n RMSE [N] |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| task | N | solver | status | accurate | time [s] | "
+             "iterations | cost | max violation | F_n RMSE [N] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for c in section["cases"]:
         lines.append(
             f"| {c['task']} | {c['horizon']} | {c['solver']} | {c['status']}"
+            f" | {'yes' if c.get('reached_accuracy') else 'no'}"
             f" | {_fmt(c['solve_time_s'], '.2f')} | {c['iterations']} | "
             f"{_fmt(c['cost'], '.6e')} | "
             f"{_fmt(c['max_constraint_violation'], '.1e')} | "
@@ -183,18 +245,25 @@ def markdown(section: dict) -> str:
     for r in section["ratios"]:
         lines.append(
             f"| {r['task']} | {r['horizon']} | "
-            f"{_fmt(r.get('ipopt_over_admm'), '.1f')} | "
-            f"{_fmt(r.get('snopt_over_admm'), '.1f')} | "
+            f"{_ratio(r, 'ipopt')} | {_ratio(r, 'snopt')} | "
             f"{_fmt(r.get('ipopt_cost_gap_pct'), '.3g')} | "
             f"{_fmt(r.get('snopt_cost_gap_pct'), '.3g')} | "
             f"{_fmt(r.get('cost_gap_pct'), '.3g')} | "
             f"{_fmt(r.get('cost_gap_of_initial_pct'), '.2g')} |")
-    lines += ["", "Time ratios count a solve stopped at the time cap at the "
-              "cap (a lower bound); a cost gap of a solver that did not "
-              "converge compares an unfinished iterate."]
-    lines += ["", "Scaling exponent (slope of log time vs log N, circle): "
-              + ", ".join(f"{k} {v:.2f}" for k, v in
-                          section["scaling_exponent"].items())]
+    a = section.get("accuracy", {})
+    lines += ["", f"Accuracy: max violation <= {a.get('max_violation')}"
+              f" and cost within {a.get('cost_relative')} (relative) or "
+              f"{a.get('cost_absolute')} (absolute) of the case's best. "
+              "\"> x\": the other solver did not reach it (its time is a "
+              "cap or a failure: a lower bound); \"-\": the ADMM did not. "
+              "A cost gap of a solver that did not reach the accuracy "
+              "compares an unfinished iterate."]
+    runs = section.get("scaling_runs", {})
+    lines += ["", "Scaling exponent (slope of log time vs log N, circle, "
+              "accurate runs only): "
+              + (", ".join(f"{k} {v:.2f} ({runs.get(k, '?')} runs)"
+                           for k, v in section["scaling_exponent"].items())
+                 or "none (fewer than two accurate runs per solver)")]
     reach = section.get("reaching")
     if reach:
         lines += ["", f"## Peer check: {reach['task']}", "",
@@ -231,8 +300,10 @@ def plot(section: dict, path: Path) -> Path:
         if not rows:
             continue
         n, t, ok = zip(*rows, strict=True)
-        line, = ax.loglog(n, t, "-", label=f"{solver} (slope "
-                          f"{section['scaling_exponent'].get(solver, 0):.2f})")
+        slope = section["scaling_exponent"].get(solver)
+        line, = ax.loglog(n, t, "-", label=solver + (
+            f" (slope {slope:.2f}, accurate runs)" if slope is not None
+            else " (no slope: < 2 accurate runs)"))
         for ni, ti, oi in rows:
             ax.loglog(ni, ti, "o", color=line.get_color(),
                       markerfacecolor=line.get_color() if oi else "none")
