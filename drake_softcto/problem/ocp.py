@@ -53,6 +53,41 @@ from drake_softcto.solvers.ddp import QuadraticModel
 NLP_COUPLING_ROWS = slice(6, 12)
 
 
+def task_reference(config: cfg.Config, robot, contact, pad) -> Reference:
+    """The reference of ``config.task`` (path, force profile, waypoints
+    file) on ``robot``'s tool tip, for either model."""
+    task = config.task
+    profile = ForceProfile(task.force_profile, task.desired_normal_force,
+                           task.force_amplitude, task.force_period)
+    waypoints = (read_waypoints(task.waypoints_file)
+                 if task.path == "waypoints" else None)
+    return make_reference(robot, contact, pad, task.path, task.duration,
+                          int(config.solver.horizon), profile, task.size,
+                          waypoints)
+
+
+def constraint_sets(config: cfg.Config, robot, tool_mass: float,
+                    kappa: np.ndarray) -> ConstraintSets:
+    """The projection block's sets of ``config.constraints`` and
+    ``config.task`` on ``robot``'s joint limits, for either model."""
+    limits = joint_limits(robot.plant, robot.iiwa)
+    c, task = config.constraints, config.task
+    margin = c.joint_limit_margin
+    force, torque = c.wrench_force_limit, c.wrench_torque_limit
+    return ConstraintSets(
+        q_lower=limits["position_lower"] + margin,
+        q_upper=limits["position_upper"] - margin,
+        v_limit=(c.velocity_limit_fraction * limits["velocity"]
+                 if c.enforce_velocity_limits else None),
+        wrench_limit=np.array([torque] * 3 + [force] * 3),
+        effort_limit=c.effort_limit_fraction * limits["effort"],
+        min_normal_force=task.min_normal_force,
+        max_normal_force=task.max_normal_force,
+        friction_coefficient=config.material.friction_coefficient,
+        rolling_friction=config.material.rolling_friction,
+        tool_mass=tool_mass, kappa=kappa)
+
+
 class SoftContactProblem:
     """The planning problem of one task (module docstring)."""
 
@@ -70,13 +105,8 @@ class SoftContactProblem:
         self.robot = make_arm_plant(self.tool)
         self.horizon = int(solver.horizon)
         self.dt = float(solver.dt)
-        profile = ForceProfile(task.force_profile, task.desired_normal_force,
-                               task.force_amplitude, task.force_period)
-        waypoints = (read_waypoints(task.waypoints_file)
-                     if task.path == "waypoints" else None)
-        self.reference: Reference = make_reference(
-            self.robot, self.contact, self.pad, task.path, task.duration,
-            self.horizon, profile, task.size, waypoints)
+        self.reference: Reference = task_reference(config, self.robot,
+                                                   self.contact, self.pad)
         self.dynamics = DiscreteDynamics(
             self.robot, self.contact, self.dt, self.horizon,
             kappa=self.reference.kappa, kappa_rate=self.reference.kappa_rate,
@@ -89,22 +119,8 @@ class SoftContactProblem:
         self.u_hold = self.dynamics.quasi_static_input(self.x0, 0)
         self.cost = TrackingCost(config.cost, self.reference, CostTargets.of(
             config.cost.objective, self.reference, self.u_hold))
-        limits = joint_limits(self.robot.plant, self.robot.iiwa)
-        c = config.constraints
-        margin = c.joint_limit_margin
-        force, torque = c.wrench_force_limit, c.wrench_torque_limit
-        self.sets = ConstraintSets(
-            q_lower=limits["position_lower"] + margin,
-            q_upper=limits["position_upper"] - margin,
-            v_limit=(c.velocity_limit_fraction * limits["velocity"]
-                     if c.enforce_velocity_limits else None),
-            wrench_limit=np.array([torque] * 3 + [force] * 3),
-            effort_limit=c.effort_limit_fraction * limits["effort"],
-            min_normal_force=task.min_normal_force,
-            max_normal_force=task.max_normal_force,
-            friction_coefficient=config.material.friction_coefficient,
-            rolling_friction=config.material.rolling_friction,
-            tool_mass=self.tool.mass, kappa=self.reference.kappa)
+        self.sets = constraint_sets(config, self.robot, self.tool.mass,
+                                    self.reference.kappa)
         self.state_selection = self.sets.state_selection
         self.state_blocks = self.sets.state_blocks
         self.state_scale = self.sets.state_scale()

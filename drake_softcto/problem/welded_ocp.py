@@ -39,17 +39,12 @@ from types import SimpleNamespace
 import numpy as np
 
 from drake_softcto.problem import config as cfg
-from drake_softcto.problem.constraints import ConstraintSets
 from drake_softcto.problem.costs import CostTargets, WeldedTrackingCost
-from drake_softcto.problem.references import (
-    ForceProfile,
-    Reference,
-    make_reference,
-)
-from drake_softcto.problem.waypoints import read_waypoints
+from drake_softcto.problem.ocp import constraint_sets, task_reference
+from drake_softcto.problem.references import Reference
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot import welded_layout as W
-from drake_softcto.robot.models import joint_limits, make_welded_plant
+from drake_softcto.robot.models import make_welded_plant
 from drake_softcto.robot.welded_dynamics import WeldedDynamics
 from drake_softcto.solvers.ddp import QuadraticModel
 
@@ -67,7 +62,7 @@ class WeldedSoftContactProblem:
 
     def __init__(self, config: cfg.Config, workers: int | None = None):
         self.config = config
-        task, solver = config.task, config.solver
+        solver = config.solver
         if config.cost.objective != "task_space":
             raise ValueError("model.kind: welded supports cost.objective: "
                              f"task_space only (got "
@@ -78,13 +73,8 @@ class WeldedSoftContactProblem:
         self.robot = make_welded_plant(self.tool)
         self.horizon = int(solver.horizon)
         self.dt = float(solver.dt)
-        profile = ForceProfile(task.force_profile, task.desired_normal_force,
-                               task.force_amplitude, task.force_period)
-        waypoints = (read_waypoints(task.waypoints_file)
-                     if task.path == "waypoints" else None)
-        self.reference: Reference = make_reference(
-            self.robot, self.contact, self.pad, task.path, task.duration,
-            self.horizon, profile, task.size, waypoints)
+        self.reference: Reference = task_reference(config, self.robot,
+                                                   self.contact, self.pad)
         arm = None
         if config.model.derivatives == "pinocchio":
             from drake_softcto.robot.welded_arm_pinocchio import (
@@ -100,30 +90,15 @@ class WeldedSoftContactProblem:
         self.x0 = np.concatenate([x_ref[L.Q], x_ref[L.V], x_ref[L.F]])
         self.dynamics.check_time_step(self.x0[W.Q])
         self.u_hold = self.dynamics.quasi_static_input(self.x0)
-        n = self.horizon
         self.wrench_hold = self.dynamics.wrench(
             np.tile(self.x0, (2, 1)), self.u_hold[None])[0]
         targets = CostTargets.of("task_space", self.reference,
                                  np.concatenate([self.wrench_hold,
                                                  self.u_hold]))
         self.cost = WeldedTrackingCost(config.cost, self.reference, targets)
-        limits = joint_limits(self.robot.plant, self.robot.iiwa)
-        c = config.constraints
-        margin = c.joint_limit_margin
-        force, torque = c.wrench_force_limit, c.wrench_torque_limit
         # The paper's sets, for reports on the plan in the paper's layout.
-        self.sets = ConstraintSets(
-            q_lower=limits["position_lower"] + margin,
-            q_upper=limits["position_upper"] - margin,
-            v_limit=(c.velocity_limit_fraction * limits["velocity"]
-                     if c.enforce_velocity_limits else None),
-            wrench_limit=np.array([torque] * 3 + [force] * 3),
-            effort_limit=c.effort_limit_fraction * limits["effort"],
-            min_normal_force=task.min_normal_force,
-            max_normal_force=task.max_normal_force,
-            friction_coefficient=config.material.friction_coefficient,
-            rolling_friction=config.material.rolling_friction,
-            tool_mass=self.tool.mass, kappa=self.reference.kappa)
+        self.sets = constraint_sets(config, self.robot, self.tool.mass,
+                                    self.reference.kappa)
         sets = self.sets
         n_box = 14 if sets.v_limit is not None else 7
         self.state_selection = np.arange(n_box)
@@ -149,7 +124,6 @@ class WeldedSoftContactProblem:
         self.path_lower = np.concatenate([f_lower, -w_limit]) / PATH_SCALE
         self.path_upper = np.concatenate([f_upper, w_limit]) / PATH_SCALE
         self._linearized = self._calculated = self._converted = None
-        del n
 
     def close(self) -> None:
         pass
