@@ -131,8 +131,10 @@ class CostTargets:
                          f"(got {objective!r})")
 
 
-class TrackingCost:
-    """Cost terms of the module docstring, vectorized over knots."""
+class _KnotCost:
+    """What both models' costs share: the weights, the targets, the
+    terminal knot's factor and the knot indices of a (partial)
+    trajectory."""
 
     def __init__(self, weights: CostConfig, reference: Reference,
                  targets: CostTargets):
@@ -144,6 +146,7 @@ class TrackingCost:
         self.knot_weight[n] = weights.terminal_factor
         self.W_F = np.array([weights.tangential_force,
                              weights.tangential_force, weights.normal_force])
+        #: ``R`` on ``(W_u, tau)``: wrench torque, force, joint torques.
         self.R = np.concatenate([np.full(3, weights.wrench_torque),
                                  np.full(3, weights.wrench_force),
                                  np.full(7, weights.joint_torque)])
@@ -156,6 +159,10 @@ class TrackingCost:
             raise ValueError(f"{knots.shape[0]} knots for {x.shape[0]} "
                              "states")
         return knots
+
+
+class TrackingCost(_KnotCost):
+    """Cost terms of the module docstring, vectorized over knots."""
 
     def _state_residuals(self, x: np.ndarray, k: np.ndarray):
         """(residual, weight, state slice) of the state terms at knots k."""
@@ -227,7 +234,7 @@ class TrackingCost:
         return l_x, l_u, l_xx, l_uu
 
 
-class WeldedTrackingCost:
+class WeldedTrackingCost(_KnotCost):
     """The cost of the module docstring on the welded model (17 states,
     7 torques; :mod:`drake_softcto.problem.welded_ocp`).
 
@@ -243,17 +250,8 @@ class WeldedTrackingCost:
 
     def __init__(self, weights: CostConfig, reference: Reference,
                  targets: CostTargets):
-        self.w = weights
-        self.ref = targets
-        n = reference.horizon
-        self.horizon = n
-        self.knot_weight = np.ones(n + 1)
-        self.knot_weight[n] = weights.terminal_factor
-        self.W_F = np.array([weights.tangential_force,
-                             weights.tangential_force, weights.normal_force])
-        self.R_W = np.concatenate([np.full(3, weights.wrench_torque),
-                                   np.full(3, weights.wrench_force)])
-        self.R_tau = np.full(7, weights.joint_torque)
+        super().__init__(weights, reference, targets)
+        self.R_W, self.R_tau = self.R[:6], self.R[6:]
         self.w_R = weights.orientation_tracking + weights.tool_orientation
 
     def _residuals(self, x: np.ndarray, kin: Kinematics, k: np.ndarray,
@@ -285,10 +283,6 @@ class WeldedTrackingCost:
             (x[:, :7] - ref.q[k], w.joint_posture, arm),
             (x[:, 7:14] - ref.qdot[k], w.joint_velocity, rate),
         ]
-
-    def _knots(self, x: np.ndarray, knots) -> np.ndarray:
-        return (np.arange(x.shape[0]) if knots is None
-                else np.atleast_1d(np.asarray(knots, dtype=int)))
 
     def calc(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
              wrench: np.ndarray, knots=None) -> np.ndarray:
