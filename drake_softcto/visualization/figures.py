@@ -25,6 +25,15 @@ from drake_softcto.results import read_summary, read_trajectory  # noqa: E402
 from drake_softcto.robot import state_layout as L  # noqa: E402
 
 
+def _save(fig, path: str | Path, dpi: int = 110) -> Path:
+    """Lay out, write and close a figure."""
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def _path_axes(ax, states, reference, title):
     ax.plot(1e3 * reference[:, 0], 1e3 * reference[:, 1], "k--", lw=1.5,
             label="desired")
@@ -63,19 +72,13 @@ def plan_figures(out: str | Path) -> list[Path]:
     fig, ax = plt.subplots(figsize=(5, 5))
     _path_axes(ax, x, p_ref, f"{task}: tip path (path RMSE "
                f"{1e3 * summary['path_rmse_m']:.3f} mm)")
-    fig.tight_layout()
-    written.append(out / "path.png")
-    fig.savefig(written[-1], dpi=120)
-    plt.close(fig)
+    written.append(_save(fig, out / "path.png", dpi=120))
 
     fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
     _force_axes(axes, times, x, F_ref)
     axes[0].set_title(f"{task}: contact force (normal-force RMSE "
                       f"{summary['normal_force_rmse_N']:.2e} N)")
-    fig.tight_layout()
-    written.append(out / "forces.png")
-    fig.savefig(written[-1], dpi=120)
-    plt.close(fig)
+    written.append(_save(fig, out / "forces.png", dpi=120))
 
     written.append(convergence_figure(summary, out / "convergence.png"))
     if "limit_q_lower" in traj:
@@ -128,11 +131,7 @@ def joint_space_figure(times, q, qdot, tau, limits: dict, path,
                     "W_f [N]", 1e-3)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 _RESIDUALS = (("primal_residual", "primal r", "C0", "-"),
@@ -197,10 +196,7 @@ def convergence_figure(summary: dict, path: Path) -> Path:
         f"{summary.get('stopping_rule', '-')}), "
         f"{summary.get('iterations', 0)} iterations, "
         f"{summary.get('solve_time_s', float('nan')):.2f} s")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, path, dpi=120)
 
 
 def _load_rollout(path: Path) -> dict:
@@ -273,11 +269,7 @@ def validation_figure(task_directories: list[str | Path],
         ax.set_ylabel("force [N]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def stiffness_sweep_figure(summaries: list[dict], path: str | Path) -> Path:
@@ -304,11 +296,7 @@ def stiffness_sweep_figure(summaries: list[dict], path: str | Path) -> Path:
         ax.grid(alpha=0.3, which="both")
     axes[0, 0].set_ylabel("normal-force RMSE [N]")
     axes[0, 0].legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 _MODE_STYLES = {"mpc": ("-", "MPC"), "open_loop": ("--", "open loop (plan)"),
@@ -358,11 +346,7 @@ def mpc_figure(rollouts: dict, trajectory: dict, updates: np.ndarray,
     ax.grid(alpha=0.3)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def mpc_sweep_figure(rows: list[dict], path: str | Path) -> Path:
@@ -383,8 +367,4 @@ def mpc_sweep_figure(rows: list[dict], path: str | Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel("normal-force RMSE [N]")
     axes[0, 0].legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
