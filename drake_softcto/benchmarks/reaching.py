@@ -121,23 +121,33 @@ class ArmReachingProblem:
                             + w_u * np.sum(du * du)))
 
     def calc_diff(self, x: np.ndarray, u: np.ndarray) -> QuadraticModel:
-        n, dt = self.horizon, self.task.dt
+        n = self.horizon
         W = np.zeros((n + 1, 6))
         tau = np.vstack([u, np.zeros((1, 7))])
         lin = self.parallel.linearize(x[:, :7], x[:, 7:], W, tau)
+        return self._model(x, u, lin.qddot_x[:n], lin.qddot_tau[:n],
+                           lin.p_WE, lin.p_WE_x)
+
+    def _model(self, x: np.ndarray, u: np.ndarray, qddot_x: np.ndarray,
+               M_inv: np.ndarray, p_WE: np.ndarray, p_WE_x: np.ndarray
+               ) -> QuadraticModel:
+        """The local model from the arm's derivatives at knots 0..N-1
+        (``qddot_x`` (N, 7, 14), ``M_inv``) and the tip with its Jacobian
+        at knots 0..N: semi-implicit Euler and the Gauss-Newton cost."""
+        n, dt = self.horizon, self.task.dt
         eye = np.eye(7)
-        Q_q, Q_v = lin.qddot_x[:n, :, :7], lin.qddot_x[:n, :, 7:]
+        Q_q, Q_v = qddot_x[:, :, :7], qddot_x[:, :, 7:]
         F_x = np.zeros((n, 14, 14))
         F_x[:, 7:, :7] = dt * Q_q
         F_x[:, 7:, 7:] = eye + dt * Q_v
         F_x[:, :7, :7] = eye + dt * dt * Q_q
         F_x[:, :7, 7:] = dt * (eye + dt * Q_v)
         F_u = np.zeros((n, 14, 7))
-        F_u[:, 7:] = dt * lin.qddot_tau[:n]
-        F_u[:, :7] = dt * dt * lin.qddot_tau[:n]
+        F_u[:, 7:] = dt * M_inv
+        F_u[:, :7] = dt * dt * M_inv
         w_p, w_x, w_u = self._weights()
-        e = lin.p_WE - self.goal
-        J = lin.p_WE_x  # (n+1, 3, 14)
+        e = p_WE - self.goal
+        J = p_WE_x  # (n+1, 3, 14)
         l_x = (w_p[:, None] * np.einsum("kij,ki->kj", J, e)
                + w_x[:, None] * (x - self.x0))
         l_xx = (w_p[:, None, None] * np.einsum("kia,kib->kab", J, J)
@@ -185,10 +195,9 @@ class PinocchioArmReachingProblem(ArmReachingProblem):
 
     def calc_diff(self, x: np.ndarray, u: np.ndarray) -> QuadraticModel:
         pin, model, data = self.pin, self.model, self.data
-        n, dt = self.horizon, self.task.dt
-        eye = np.eye(7)
-        F_x = np.zeros((n, 14, 14))
-        F_u = np.zeros((n, 14, 7))
+        n = self.horizon
+        qddot_x = np.zeros((n, 7, 14))
+        M_inv = np.zeros((n, 7, 7))
         p = np.empty((n + 1, 3))
         J = np.zeros((n + 1, 3, 14))
         world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -197,27 +206,13 @@ class PinocchioArmReachingProblem(ArmReachingProblem):
             if k < n:
                 pin.computeABADerivatives(model, data, q, v,
                                           u[k] - self.damping * v)
-                Q_q = data.ddq_dq
-                Q_v = data.ddq_dv - data.Minv @ self._D
-                M_inv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
-                F_x[k, 7:, :7] = dt * Q_q
-                F_x[k, 7:, 7:] = eye + dt * Q_v
-                F_x[k, :7, :7] = eye + dt * dt * Q_q
-                F_x[k, :7, 7:] = dt * (eye + dt * Q_v)
-                F_u[k, 7:] = dt * M_inv
-                F_u[k, :7] = dt * dt * M_inv
+                qddot_x[k, :, :7] = data.ddq_dq
+                qddot_x[k, :, 7:] = data.ddq_dv - data.Minv @ self._D
+                M_inv[k] = np.triu(data.Minv) + np.triu(data.Minv, 1).T
             J[k, :, :7] = pin.computeFrameJacobian(model, data, q,
                                                    self.frame, world)[:3]
             p[k] = data.oMf[self.frame].translation
-        w_p, w_x, w_u = self._weights()
-        e = p - self.goal
-        l_x = (w_p[:, None] * np.einsum("kij,ki->kj", J, e)
-               + w_x[:, None] * (x - self.x0))
-        l_xx = (w_p[:, None, None] * np.einsum("kia,kib->kab", J, J)
-                + w_x[:, None, None] * np.eye(14))
-        return QuadraticModel(F_x, F_u, l_x, w_u * (u - self.u_ref), l_xx,
-                              np.repeat(w_u * eye[None], n, axis=0),
-                              np.zeros((n, 7, 14)))
+        return self._model(x, u, qddot_x, M_inv, p, J)
 
 
 def solve_ours(problem: ArmReachingProblem, tolerance: float = 1e-9,
