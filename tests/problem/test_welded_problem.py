@@ -7,6 +7,7 @@ from drake_softcto.planning import make_problem, plan
 from drake_softcto.problem.config import ConfigError, load_config
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot import welded_layout as W
+from tests.solvers.window_checks import check_window
 
 
 @pytest.fixture(scope="module")
@@ -96,12 +97,6 @@ def test_window_derivatives_of_the_transcription():
     every row's gradient (the wrench rows on the interval's start and
     input included) against central differences, and inside the
     declared sparsity."""
-    from pydrake.autodiffutils import (
-        ExtractGradient,
-        ExtractValue,
-        InitializeAutoDiff,
-    )
-
     from drake_softcto.solvers.mathematical_program import (
         Transcription,
         TranscriptionOptions,
@@ -114,26 +109,7 @@ def test_window_derivatives_of_the_transcription():
     rng = np.random.default_rng(0)
     z = np.concatenate([x[2:5].reshape(-1), u[2:4].reshape(-1)])
     z = z + 1e-3 * rng.standard_normal(z.size) * (np.abs(z) + 0.1)
-    g = window.constraints(InitializeAutoDiff(z).reshape(-1))
-    J, g0 = ExtractGradient(g), ExtractValue(g).reshape(-1)
-    assert np.allclose(g0, window.constraints(z), atol=1e-14)
-    grad = ExtractGradient(np.array([window.cost(
-        InitializeAutoDiff(z).reshape(-1))]))[0]
-    h = 1e-6
-    J_fd, grad_fd = np.zeros_like(J), np.zeros(z.size)
-    for i in range(z.size):
-        e = np.zeros(z.size)
-        e[i] = h
-        J_fd[:, i] = (window.constraints(z + e)
-                      - window.constraints(z - e)) / (2 * h)
-        grad_fd[i] = (window.cost(z + e) - window.cost(z - e)) / (2 * h)
-    assert np.linalg.norm(J - J_fd) / np.linalg.norm(J_fd) < 1e-6
-    assert np.linalg.norm(grad - grad_fd) / np.linalg.norm(grad_fd) < 1e-6
-    declared = np.zeros(J.shape, dtype=bool)
-    rows, cols = zip(*window.sparsity(*problem.jacobian_structure()),
-                     strict=True)
-    declared[list(rows), list(cols)] = True
-    assert np.all(J[~declared] == 0.0)
+    check_window(problem, window, z)
 
 
 def test_ipopt_certifies_the_welded_admm_plan():

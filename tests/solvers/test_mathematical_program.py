@@ -2,11 +2,6 @@
 
 import numpy as np
 import pytest
-from pydrake.autodiffutils import (
-    ExtractGradient,
-    ExtractValue,
-    InitializeAutoDiff,
-)
 
 from drake_softcto.planning import admm_options
 from drake_softcto.problem.config import load_config
@@ -19,6 +14,7 @@ from drake_softcto.solvers.mathematical_program import (
     TranscriptionOptions,
     solve_with_mathematical_program,
 )
+from tests.solvers.window_checks import check_window
 
 # A short line (N = 4): small enough for the general NLP solvers.
 SMALL = ("task: {path: line, duration: 0.32, size: 0.005}\n"
@@ -50,28 +46,7 @@ def test_window_derivatives_match_finite_differences_and_sparsity():
         rng = np.random.default_rng(0)
         z = np.concatenate([x[3:6].reshape(-1), u[3:5].reshape(-1)])
         z = z + 1e-3 * rng.standard_normal(z.size) * (np.abs(z) + 0.1)
-        g = window.constraints(InitializeAutoDiff(z).reshape(-1))
-        J, g0 = ExtractGradient(g), ExtractValue(g).reshape(-1)
-        np.testing.assert_allclose(g0, window.constraints(z), rtol=0,
-                                   atol=1e-14)
-        grad = ExtractGradient(np.array([window.cost(
-            InitializeAutoDiff(z).reshape(-1))]))[0]
-        h = 1e-6
-        J_fd = np.zeros_like(J)
-        grad_fd = np.zeros(z.size)
-        for i in range(z.size):
-            e = np.zeros(z.size)
-            e[i] = h
-            J_fd[:, i] = (window.constraints(z + e)
-                          - window.constraints(z - e)) / (2 * h)
-            grad_fd[i] = (window.cost(z + e) - window.cost(z - e)) / (2 * h)
-        assert np.linalg.norm(J - J_fd) / np.linalg.norm(J_fd) < 1e-6
-        assert np.linalg.norm(grad - grad_fd) / np.linalg.norm(grad_fd) < 1e-6
-        declared = np.zeros(J.shape, dtype=bool)
-        rows, cols = zip(*window.sparsity(*problem.jacobian_structure()),
-                         strict=True)
-        declared[list(rows), list(cols)] = True
-        assert np.all(J[~declared] == 0.0)
+        declared = check_window(problem, window, z)
         assert declared.mean() < 0.6  # the structural zeros are declared
     finally:
         problem.close()
