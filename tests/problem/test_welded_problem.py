@@ -56,17 +56,32 @@ def test_paper_layout_is_the_forward_kinematics(circle):
                          - (problem.tool.mass * 9.81 - 5.0)) < 0.2)
 
 
-def test_binding_force_bound_is_met_through_the_path_constraints():
-    """A sine profile peaking at 6 N under a 5.5 N cap: the contact set is
-    a nonlinear path constraint of the welded problem."""
+#: Binding sets of the welded problem, all nonlinear path constraints:
+#: (task, config extra, set reported active, violation key).
+BINDING = {
+    # A sine profile peaking at 6 N under a 5.5 N cap.
+    "max_normal_force": (
+        "path: circle, size: 0.025, duration: 2.0, force_profile: sine, "
+        "force_amplitude: 1.0, force_period: 1.0, max_normal_force: 5.5",
+        "kind: welded", "max_normal_force"),
+    # The circle in 0.6 s needs more centripetal force than friction
+    # gives: the friction margin binds (balanced like a block; the
+    # multiplier rule alone had grown its penalty to 4e4 and did not
+    # converge in 200 iterations).
+    "centripetal_friction": (
+        "path: circle, size: 0.025, duration: 0.6",
+        "kind: welded, derivatives: pinocchio", "centripetal_friction"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BINDING))
+def test_binding_set_is_met_through_the_path_constraints(name):
+    task, model, violation = BINDING[name]
     result = plan(load_config(text=(
-        "task: {path: circle, size: 0.025, duration: 2.0, "
-        "force_profile: sine, force_amplitude: 1.0, force_period: 1.0, "
-        "max_normal_force: 5.5}\nsolver: {horizon: 30}\n"
-        "model: {kind: welded}\n")))
+        f"task: {{{task}}}\nsolver: {{horizon: 30}}\nmodel: {{{model}}}\n")))
     assert result.status == "converged", result.message
-    assert result.active_constraints["max_normal_force"] > 0
-    assert result.violations["max_normal_force"] <= 1e-4
+    assert result.active_constraints[name] > 0
+    assert result.violations[violation] <= 1e-4
 
 
 def test_bad_model_keys_are_named():
@@ -121,16 +136,3 @@ def test_ipopt_certifies_the_welded_admm_plan():
     assert ipopt.cost >= admm.cost * (1 - 1e-3)
     assert ipopt.x_trj.shape == admm.x_trj.shape  # the paper's layout
 
-
-def test_binding_friction_set_is_met_through_the_path_constraints():
-    """The circle in 0.6 s needs more centripetal force than friction
-    gives: the friction margin, a bounded path constraint of the welded
-    problem, binds (balanced like a block; the multiplier rule alone had
-    grown its penalty to 4e4 and did not converge in 200 iterations)."""
-    result = plan(load_config(text=(
-        "task: {path: circle, size: 0.025, duration: 0.6}\n"
-        "solver: {horizon: 30}\n"
-        "model: {kind: welded, derivatives: pinocchio}\n")))
-    assert result.status == "converged", result.message
-    assert result.active_constraints["centripetal_friction"] > 0
-    assert result.violations["centripetal_friction"] <= 1e-4

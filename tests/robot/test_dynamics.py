@@ -100,13 +100,13 @@ BLOCKS = {
 }
 
 
-def test_jacobians_against_central_differences(dynamics):
-    rng = np.random.default_rng(7)
-    x, u = _states(rng, N_KNOTS + 1)
-    lin = dynamics.linearize(x, u[:N_KNOTS])
+def _check_jacobians(dyn, x, u):
+    """Every block of the step's Jacobians against central differences,
+    and the blocks' decoupling; returns the linearization."""
+    lin = dyn.linearize(x, u[:N_KNOTS])
     for i in range(N_KNOTS):
         fast = np.hstack([lin.F_x[i], lin.F_u[i]])
-        fd = _fd_jacobian(dynamics, x[i], u[i], i)
+        fd = _fd_jacobian(dyn, x[i], u[i], i)
         for name, (rows, cols) in BLOCKS.items():
             err = np.linalg.norm(fast[rows, cols] - fd[rows, cols]) / (
                 np.linalg.norm(fd[rows, cols]))
@@ -116,6 +116,13 @@ def test_jacobians_against_central_differences(dynamics):
         assert np.all(fast[L.ARM, 14:29] == 0.0)
         assert np.all(fast[L.TOOL, :14] == 0.0)
         assert np.all(fast[L.TOOL, 35:] == 0.0)
+    return lin
+
+
+def test_jacobians_against_central_differences(dynamics):
+    rng = np.random.default_rng(7)
+    x, u = _states(rng, N_KNOTS + 1)
+    _check_jacobians(dynamics, x, u)
 
 
 def test_naive_autodiff_matches_and_values_agree(dynamics):
@@ -445,14 +452,8 @@ def test_linearly_implicit_tool_step_jacobians_and_cost():
     try:
         rng = np.random.default_rng(8)
         x, u = _states(rng, N_KNOTS + 1)
-        lin = dyn.linearize(x, u[:N_KNOTS])
+        lin = _check_jacobians(dyn, x, u)
         for i in range(N_KNOTS):
-            fast = np.hstack([lin.F_x[i], lin.F_u[i]])
-            fd = _fd_jacobian(dyn, x[i], u[i], i)
-            rows, cols = BLOCKS["tool/x"]
-            err = np.linalg.norm(fast[rows, cols] - fd[rows, cols]) / (
-                np.linalg.norm(fd[rows, cols]))
-            assert err < 1e-5, (i, err)
             assert np.allclose(lin.x_next[i], dyn.step(x[i], u[i], i))
     finally:
         dyn.close()
