@@ -9,9 +9,11 @@ A problem both libraries can state exactly:
   :class:`~drake_softcto.robot.arm_dynamics.ArmDynamics` (Drake,
   derivatives from one AutoDiffXd pass per knot). Crocoddyl's: Pinocchio
   from the same URDF (resolved through Drake's package map), with the
-  model's ``armature`` set to Drake's reflected inertia; Pinocchio's ABA ignores
-  joint damping, so a small Python actuation model applies ``tau = u -
-  b qdot`` (its time is measured and reported);
+  model's ``armature`` set to Drake's reflected inertia
+  (:func:`~drake_softcto.robot.welded_arm_pinocchio.
+  iiwa_pinocchio_model`); Pinocchio's ABA ignores joint damping, so a
+  small Python actuation model applies ``tau = u - b qdot`` (its time is
+  measured and reported);
 * cost (Crocoddyl's convention: running terms times ``dt``): running
   ``1/2 w_p |p_E(q) - p*|^2 + 1/2 w_x |x - x0|^2 + 1/2 w_u |u - g(q0)|^2``
   and terminal ``1/2 W_p |p_E(q_N) - p*|^2 + 1/2 w_x |x_N - x0|^2``, with
@@ -35,17 +37,13 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.multibody.parsing import PackageMap
 
 from drake_softcto.robot.arm_dynamics import (
     ArmDynamics,
     ParallelArmLinearizer,
 )
-from drake_softcto.robot.models import make_arm_plant, use_local_model_library
+from drake_softcto.robot.models import make_arm_plant
 from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
-
-IIWA_URL = ("package://drake_models/iiwa_description/urdf/"
-            "iiwa14_no_collision.urdf")
 
 
 @dataclass
@@ -82,9 +80,6 @@ class ArmReachingProblem:
         self.X_L7E = self.robot.tip_frame.CalcPose(
             context, plant.GetFrameByName("iiwa_link_7", self.robot.iiwa))
         self.damping = self.arm.damping.copy()
-        self.reflected_inertia = np.array([
-            plant.get_joint_actuator(a).default_reflected_inertia()
-            for a in plant.GetJointActuatorIndices(self.robot.iiwa)])
 
     def close(self) -> None:
         self.parallel.close()
@@ -240,11 +235,9 @@ def crocoddyl_available() -> bool:
 
 
 def _pinocchio_model(problem: ArmReachingProblem):
-    import pinocchio
+    from drake_softcto.robot.welded_arm_pinocchio import iiwa_pinocchio_model
 
-    model = pinocchio.buildModelFromUrdf(
-        use_local_model_library(PackageMap()).ResolveUrl(IIWA_URL))
-    model.armature = problem.reflected_inertia.copy()
+    pinocchio, model, _ = iiwa_pinocchio_model(problem.robot)
     joint = model.getJointId("iiwa_joint_7")
     X = problem.X_L7E
     placement = pinocchio.SE3(X.rotation().matrix(), X.translation())

@@ -45,6 +45,33 @@ def _se3(pin, X) -> object:
     return pin.SE3(X.rotation().matrix(), X.translation())
 
 
+def iiwa_pinocchio_model(robot: RobotModel) -> tuple:
+    """``(pinocchio, model, damping)``: the iiwa14 of ``robot``'s plant in
+    Pinocchio, from the same URDF (resolved through the Drake parser's
+    package map), its joint order checked against Drake's, Drake's
+    reflected rotor inertia as ``armature``, and the URDF's joint damping
+    (which Pinocchio's dynamics do not apply)."""
+    try:
+        import pinocchio as pin
+    except ImportError as error:  # pragma: no cover - optional extra
+        raise ValueError(
+            "model.derivatives: pinocchio needs the pin package "
+            "(pip install pin)") from error
+    plant = robot.plant
+    urdf = make_parser(plant).package_map().ResolveUrl(IIWA_URDF)
+    model = pin.buildModelFromUrdf(urdf)
+    joints = [plant.get_joint(j) for j in plant.GetJointIndices(robot.iiwa)
+              if plant.get_joint(j).num_velocities() == 1]
+    names = [model.names[i] for i in range(1, model.njoints)]
+    if names != [j.name() for j in joints]:
+        raise RuntimeError(f"joint order differs: {names}")
+    actuators = [plant.get_joint_actuator(a)
+                 for a in plant.GetJointActuatorIndices(robot.iiwa)]
+    model.armature = np.array([a.default_reflected_inertia()
+                               for a in actuators])
+    return pin, model, np.array([j.default_damping() for j in joints])
+
+
 class PinocchioWeldedArm:
     """Float terms and analytic derivatives of the welded arm (module
     docstring). ``robot``: the Drake welded model (for the URDF, the
@@ -53,26 +80,8 @@ class PinocchioWeldedArm:
     name = "pinocchio"
 
     def __init__(self, robot: RobotModel, num_knots: int = 1):
-        try:
-            import pinocchio as pin
-        except ImportError as error:  # pragma: no cover - optional extra
-            raise ValueError(
-                "model.derivatives: pinocchio needs the pin package "
-                "(pip install pin)") from error
+        pin, model, self.damping = iiwa_pinocchio_model(robot)
         self.pin = pin
-        plant = robot.plant
-        urdf = make_parser(plant).package_map().ResolveUrl(IIWA_URDF)
-        model = pin.buildModelFromUrdf(urdf)
-        joints = [plant.get_joint(j) for j in plant.GetJointIndices(
-            robot.iiwa) if plant.get_joint(j).num_velocities() == 1]
-        names = [model.names[i] for i in range(1, model.njoints)]
-        if names != [j.name() for j in joints]:
-            raise RuntimeError(f"joint order differs: {names}")
-        actuators = [plant.get_joint_actuator(a)
-                     for a in plant.GetJointActuatorIndices(robot.iiwa)]
-        model.armature = np.array([a.default_reflected_inertia()
-                                   for a in actuators])
-        self.damping = np.array([j.default_damping() for j in joints])
         flange = model.frames[model.getFrameId("iiwa_link_ee_kuka")]
         joint = flange.parentJoint
         X_JT = flange.placement * _se3(pin, X_FT)
