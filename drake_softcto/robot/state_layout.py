@@ -56,17 +56,19 @@ INPUT_NAMES = (["W_tau_x", "W_tau_y", "W_tau_z", "W_f_x", "W_f_y", "W_f_z"]
                + [f"tau{i + 1}" for i in range(7)])
 
 
+def check(array: np.ndarray, size: int, name: str) -> np.ndarray:
+    """``array`` as floats with ``size`` entries per knot (either
+    model's layout)."""
+    array = np.asarray(array, dtype=float)
+    if array.shape[-1] != size:
+        raise ValueError(f"{name} must have {size} entries per knot "
+                         f"(got shape {array.shape})")
+    return array
+
+
 def check_state(x: np.ndarray, name: str = "x") -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    if x.shape[-1] != NX:
-        raise ValueError(f"{name} must have {NX} entries per knot "
-                         f"(got shape {x.shape})")
-    return x
+    return check(x, NX, name)
 
 
 def check_input(u: np.ndarray, name: str = "u") -> np.ndarray:
-    u = np.asarray(u, dtype=float)
-    if u.shape[-1] != NU:
-        raise ValueError(f"{name} must have {NU} entries per knot "
-                         f"(got shape {u.shape})")
-    return u
+    return check(u, NU, name)

@@ -276,8 +276,8 @@ class WeldedDynamics:
         return self._advance(terms, x, np.array([knot]), False).x_next[0]
 
     def rollout(self, x0: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
-        x0 = W.check(x0, W.NX, "x0")
-        u_trj = W.check(u_trj, W.NU, "u_trj")
+        x0 = L.check(x0, W.NX, "x0")
+        u_trj = L.check(u_trj, W.NU, "u_trj")
         x_trj = np.empty((u_trj.shape[0] + 1, W.NX))
         x_trj[0] = x0
         for i, u in enumerate(u_trj):
@@ -367,8 +367,8 @@ class WeldedDynamics:
         """Jacobians of every step of a trajectory (module docstring);
         ``x_trj`` (n+1) and ``u_trj`` (n) may be a window starting at
         ``first_knot``."""
-        x_trj = W.check(x_trj, W.NX, "x_trj")
-        u_trj = W.check(u_trj, W.NU, "u_trj")
+        x_trj = L.check(x_trj, W.NX, "x_trj")
+        u_trj = L.check(u_trj, W.NU, "u_trj")
         n, dt = u_trj.shape[0], self.dt
         if x_trj.shape[0] != n + 1:
             raise ValueError(f"x_trj needs {n + 1} knots for {n} inputs "

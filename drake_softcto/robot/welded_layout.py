@@ -16,8 +16,6 @@ slice      size     meaning
 
 from __future__ import annotations
 
-import numpy as np
-
 NQ = 7
 NX = 17
 NU = 7
@@ -30,12 +28,3 @@ F = slice(14, 17)
 STATE_NAMES = ([f"q{i + 1}" for i in range(7)]
                + [f"qdot{i + 1}" for i in range(7)] + ["F_x", "F_y", "F_z"])
 INPUT_NAMES = [f"tau{i + 1}" for i in range(7)]
-
-
-def check(array: np.ndarray, size: int, name: str) -> np.ndarray:
-    """``array`` as floats with ``size`` entries per knot."""
-    array = np.asarray(array, dtype=float)
-    if array.shape[-1] != size:
-        raise ValueError(f"{name} must have {size} entries per knot "
-                         f"(got shape {array.shape})")
-    return array
