@@ -14,14 +14,15 @@ the nominal start (as the offline plan is).
 
 :class:`MpcController` (a Drake ``LeafSystem``) runs it in the station
 (:func:`~drake_softcto.simulation.station.make_station` with
-``reference_source``): a periodic update every ``mpc.period`` reads
-``estimated_state`` and ``force``; its outputs are the targets of the
-station's Cartesian wrench controller (the same controller as
-``softcto validate``): the planned tool pose and twist and joint
-positions (first-order hold between knots), the planned flange wrench
-``W_u`` and joint accelerations (per interval). The impedance of that
-controller, at 1 kHz, is the feedback between updates; the DDP gains
-are kept with each plan (``MpcPlan.K``) but not applied.
+``torque_source``: the same plant, pad and force sensor as ``softcto
+validate``): a periodic event every ``mpc.period`` reads
+``estimated_state`` and ``force``; its ``joint_torques`` output, at the
+plant's 1 kHz, is the plan's torques plus its DDP gains times the
+measured state ``[q, qdot, F_measured]`` less the planned one
+(first-order hold between knots). Feeding the plan instead as targets to
+the station's Cartesian wrench controller, without the gains, was
+measured to run the force away (5 to 28 N in 0.5 s on the circle: the
+desired pose restarts at the measured pose every update).
 
 Honest timing: a plan computed from the measurement at station time
 ``s`` (taking ``c`` seconds of wall time) is applied from ``s + max(
@@ -43,7 +44,6 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
-from drake_softcto.robot import state_layout as L
 from drake_softcto.solvers.admm import ADMMSolver
 
 
@@ -170,10 +170,9 @@ class MpcController(LeafSystem):
     """The planner in the loop (module docstring).
 
     Input ports ``estimated_state`` (14) and ``force`` (6, the sensor's
-    ``[F_W, p_WC]``); output ports ``desired_tool`` (12),
-    ``desired_joints`` (7), ``feedforward_wrench`` (6),
-    ``desired_accelerations`` (7). ``settle_time``: station time of plan
-    time 0 (the station settles on the first knot before).
+    ``[F_W, p_WC]``); output port ``joint_torques`` (7). ``settle_time``:
+    station time of plan time 0 (the station settles on the first knot
+    before, with its hold torques and gains).
     """
 
     def __init__(self, planner: RecedingHorizonPlanner, settle_time: float,
@@ -185,13 +184,6 @@ class MpcController(LeafSystem):
         self.duration = float(duration)
         self._state = self.DeclareVectorInputPort("estimated_state", 14)
         self._force = self.DeclareVectorInputPort("force", 6)
-        for name, size, part in (("desired_tool", 12, "tool"),
-                                 ("desired_joints", 7, "q"),
-                                 ("feedforward_wrench", 6, "W"),
-                                 ("desired_accelerations", 7, "a")):
-            self.DeclareVectorOutputPort(
-                name, size, lambda context, out, part=part:
-                out.SetFromVector(self._targets(context)[part]))
         self.DeclareVectorOutputPort("joint_torques", 7, self._torques)
         self.DeclarePeriodicPublishEvent(self.period, self.settle_time,
                                          self._update)
@@ -260,25 +252,3 @@ class MpcController(LeafSystem):
         x = np.concatenate([self._state.Eval(context),
                             self._force.Eval(context)[:3]])
         output.SetFromVector(plan.model_u[k] + plan.K[k] @ (x - x_plan))
-
-    def _targets(self, context) -> dict:
-        s = context.get_time()
-        plan = self._active(s)
-        if s < self.settle_time:
-            # Settling on the first knot at rest, as softcto validate does.
-            x = plan.x[0]
-            zero = np.zeros(3)
-            return {"tool": np.concatenate([x[L.P_E], x[L.RPY], zero,
-                                            zero]),
-                    "q": x[L.Q], "W": plan.u[0, L.W_U], "a": np.zeros(7)}
-        t = s - self.settle_time
-        h = self.planner.dt
-        n = plan.u.shape[0]
-        k = int(np.clip(np.floor((t - plan.times[0]) / h), 0, n - 1))
-        a = float(np.clip((t - plan.times[k]) / h, 0.0, 1.0))
-        x = (1.0 - a) * plan.x[k] + a * plan.x[k + 1]
-        return {"tool": np.concatenate([x[L.P_E], x[L.RPY], x[L.V_E],
-                                        x[L.RPY_DOT]]),
-                "q": x[L.Q], "W": plan.u[k, L.W_U],
-                "a": (plan.x[k + 1, L.V] - plan.x[k, L.V]) / h}
-

@@ -359,17 +359,12 @@ def rest_trajectory(config: cfg.Config, height: float = 0.05,
 def make_station(config: cfg.Config, desired: DesiredTrajectory | None = None,
                  mode: str = "position_wrench",
                  translational_stiffness: float | None = None,
-                 meshcat=None, reference_source=None,
-                 torque_source=None) -> Station:
+                 meshcat=None, torque_source=None) -> Station:
     """Build the validation station for ``desired`` (module docstring;
     default :func:`rest_trajectory`).
 
-    ``reference_source``: a system that produces the controller's targets
-    itself (output ports ``desired_tool``, ``desired_joints``,
-    ``feedforward_wrench``, ``desired_accelerations``; input ports
-    ``estimated_state`` and ``force`` are connected to the arm's state
-    and the force sensor), in place of the trajectory sources.
-    ``torque_source``: a system with those two inputs and a
+    ``torque_source``: a system with input ports ``estimated_state`` and
+    ``force`` (connected to the arm's state and the force sensor) and a
     ``joint_torques`` output that drives the arm's actuation itself, in
     place of the Cartesian controller (whose output is then unused), e.g.
     the receding-horizon controller of :mod:`drake_softcto.control.mpc`.
@@ -407,22 +402,18 @@ def make_station(config: cfg.Config, desired: DesiredTrajectory | None = None,
                     controller.GetInputPort("estimated_state"))
     targets = ("desired_tool", "desired_joints", "feedforward_wrench",
                "desired_accelerations")
-    for source in (reference_source, torque_source):
-        if source is not None:
-            builder.AddSystem(source)
-            builder.Connect(plant.get_state_output_port(robot.iiwa),
-                            source.GetInputPort("estimated_state"))
-            builder.Connect(sensor.get_output_port(),
-                            source.GetInputPort("force"))
-    if reference_source is None:
-        ports = [source.get_output_port()
-                 for source in _sources(builder, desired)]
-    else:
-        ports = [reference_source.GetOutputPort(name) for name in targets]
-    for name, port in zip(targets, ports, strict=True):
-        builder.Connect(port, controller.GetInputPort(name))
-    actuation = (controller.get_output_port() if torque_source is None
-                 else torque_source.GetOutputPort("joint_torques"))
+    for name, source in zip(targets, _sources(builder, desired),
+                            strict=True):
+        builder.Connect(source.get_output_port(),
+                        controller.GetInputPort(name))
+    actuation = controller.get_output_port()
+    if torque_source is not None:
+        builder.AddSystem(torque_source)
+        builder.Connect(plant.get_state_output_port(robot.iiwa),
+                        torque_source.GetInputPort("estimated_state"))
+        builder.Connect(sensor.get_output_port(),
+                        torque_source.GetInputPort("force"))
+        actuation = torque_source.GetOutputPort("joint_torques")
     builder.Connect(actuation, plant.get_actuation_input_port(robot.iiwa))
     builder.Connect(plant.get_contact_results_output_port(),
                     sensor.GetInputPort("contact_results"))
