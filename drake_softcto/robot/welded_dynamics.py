@@ -216,19 +216,18 @@ class WeldedDynamics:
         v_E = (J_v @ v[:, :, None])[:, :, 0]
         w_pred = v + dt * terms.qddot
         v_pred = (J_v @ w_pred[:, :, None])[:, :, 0]
+        mob, kappa = _mat(mobility_dt), self.kappa[knots]
         if seed:
             y = BatchDual.seed(np.hstack([v_E, F, v_pred]))
             args = (tuple(y[3:6]), tuple(y[0:3]), tuple(y[6:9]))
-            kappa = self.kappa[knots]
         elif x.shape[0] == 1:  # one knot: plain floats are fastest
             args = tuple(tuple(float(c) for c in a[0])
                          for a in (F, v_E, v_pred))
-            kappa = float(self.kappa[knots[0]])
+            mob = tuple(tuple(float(e) for e in row)
+                        for row in mobility_dt[0])
+            kappa = float(kappa[0])
         else:
             args = (_vec(F), _vec(v_E), _vec(v_pred))
-            kappa = self.kappa[knots]
-        mob = (tuple(tuple(float(e) for e in row) for row in mobility_dt[0])
-               if (x.shape[0] == 1 and not seed) else _mat(mobility_dt))
         out = linearly_implicit_force(args[0], args[1], args[2], mob, kappa,
                                       dt, self.contact, self.N)
         F_next = (BatchDual.values(list(out[0])) if seed
@@ -406,9 +405,9 @@ class WeldedDynamics:
         dL_delta = dt * (np.einsum("nrjk,nj->nrk", J_v_q, B_delta)
                          + np.einsum("nij,njk->nik", J_v,
                                      d_qn[:, :, :7] - d_a0[:, :, :7]))
-        S_inv_phi = np.linalg.solve(np.array(S).transpose(2, 0, 1)
-                                    if np.ndim(S[0][0]) else np.array(S),
-                                    np.array(phi_v).transpose(2, 0, 1))
+        # S and Phi' as (3, 3, n) values of the batch: per knot (n, 3, 3).
+        S_inv_phi = np.linalg.solve(np.moveaxis(np.array(S), 2, 0),
+                                    np.moveaxis(np.array(phi_v), 2, 0))
         keep = np.asarray(keep, dtype=bool).reshape(-1)
         dF_next[:, :, 0:7] += np.where(
             keep[:, None, None],
