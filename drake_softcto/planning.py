@@ -60,6 +60,8 @@ class PlanResult:
     #: ``x_trj``/``u_trj`` are always the paper's 29 states/13 inputs.
     model_x: np.ndarray | None = None
     model_u: np.ndarray | None = None
+    #: The ADMM's splitting at its last iteration (a dual warm start).
+    duals: object = None
 
     @property
     def converged(self) -> bool:
@@ -136,14 +138,17 @@ def transcription_options(config: cfg.Config):
 
 def plan(config: cfg.Config, solver: str = "admm", callback=None,
          problem: SoftContactProblem | None = None,
-         warm_start: tuple[np.ndarray, np.ndarray] | None = None
-         ) -> PlanResult:
+         warm_start: tuple[np.ndarray, np.ndarray] | None = None,
+         on_iterate=None, duals=None) -> PlanResult:
     """Solve the task of ``config`` (module docstring).
 
     ``warm_start = (x_trj, u_trj)`` (e.g. a saved plan's, same task and
     horizon) replaces the configured initial guess: started at another
     solver's answer, IPOPT or SNOPT certifies it (or finds a lower
-    cost).
+    cost). ``on_iterate(elapsed, x, u)``: every iterate the solver
+    reports, and the returned one (the benchmark's traces). ``duals``
+    (ADMM only): a previous plan's :attr:`PlanResult.duals`, shifted to
+    this problem, as the dual side of a warm start.
     """
     if solver not in SOLVERS:
         raise ValueError(f"--solver must be one of {', '.join(SOLVERS)} "
@@ -157,7 +162,8 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
             x_init, u_init = problem.initial_guess()
         if solver == "admm":
             result = ADMMSolver(problem, admm_options(config)).solve(
-                u_init, x_init, callback=callback, initial_is_rollout=False)
+                u_init, x_init, callback=callback, initial_is_rollout=False,
+                on_iterate=on_iterate, duals=duals)
             trace = dataclasses.asdict(result.trace)
         else:
             from drake_softcto.solvers.mathematical_program import (
@@ -166,7 +172,7 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
 
             result = solve_with_mathematical_program(
                 problem, solver, x_init, u_init, callback=callback,
-                options=transcription_options(config))
+                options=transcription_options(config), on_iterate=on_iterate)
             trace = result.trace
         x, u = result.x_trj, result.u_trj
         if x is None:
@@ -187,7 +193,7 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
             getattr(result, "stopping_rule", "") or result.status,
             getattr(result, "ddp_statuses", {}),
             problem.sets.active_counts(x, u), problem.sets.limits(),
-            model_x, model_u)
+            model_x, model_u, getattr(result, "duals", None))
     finally:
         if own:
             problem.close()

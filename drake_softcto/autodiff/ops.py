@@ -63,6 +63,8 @@ def cos(x: Scalar) -> Scalar:
 
 def value_of(x: Scalar) -> float | np.ndarray:
     """The float value(s) of ``x`` with derivatives dropped."""
+    if type(x) is float:  # the scalar rollouts' hot path
+        return x
     if isinstance(x, (float, int)):
         return float(x)
     if hasattr(x, "value") and callable(x.value):  # AutoDiffXd
@@ -81,7 +83,11 @@ def where(condition: Any, if_true: Scalar, if_false: Scalar) -> Scalar:
     The condition must be computed from values (never from derivatives),
     e.g. ``value_of(x) > 0``.
     """
-    if isinstance(condition, (bool, np.bool_)):
+    if condition is True:  # the scalar rollouts' hot path
+        return if_true
+    if condition is False:
+        return if_false
+    if isinstance(condition, np.bool_):
         return if_true if condition else if_false
     if isinstance(if_true, BatchDual) or isinstance(if_false, BatchDual):
         return BatchDual.select(condition, if_true, if_false)
@@ -147,8 +153,10 @@ def transpose(m: Mat3) -> Mat3:
 
 
 def matmul(a: Mat3, b: Mat3) -> Mat3:
-    bt = transpose(b)
-    return tuple(tuple(dot(a[i], bt[j]) for j in range(3)) for i in range(3))
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = b
+    return tuple((r0 * b00 + r1 * b10 + r2 * b20,
+                  r0 * b01 + r1 * b11 + r2 * b21,
+                  r0 * b02 + r1 * b12 + r2 * b22) for r0, r1, r2 in a)
 
 
 def outer(a: Vec3, b: Vec3) -> Mat3:
@@ -156,7 +164,8 @@ def outer(a: Vec3, b: Vec3) -> Mat3:
 
 
 def mat_add(a: Mat3, b: Mat3) -> Mat3:
-    return tuple(tuple(a[i][j] + b[i][j] for j in range(3)) for i in range(3))
+    return tuple((ra[0] + rb[0], ra[1] + rb[1], ra[2] + rb[2])
+                 for ra, rb in zip(a, b, strict=True))
 
 
 def mat_scale(s: Scalar, a: Mat3) -> Mat3:

@@ -3,38 +3,55 @@ peer check (a script, not a test: ``softcto benchmark --only solvers``).
 
 In one process and one run:
 
-* every solver on each task at the default horizon, and on the circle at
-  each horizon of ``horizons`` (task duration fixed, ``dt = T / N``); one
-  :class:`~drake_softcto.problem.ocp.SoftContactProblem` per case, shared
-  by the solvers, each starting from the same initial guess and judged
-  by :func:`~drake_softcto.solvers.evaluation.evaluate_solution`. The
-  guess is ``hold`` (the arm holding the tool still at the start, see
-  :meth:`~drake_softcto.problem.ocp.SoftContactProblem.initial_guess`):
-  the line's and the circle's references are themselves dynamically
-  consistent optima, from which every solver stops at once;
-* the accuracy criterion, one for all solvers, on each final iterate
-  (judged by :func:`~drake_softcto.solvers.evaluation.
-  evaluate_solution`): max violation <= :data:`ACCURACY_VIOLATION`
-  (1e-4) and cost within :data:`ACCURACY_COST_RELATIVE` (0.1 %) of the
-  best cost of the case (the lowest over the solvers' iterates that meet
-  the violation bound), or within :data:`ACCURACY_COST_ABSOLUTE` (1e-6)
-  when that best is ~0. Per case ``reached_accuracy`` and
-  ``accuracy_time_bound_s`` (the solve time when the final iterate is
-  accurate: an upper bound on the time to accuracy, which needs traces
-  with times of every solver);
-* ``ratios``: solve time of IPOPT and SNOPT over the ADMM's. A ratio in
-  which the other solver did not reach the accuracy is a lower bound
-  (``*_over_admm_lower_bound``, written "> x"); where the ADMM did not,
-  there is no ratio. The cost gap ``(J_solver - J_admm) / |J_admm| *
-  100`` per case, the ADMM's gap to the best solver relative and
-  absolute, and that gap as a percentage of the initial guess's cost;
-* ``scaling_exponent``: per solver, the slope of log(time) against log(N)
-  over the circle horizons, **only over the runs that reached the
-  accuracy** (at least two; ``scaling_runs`` says how many);
+* a suite of cases (:mod:`drake_softcto.benchmarks.cases`: ``tasks``, the
+  paper's three; ``constrained``, the binding-constraint variants), each
+  at every horizon of ``horizons`` (the case's duration fixed, ``dt = T
+  / N``); one :class:`~drake_softcto.problem.ocp.SoftContactProblem` per
+  case, shared by the solvers, each from the same initial guess
+  (``hold``: the start state held still; the solver must find the
+  motion);
+* a **trace** per solve: every iterate the solver reports (ADMM: each
+  iteration and the returned one; IPOPT: each iteration; SNOPT: each
+  function evaluation, line-search trial points included, which can
+  only make its times shorter), at most one per :data:`TRACE_INTERVAL`
+  (or 1 % of the time elapsed) of wall time, copied during the solve
+  and judged after it by :func:`~drake_softcto.solvers.evaluation.
+  evaluate_solution` (cost and max violation, the dynamics included):
+  judging costs no solver time;
+* **accuracy**, one criterion for all: max violation <=
+  :data:`ACCURACY_VIOLATION` (1e-4) and cost within
+  :data:`ACCURACY_COST_RELATIVE` (0.1 %) of the best cost known for the
+  case (the lowest over the solvers' returned iterates that meet the
+  violation bound; a transient iterate may lie below the optimum), or
+  within :data:`ACCURACY_COST_ABSOLUTE` (1e-6) when that best is ~0
+  (two-sided). Per solve ``time_to_accuracy_s`` (the first traced time
+  at which the iterate is accurate; null when never),
+  ``reached_accuracy``, ``final_accurate`` (the returned iterate);
+* ``ratios``: time to accuracy of IPOPT and SNOPT over the ADMM's. When
+  the other solver never reached the accuracy, its whole solve time over
+  the ADMM's is a lower bound (``*_over_admm_lower_bound``, written
+  "> x"); when the ADMM did not, there is no ratio;
+* ``scaling_exponent``: per solver, the slope of log(time to accuracy)
+  against log(N) over the circle's horizons, **only over runs that
+  reached the accuracy** (at least two; ``scaling_runs`` says how many);
+* ``warm_start`` (optional): per case, the problem one knot later
+  (:meth:`~drake_softcto.problem.ocp.SoftContactProblem.shift`: the
+  reference advanced, its end held) and the ADMM's converged plan shifted
+  by one knot (its last input repeated, the last knot rolled out), the
+  initial state moved 0.5 mm along the path's tangent plane (arm posture
+  and tool state kept consistent) and 0.1 N in normal force; every
+  solver re-solves from that guess (``admm_duals``: the ADMM with its
+  splitting, duals and penalties, shifted the same way, which the NLP
+  solvers through Drake cannot take), the ADMM also cold from ``hold``:
+  ``warm_start_time_s`` per solver and the ADMM's cold / warm ratios,
+  against the cold solve of the shifted problem and against the case's
+  own cold solve;
 * ``reaching``: :mod:`drake_softcto.benchmarks.reaching` at N = 100, 200.
 
-Written: ``benchmark.json`` (section ``solvers``), ``benchmark.md`` (the
-same as tables) and ``solve_time_vs_horizon.png``.
+Written: ``benchmark.json`` (section ``solvers``, traces included),
+``benchmark.md`` (tables), ``solve_time_vs_horizon.png`` and one
+``convergence_<case>_n<N>.png`` per case (cost gap and violation
+against time, every solver).
 """
 
 from __future__ import annotations
@@ -45,76 +62,283 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_softcto.benchmarks.cases import case_config, suite_cases
 from drake_softcto.planning import plan
-from drake_softcto.problem.config import (
-    BUILTIN_PATHS as PATHS,
-)
-from drake_softcto.problem.config import DEFAULT_HORIZON, load_config
+from drake_softcto.problem.config import load_config
 from drake_softcto.problem.ocp import SoftContactProblem
+from drake_softcto.robot import state_layout as L
+from drake_softcto.solvers.evaluation import evaluate_solution
 
 SOLVERS = ("admm", "ipopt", "snopt")
-HORIZONS = (50, 100, 200, 400)
+HORIZONS = (50, 100, 200)
 #: The accuracy criterion (module docstring).
 ACCURACY_VIOLATION = 1e-4
 ACCURACY_COST_RELATIVE = 1e-3
 ACCURACY_COST_ABSOLUTE = 1e-6
+#: Least wall time between two traced iterates: TRACE_INTERVAL [s] or
+#: TRACE_RELATIVE of the time elapsed (a log-spaced trace: a time to
+#: accuracy is known to within 1 %, and judging a 600 s trace stays cheap).
+TRACE_INTERVAL = 0.05
+TRACE_RELATIVE = 0.01
+#: The warm start's perturbation: tip displacement [m], normal force [N].
+WARM_SHIFT_M = 5e-4
+WARM_FORCE_N = 0.1
 
 
-def _case(config_text: str, solvers, log) -> list[dict]:
-    config = load_config(text=config_text)
-    problem = SoftContactProblem(config)
-    rows = []
+class IterateRecorder:
+    """Copies of the iterates a solver reports (``on_iterate``), at
+    most one per ``max(interval, relative * elapsed)`` seconds; the last
+    one reported is always kept (the returned iterate)."""
+
+    def __init__(self, interval: float = TRACE_INTERVAL,
+                 relative: float = TRACE_RELATIVE):
+        self.interval, self.relative = interval, relative
+        self.points: list = []
+        self._last = None
+
+    def __call__(self, elapsed: float, x: np.ndarray, u: np.ndarray
+                 ) -> None:
+        self._last = (float(elapsed), np.array(x), np.array(u))
+        gap = max(self.interval, self.relative * elapsed)
+        if not self.points or elapsed - self.points[-1][0] >= gap:
+            self.points.append(self._last)
+            self._last = None
+
+    def judged(self, problem) -> dict:
+        """The trace: time, cost and max violation of every iterate."""
+        points = self.points + ([self._last] if self._last else [])
+        trace = {"time": [], "cost": [], "max_violation": []}
+        for t, x, u in points:
+            q = evaluate_solution(problem, x, u)
+            trace["time"].append(t)
+            trace["cost"].append(float(q.cost))
+            trace["max_violation"].append(float(q.max_constraint_violation))
+        return trace
+
+
+def _solve(config, solver, problem, log, label, warm=None,
+           duals=None) -> dict:
+    log(f"  {label} {solver}{' (+ duals)' if duals else ''} ...")
+    recorder = IterateRecorder()
+    result = plan(config, solver, problem=problem, warm_start=warm,
+                  on_iterate=recorder, duals=duals)
+    summary = result.summary()
+    log(f"    {result.status}, {result.solve_time:.2f} s, "
+        f"{result.iterations} iterations, cost {result.cost:.6e}, "
+        f"violation {result.max_constraint_violation:.1e}")
+    return {
+        "solver": solver,
+        "status": result.status,
+        "converged": result.converged,
+        "message": result.message,
+        "solve_time_s": float(result.solve_time),
+        "iterations": int(result.iterations),
+        "cost": float(result.cost),
+        "max_constraint_violation": float(result.max_constraint_violation),
+        "normal_force_rmse_N": summary["normal_force_rmse_N"],
+        "path_rmse_m": summary["path_rmse_m"],
+        "trace": recorder.judged(problem),
+        "_plan": (result.model_x, result.model_u, result.duals),
+    }
+
+
+def perturbed_start(problem: SoftContactProblem, x: np.ndarray,
+                    shift: float = WARM_SHIFT_M,
+                    force: float = WARM_FORCE_N) -> np.ndarray:
+    """State ``x`` (29) with the tool tip moved by ``shift`` along the
+    path's tangent (in the surface plane, normal to the tip velocity)
+    through the arm's posture (minimum-norm joint step, the tool state
+    recomputed from the arm), and the normal force changed by ``force``
+    (:func:`~drake_softcto.robot.kinematics.consistent_state`)."""
+    from drake_softcto.robot.kinematics import consistent_state
+
+    robot, plant = problem.robot, problem.robot.plant
+    context = plant.CreateDefaultContext()
+    q, qdot = x[L.Q].copy(), x[L.V].copy()
+    N = problem.sets.normal
+    v = x[L.V_E] - (x[L.V_E] @ N) * N
+    direction = (np.cross(N, v) if np.linalg.norm(v) > 1e-9
+                 else np.array([1.0, 0.0, 0.0]))
+    direction /= np.linalg.norm(direction)
+
+    def tip(q_):
+        return consistent_state(robot, problem.contact, q_, qdot, 1.0,
+                                context=context, dt=problem.dt)[L.P_E]
+
+    h = 1e-6
+    J = np.column_stack([(tip(q + h * e) - tip(q - h * e)) / (2 * h)
+                         for e in np.eye(7)])
+    for _ in range(3):  # Newton on the tip position
+        error = x[L.P_E] + shift * direction - tip(q)
+        q = q + np.linalg.pinv(J) @ error
+    F_z = float(x[L.F] @ N) + force
+    return consistent_state(robot, problem.contact, q, qdot, F_z,
+                            float(problem.reference.kappa[0]),
+                            context=context, dt=problem.dt)
+
+
+def _shifted(problem, x: np.ndarray, u: np.ndarray, x0: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """The plan one knot later (last input repeated, its knot rolled
+    out), starting at ``x0``."""
+    u_s = np.vstack([u[1:], u[-1:]])
+    x_last = problem.step(x[-1], u[-1], problem.horizon - 1)
+    x_s = np.vstack([x[1:], x_last[None]])
+    x_s[0] = x0
+    return x_s, u_s
+
+
+def _case(name: str, horizon: int, solvers, time_limit: float,
+          initial_guess: str, warm_start: bool, log) -> tuple[list, dict]:
+    config = load_config(text=case_config(
+        name, horizon, f", time_limit: {time_limit}, initial_guess: "
+        f"{initial_guess}"))
+    label = f"{name} N={horizon}"
+    try:
+        problem = SoftContactProblem(config)
+    except ValueError as error:  # e.g. dt past the model's stability
+        log(f"  {label}: not run ({error})")
+        return [], {"task": name, "horizon": int(horizon),
+                    "skipped": str(error)}
+    rows, warm = [], None
     try:
         x_init, u_init = problem.initial_guess()
         initial_cost = float(problem.calc(x_init, u_init)[0])
         for solver in solvers:
-            log(f"  {config.task.path} N={config.solver.horizon} {solver} "
-                "...")
-            result = plan(config, solver, problem=problem)
-            summary = result.summary()
-            rows.append({
-                "task": config.task.path,
-                "horizon": int(config.solver.horizon),
-                "solver": solver,
-                "status": result.status,
-                "converged": result.converged,
-                "message": result.message,
-                "solve_time_s": float(result.solve_time),
-                "iterations": int(result.iterations),
-                "cost": float(result.cost),
-                "initial_cost": initial_cost,
-                "max_constraint_violation":
-                    float(result.max_constraint_violation),
-                "normal_force_rmse_N": summary["normal_force_rmse_N"],
-                "path_rmse_m": summary["path_rmse_m"],
-            })
-            log(f"    {result.status}, {result.solve_time:.2f} s, "
-                f"{result.iterations} iterations, cost {result.cost:.6e}, "
-                f"violation {result.max_constraint_violation:.1e}")
+            row = _solve(config, solver, problem, log, label)
+            row.update(task=name, horizon=int(horizon),
+                       initial_cost=initial_cost)
+            rows.append(row)
+        mark_accuracy(rows)
+        admm = next((r for r in rows if r["solver"] == "admm"), None)
+        if warm_start and admm is not None and admm["final_accurate"]:
+            warm = _warm_start(config, problem, admm, solvers, label, log)
     finally:
         problem.close()
-    return rows
+    for row in rows:
+        row.pop("_plan", None)
+    return rows, warm
+
+
+def _warm_start(config, problem, admm: dict, solvers, label, log) -> dict:
+    """The warm-start case of one converged ADMM plan (module
+    docstring)."""
+    x, u, duals = admm["_plan"]
+    x0 = perturbed_start(problem, x[1])
+    guess = _shifted(problem, x, u, x0)
+    problem.shift(1, x0)
+    cold = _solve(config, "admm", problem, log, label + " cold")
+    cold.update(task="cold", horizon=problem.horizon)
+    rows = []
+    for solver in solvers:
+        row = _solve(config, solver, problem, log, label + " warm",
+                     warm=guess)
+        row.update(task="warm", horizon=problem.horizon)
+        rows.append(row)
+    if "admm" in solvers and duals is not None:
+        # The ADMM's own warm start: its splitting shifted too.
+        row = _solve(config, "admm", problem, log, label + " warm",
+                     warm=guess, duals=duals.shifted(1))
+        row.update(task="warm", horizon=problem.horizon,
+                   solver="admm_duals")
+        rows.append(row)
+    out = {"perturbation": {"tip_m": WARM_SHIFT_M,
+                            "normal_force_N": WARM_FORCE_N,
+                            "shift_knots": 1},
+           "cold_admm": _public(cold),
+           "solvers": {row["solver"]: _public(row) for row in rows}}
+    _judge_warm(out, admm["time_to_accuracy_s"])
+    return out
+
+
+def _judge_warm(warm: dict, case_cold: float | None) -> None:
+    """Accuracy of a warm-start group and the ADMM's cold / warm ratios:
+    against the cold solve of the shifted problem and against the case's
+    own cold solve ``case_cold`` (the unshifted problem from its
+    guess)."""
+    rows = list(warm["solvers"].values())
+    _accuracy(rows + [warm["cold_admm"]])
+    for row in rows:
+        row["warm_start_time_s"] = row["time_to_accuracy_s"]
+    c = warm["cold_admm"]["time_to_accuracy_s"]
+    warm["cold_admm_case_time_to_accuracy_s"] = case_cold
+    for name in ("admm", "admm_duals"):
+        w = warm["solvers"].get(name, {}).get("warm_start_time_s")
+        warm[f"{name}_cold_over_warm"] = (c / w if w and c else None)
+        warm[f"{name}_case_cold_over_warm"] = (
+            case_cold / w if w and case_cold else None)
+
+
+def rejudge(section: dict) -> dict:
+    """A saved section judged again from its traces (accuracy, ratios,
+    exponents, warm starts): what a changed criterion would report,
+    without solving again."""
+    cases = section["cases"]
+    out = _section(cases, section["initial_guess"], section["time_limit_s"],
+                   section.get("suite", "tasks"), section.get("warm_start"),
+                   section.get("skipped"))
+    for warm in out["warm_start"]:
+        admm = next((c for c in cases if c["task"] == warm["task"]
+                     and c["horizon"] == warm["horizon"]
+                     and c["solver"] == "admm"), {})
+        _judge_warm(warm, admm.get("time_to_accuracy_s"))
+    for key in ("reaching",):
+        if key in section:
+            out[key] = section[key]
+    return out
+
+
+def _public(row: dict) -> dict:
+    return {k: v for k, v in row.items() if not k.startswith("_")}
+
+
+def _accuracy(group: list[dict]) -> None:
+    """Accuracy of one case's solves against their common best (module
+    docstring); sets ``best_cost``, ``time_to_accuracy_s``,
+    ``reached_accuracy`` and ``final_accurate``.
+
+    The best is over the solvers' *returned* iterates: a transient
+    iterate within the violation bound may lie below the optimum (seen:
+    1 % below it at a violation of 7.5e-5), so it is neither the best nor
+    accurate (the cost test is two-sided).
+    """
+    costs = [c["cost"] for c in group
+             if c["cost"] is not None
+             and c["max_constraint_violation"] is not None
+             and c["max_constraint_violation"] <= ACCURACY_VIOLATION
+             and math.isfinite(c["cost"])]
+    best = min(costs) if costs else math.nan
+    slack = max(ACCURACY_COST_RELATIVE * abs(best), ACCURACY_COST_ABSOLUTE)
+
+    def accurate(cost, violation):
+        # Saved results write non-finite values as null.
+        if cost is None or violation is None:
+            return False
+        return bool(costs) and violation <= ACCURACY_VIOLATION and (
+            abs(cost - best) <= slack)
+
+    for c in group:
+        trace = c.get("trace") or {}
+        first = None
+        for t, j, v in zip(trace.get("time", []), trace.get("cost", []),
+                           trace.get("max_violation", []), strict=True):
+            if accurate(j, v):
+                first = float(t)
+                break
+        final = accurate(c["cost"], c["max_constraint_violation"])
+        if first is None and final:
+            first = float(c["solve_time_s"])
+        c["best_cost"] = best
+        c["final_accurate"] = final
+        c["reached_accuracy"] = first is not None
+        c["time_to_accuracy_s"] = first
 
 
 def mark_accuracy(cases: list[dict]) -> None:
-    """Set ``reached_accuracy``, ``best_cost`` and
-    ``accuracy_time_bound_s`` on every case (module docstring)."""
+    """:func:`_accuracy` per case (task and horizon)."""
     for task, horizon in {(c["task"], c["horizon"]) for c in cases}:
-        group = [c for c in cases
-                 if c["task"] == task and c["horizon"] == horizon]
-        feasible = [c["cost"] for c in group
-                    if c["max_constraint_violation"] <= ACCURACY_VIOLATION
-                    and math.isfinite(c["cost"])]
-        best = min(feasible) if feasible else math.nan
-        slack = max(ACCURACY_COST_RELATIVE * abs(best),
-                    ACCURACY_COST_ABSOLUTE)
-        for c in group:
-            ok = bool(feasible) and (
-                c["max_constraint_violation"] <= ACCURACY_VIOLATION
-                and c["cost"] <= best + slack)
-            c["best_cost"] = best
-            c["reached_accuracy"] = ok
-            c["accuracy_time_bound_s"] = c["solve_time_s"] if ok else None
+        _accuracy([c for c in cases
+                   if c["task"] == task and c["horizon"] == horizon])
 
 
 def _ratios(cases: list[dict]) -> list[dict]:
@@ -127,27 +351,27 @@ def _ratios(cases: list[dict]) -> list[dict]:
         if "admm" not in by:
             continue
         admm = by["admm"]
-        row = {"task": task, "horizon": horizon}
-        row["admm_reached_accuracy"] = admm["reached_accuracy"]
+        t_admm = admm["time_to_accuracy_s"]
+        row = {"task": task, "horizon": horizon,
+               "admm_reached_accuracy": admm["reached_accuracy"],
+               "admm_time_to_accuracy_s": t_admm}
         for other in ("ipopt", "snopt"):
-            if other in by:
-                # No ratio without an accurate ADMM; a lower bound when
-                # the other solver stopped short of the accuracy.
-                row[f"{other}_over_admm"] = (
-                    by[other]["solve_time_s"] / admm["solve_time_s"]
-                    if admm["reached_accuracy"] else None)
-                row[f"{other}_over_admm_lower_bound"] = not by[other][
-                    "reached_accuracy"]
-                row[f"{other}_cost_gap_pct"] = (
-                    (by[other]["cost"] - admm["cost"]) / abs(admm["cost"])
-                    * 100.0)
-        best = min(c["cost"] for c in by.values()
-                   if c["max_constraint_violation"] <= 1e-3)
-        row["cost_gap_pct"] = (admm["cost"] - best) / abs(best) * 100.0
-        # Where the optimum is ~0 (an exactly trackable reference) the
-        # relative gaps are ratios of round-off; the gap as a fraction of
-        # the initial guess's cost says how close to the optimum each got.
+            if other not in by:
+                continue
+            o = by[other]
+            # No ratio without an accurate ADMM; a lower bound (its whole
+            # solve) when the other solver never reached the accuracy.
+            t_other = (o["time_to_accuracy_s"] if o["reached_accuracy"]
+                       else o["solve_time_s"])
+            row[f"{other}_over_admm"] = (t_other / t_admm if t_admm
+                                         else None)
+            row[f"{other}_over_admm_lower_bound"] = not o["reached_accuracy"]
+            row[f"{other}_cost_gap_pct"] = (
+                (o["cost"] - admm["cost"]) / abs(admm["cost"]) * 100.0)
+        best = admm["best_cost"]
         row["cost_gap_abs"] = admm["cost"] - best
+        row["cost_gap_pct"] = ((admm["cost"] - best) / abs(best) * 100.0
+                               if math.isfinite(best) and best else None)
         row["cost_gap_of_initial_pct"] = ((admm["cost"] - best)
                                           / abs(admm["initial_cost"]) * 100.0)
         out.append(row)
@@ -156,11 +380,11 @@ def _ratios(cases: list[dict]) -> list[dict]:
 
 def _scaling(cases: list[dict], task: str = "circle"
              ) -> tuple[dict, dict]:
-    """Slopes of log time against log N over the accurate runs, and the
-    number of runs each used."""
+    """Slopes of log time to accuracy against log N over the accurate
+    runs, and the number of runs each used."""
     out, used = {}, {}
     for solver in sorted({c["solver"] for c in cases}):
-        rows = sorted((c["horizon"], c["solve_time_s"]) for c in cases
+        rows = sorted((c["horizon"], c["time_to_accuracy_s"]) for c in cases
                       if c["solver"] == solver and c["task"] == task
                       and c.get("reached_accuracy"))
         used[solver] = len(rows)
@@ -171,36 +395,57 @@ def _scaling(cases: list[dict], task: str = "circle"
 
 
 def _section(cases: list[dict], initial_guess: str,
-             time_limit: float) -> dict:
+             time_limit: float, suite: str = "tasks",
+             warm: list | None = None, skipped: list | None = None
+             ) -> dict:
     ratios = _ratios(cases)
     exponents, used = _scaling(cases)
-    return {"initial_guess": initial_guess, "time_limit_s": time_limit,
+    return {"suite": suite, "initial_guess": initial_guess,
+            "time_limit_s": time_limit,
             "accuracy": {"max_violation": ACCURACY_VIOLATION,
                          "cost_relative": ACCURACY_COST_RELATIVE,
-                         "cost_absolute": ACCURACY_COST_ABSOLUTE},
+                         "cost_absolute": ACCURACY_COST_ABSOLUTE,
+                         "trace_interval_s": TRACE_INTERVAL},
             "cases": cases, "ratios": ratios,
-            "scaling_exponent": exponents, "scaling_runs": used}
+            "scaling_exponent": exponents, "scaling_runs": used,
+            "warm_start": warm or [], "skipped": skipped or []}
 
 
-def run(tasks=PATHS, horizons=HORIZONS, solvers=SOLVERS,
+def run(suite: str = "tasks", horizons=HORIZONS, solvers=SOLVERS,
         reaching_horizons=(100, 200), time_limit: float = 600.0,
-        initial_guess: str = "hold", log=None, on_progress=None) -> dict:
+        initial_guess: str = "hold", cases=None, warm_start: bool = False,
+        log=None, on_progress=None) -> dict:
     """Run the benchmark (module docstring) and return its section.
 
-    ``on_progress(section)``, if given, receives the partial section after
-    every case (the CLI writes it, so an interrupted run keeps its cases).
+    ``cases``: a subset of the suite's (default all). ``on_progress(
+    section)``, if given, receives the partial section after every case
+    (the CLI writes it, so an interrupted run keeps its cases).
     """
     log = log or (lambda text: print(text, file=sys.stderr, flush=True))
-    pairs = [(task, DEFAULT_HORIZON) for task in tasks]
-    pairs += [("circle", int(n)) for n in horizons]
-    cases: list[dict] = []
-    for task, n in dict.fromkeys(pairs):  # in order, without repeats
-        cases += _case(f"task: {{path: {task}}}\nsolver: {{horizon: {n}, "
-                       f"time_limit: {time_limit}, initial_guess: "
-                       f"{initial_guess}}}\n", solvers, log)
-        if on_progress is not None:
-            on_progress(_section(cases, initial_guess, time_limit))
-    section = _section(cases, initial_guess, time_limit)
+    names = suite_cases(suite)
+    if cases:
+        unknown = sorted(set(cases) - set(names))
+        if unknown:
+            raise ValueError(f"--cases: {', '.join(unknown)} not in suite "
+                             f"{suite} ({', '.join(names)})")
+        names = tuple(n for n in names if n in cases)
+    rows: list[dict] = []
+    warm: list[dict] = []
+    skipped: list[dict] = []
+    for name in names:
+        for n in horizons:
+            case_rows, case_warm = _case(name, int(n), solvers, time_limit,
+                                         initial_guess, warm_start, log)
+            rows += case_rows
+            if case_warm is not None and "skipped" in case_warm:
+                skipped.append(case_warm)
+            elif case_warm is not None:
+                warm.append(dict(task=name, horizon=int(n), **case_warm))
+            if on_progress is not None:
+                on_progress(_section(rows, initial_guess, time_limit, suite,
+                                     warm, skipped))
+    section = _section(rows, initial_guess, time_limit, suite, warm,
+                       skipped)
     if reaching_horizons:
         from drake_softcto.benchmarks import reaching
 
@@ -226,44 +471,72 @@ def _ratio(row: dict, other: str) -> str:
 
 def markdown(section: dict) -> str:
     """The section as tables."""
-    lines = ["# Solver benchmark", "",
-             "| task | N | solver | status | accurate | time [s] | "
-             "iterations | cost | max violation | F_n RMSE [N] |",
+    lines = [f"# Solver benchmark (suite: {section.get('suite', 'tasks')})",
+             "",
+             "| case | N | solver | status | time to accuracy [s] | "
+             "solve time [s] | iterations | cost | max violation | "
+             "F_n RMSE [N] |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for c in section["cases"]:
         lines.append(
             f"| {c['task']} | {c['horizon']} | {c['solver']} | {c['status']}"
-            f" | {'yes' if c.get('reached_accuracy') else 'no'}"
+            f" | {_fmt(c.get('time_to_accuracy_s'), '.2f')}"
             f" | {_fmt(c['solve_time_s'], '.2f')} | {c['iterations']} | "
             f"{_fmt(c['cost'], '.6e')} | "
             f"{_fmt(c['max_constraint_violation'], '.1e')} | "
             f"{_fmt(c['normal_force_rmse_N'], '.2e')} |")
-    lines += ["", "| task | N | IPOPT / ADMM time | SNOPT / ADMM time | "
-              "IPOPT cost gap % | SNOPT cost gap % | ADMM gap to best % | "
+    lines += ["", "| case | N | ADMM time to accuracy [s] | IPOPT / ADMM | "
+              "SNOPT / ADMM | IPOPT cost gap % | SNOPT cost gap % | "
               "ADMM gap to best, % of initial cost |",
               "|---|---|---|---|---|---|---|---|"]
     for r in section["ratios"]:
         lines.append(
             f"| {r['task']} | {r['horizon']} | "
+            f"{_fmt(r.get('admm_time_to_accuracy_s'), '.2f')} | "
             f"{_ratio(r, 'ipopt')} | {_ratio(r, 'snopt')} | "
             f"{_fmt(r.get('ipopt_cost_gap_pct'), '.3g')} | "
             f"{_fmt(r.get('snopt_cost_gap_pct'), '.3g')} | "
-            f"{_fmt(r.get('cost_gap_pct'), '.3g')} | "
             f"{_fmt(r.get('cost_gap_of_initial_pct'), '.2g')} |")
     a = section.get("accuracy", {})
     lines += ["", f"Accuracy: max violation <= {a.get('max_violation')}"
               f" and cost within {a.get('cost_relative')} (relative) or "
-              f"{a.get('cost_absolute')} (absolute) of the case's best. "
-              "\"> x\": the other solver did not reach it (its time is a "
-              "cap or a failure: a lower bound); \"-\": the ADMM did not. "
-              "A cost gap of a solver that did not reach the accuracy "
-              "compares an unfinished iterate."]
+              f"{a.get('cost_absolute')} (absolute) of the case's best "
+              "(over the solvers' returned iterates). Ratios are of "
+              "times to accuracy; \"> x\": the other solver never reached "
+              "it (its whole solve time: a lower bound); \"-\": the ADMM "
+              "did not. A cost gap of a solver that did not reach the "
+              "accuracy compares an unfinished iterate."]
+    for case in section.get("skipped", []):
+        lines += ["", f"Not run: {case['task']} at N = {case['horizon']}: "
+                  f"{case['skipped']}"]
     runs = section.get("scaling_runs", {})
-    lines += ["", "Scaling exponent (slope of log time vs log N, circle, "
-              "accurate runs only): "
+    lines += ["", "Scaling exponent (slope of log time to accuracy vs log "
+              "N, circle, accurate runs only): "
               + (", ".join(f"{k} {v:.2f} ({runs.get(k, '?')} runs)"
                            for k, v in section["scaling_exponent"].items())
                  or "none (fewer than two accurate runs per solver)")]
+    warm = section.get("warm_start") or []
+    if warm:
+        lines += ["", "## Warm start (plan shifted one knot, start moved "
+                  f"{WARM_SHIFT_M * 1e3:g} mm and {WARM_FORCE_N:g} N)", "",
+                  "| case | N | ADMM cold [s] | solver | warm start time "
+                  "[s] | status | cost | max violation |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for w in warm:
+            cold = w["cold_admm"].get("time_to_accuracy_s")
+            for name, r in w["solvers"].items():
+                lines.append(
+                    f"| {w['task']} | {w['horizon']} | {_fmt(cold, '.2f')} "
+                    f"| {name} | {_fmt(r.get('warm_start_time_s'), '.2f')} "
+                    f"| {r['status']} | {_fmt(r['cost'], '.6e')} | "
+                    f"{_fmt(r['max_constraint_violation'], '.1e')} |")
+            for name in ("admm", "admm_duals"):
+                lines.append(
+                    f"| {w['task']} | {w['horizon']} | | cold / warm, "
+                    f"{name} | {_fmt(w.get(name + '_cold_over_warm'), '.1f')}"
+                    f" (case's cold: "
+                    f"{_fmt(w.get(name + '_case_cold_over_warm'), '.1f')})"
+                    " | | | |")
     reach = section.get("reaching")
     if reach:
         lines += ["", f"## Peer check: {reach['task']}", "",
@@ -285,8 +558,9 @@ def markdown(section: dict) -> str:
 
 
 def plot(section: dict, path: Path) -> Path:
-    """Log-log solve time against horizon (circle); hollow: not
-    converged."""
+    """Log-log time to accuracy against horizon (circle); hollow: the
+    solve time of a run that never reached the accuracy (a lower
+    bound)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -294,12 +568,14 @@ def plot(section: dict, path: Path) -> Path:
 
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for solver in sorted({c["solver"] for c in section["cases"]}):
-        rows = sorted((c["horizon"], c["solve_time_s"], c["converged"])
+        rows = sorted((c["horizon"], c["time_to_accuracy_s"]
+                       if c.get("reached_accuracy") else c["solve_time_s"],
+                       bool(c.get("reached_accuracy")))
                       for c in section["cases"]
                       if c["solver"] == solver and c["task"] == "circle")
         if not rows:
             continue
-        n, t, ok = zip(*rows, strict=True)
+        n, t, _ = zip(*rows, strict=True)
         slope = section["scaling_exponent"].get(solver)
         line, = ax.loglog(n, t, "-", label=solver + (
             f" (slope {slope:.2f}, accurate runs)" if slope is not None
@@ -308,11 +584,63 @@ def plot(section: dict, path: Path) -> Path:
             ax.loglog(ni, ti, "o", color=line.get_color(),
                       markerfacecolor=line.get_color() if oi else "none")
     ax.set_xlabel("horizon N")
-    ax.set_ylabel("solve time [s]")
-    ax.set_title("circle task (hollow: not converged)")
+    ax.set_ylabel("time to accuracy [s]")
+    ax.set_title("circle (hollow: never accurate, solve time)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot_convergence(section: dict, folder: Path) -> list[Path]:
+    """Per case, cost gap to the case's best and max violation against
+    wall time for every solver (from the traces), the accuracy bounds
+    dashed; one ``convergence_<case>_n<N>.png`` each."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    for task, horizon in sorted({(c["task"], c["horizon"])
+                                 for c in section["cases"]}):
+        group = [c for c in section["cases"]
+                 if c["task"] == task and c["horizon"] == horizon]
+        best = group[0].get("best_cost", math.nan)
+        fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 5.5),
+                                          sharex=True)
+        for c in group:
+            tr = c.get("trace") or {}
+            if not tr.get("time"):
+                continue
+            t = np.maximum(np.asarray(tr["time"]), 1e-3)
+            # (Saved results hold null for non-finite values.)
+            cost = np.array(tr["cost"], dtype=float)
+            violation = np.array(tr["max_violation"], dtype=float)
+            gap = np.abs(cost - best)
+            scale = max(abs(best), ACCURACY_COST_ABSOLUTE / (
+                ACCURACY_COST_RELATIVE)) if math.isfinite(best) else 1.0
+            line, = top.loglog(t, np.maximum(gap / scale, 1e-12), "-",
+                               label=c["solver"])
+            bottom.loglog(t, np.maximum(violation, 1e-14), "-",
+                          color=line.get_color())
+            tta = c.get("time_to_accuracy_s")
+            if tta is not None:
+                top.axvline(tta, color=line.get_color(), ls=":", lw=1)
+        top.axhline(ACCURACY_COST_RELATIVE, color="k", ls="--", lw=0.8)
+        bottom.axhline(ACCURACY_VIOLATION, color="k", ls="--", lw=0.8)
+        top.set_ylabel("|J - J_best| / |J_best|")
+        bottom.set_ylabel("max violation")
+        bottom.set_xlabel("wall time [s]")
+        top.set_title(f"{task}, N = {horizon} (dotted: time to accuracy)")
+        top.legend(fontsize=8)
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3, which="both")
+        fig.tight_layout()
+        path = Path(folder) / f"convergence_{task}_n{horizon}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths

@@ -7,9 +7,9 @@ import json
 import sys
 from pathlib import Path
 
+from drake_softcto.benchmarks.cases import SUITES
 from drake_softcto.cli.main import EXIT_OK, UsageError, command
 from drake_softcto.planning import SOLVERS
-from drake_softcto.problem.config import BUILTIN_PATHS as PATHS
 
 SECTIONS = ("derivatives", "solvers")
 
@@ -23,13 +23,20 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="knots of the derivative benchmark trajectory")
     parser.add_argument("--workers", type=int, default=2,
                         help="processes for the arm derivatives")
-    parser.add_argument("--tasks", nargs="*", choices=PATHS,
-                        default=list(PATHS),
-                        help="tasks at the default horizon (solvers; "
-                             "give none for the horizon sweep only)")
+    parser.add_argument("--suite", choices=tuple(SUITES), default="tasks",
+                        help="solver cases: the paper's tasks, or the "
+                             "binding-constraint variants")
+    parser.add_argument("--cases", nargs="+", default=None,
+                        metavar="CASE",
+                        help="a subset of the suite's cases (tasks: "
+                             f"{', '.join(SUITES['tasks'])}; constrained: "
+                             f"{', '.join(SUITES['constrained'])})")
     parser.add_argument("--horizons", nargs="+", type=int,
-                        default=[50, 100, 200, 400],
-                        help="circle horizons N (solvers)")
+                        default=[50, 100, 200],
+                        help="horizons N of every case (solvers)")
+    parser.add_argument("--warm-start", action="store_true",
+                        help="also re-solve each case from its ADMM plan "
+                             "shifted by one knot, the start perturbed")
     parser.add_argument("--solvers", nargs="+", choices=SOLVERS,
                         default=list(SOLVERS), help="solvers to compare")
     parser.add_argument("--reaching-horizons", nargs="*", type=int,
@@ -61,6 +68,10 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--horizons and --reaching-horizons must be >= 1")
     if not args.time_limit > 0.0:
         raise UsageError("--time-limit must be > 0")
+    unknown = sorted(set(args.cases or ()) - set(SUITES[args.suite]))
+    if unknown:
+        raise UsageError(f"--cases: {', '.join(unknown)} not in suite "
+                         f"{args.suite} ({', '.join(SUITES[args.suite])})")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "benchmark.json"
     sections = [args.only] if args.only else list(SECTIONS)
@@ -76,15 +87,17 @@ def run(args: argparse.Namespace) -> int:
         from drake_softcto.benchmarks import solvers
 
         section = solvers.run(
-            args.tasks, args.horizons, args.solvers, args.reaching_horizons,
-            args.time_limit,
+            args.suite, args.horizons, args.solvers, args.reaching_horizons,
+            args.time_limit, cases=args.cases, warm_start=args.warm_start,
             on_progress=lambda partial: _merge(path, "solvers", partial))
         _merge(path, "solvers", section)
         table = solvers.markdown(section)
         (args.out / "benchmark.md").write_text(table)
         print(table)
-        figure = solvers.plot(section, args.out
-                              / "solve_time_vs_horizon.png")
-        print(f"wrote {args.out / 'benchmark.md'} and {figure}")
+        figures = [solvers.plot(section, args.out
+                                / "solve_time_vs_horizon.png")]
+        figures += solvers.plot_convergence(section, args.out)
+        print(f"wrote {args.out / 'benchmark.md'} and "
+              f"{', '.join(str(f) for f in figures)}")
     print(f"wrote {path}")
     return EXIT_OK

@@ -112,6 +112,8 @@ def safe_contact_state(F_z, v_n, params):
 
 
 def _mask(active, vec):
+    if isinstance(active, bool):  # one float knot: no selection needed
+        return tuple(vec) if active else tuple(0.0 * c for c in vec)
     return tuple(ops.where(active, c, 0.0 * c) for c in vec)
 
 
@@ -176,8 +178,7 @@ def contact_force_partials(F_z: Any, v: tuple, N: tuple, kappa: Any,
                       for j in range(3)) for i in range(3))
     d_dv = ops.mat_add(ops.matmul(d_dvt, P_t),
                        ops.outer(ops.scale(-depth_term * c, v_t), N))
-    rows = tuple(tuple(ops.where(active, e, 0.0 * e) for e in row)
-                 for row in d_dv)
+    rows = tuple(_mask(active, row) for row in d_dv)
     return _mask(active, d_dFz), rows
 
 
@@ -221,7 +222,7 @@ def contact_force_rate_coefficients(
             row.append(-c * N[i] * N[j] + v_t[i] * row_t[j] - s * p_t
                        + m * kappa * (zeta * n_lat[i] * v_t[j]
                                       + w * skew_N[i][j]))
-        G_a.append(tuple(ops.where(active, e, 0.0 * e) for e in row))
+        G_a.append(_mask(active, row))
     g_0 = ops.scale(m * kappa_rate * w, n_lat)
     return tuple(G_a), _mask(active, G_n), _mask(active, g_0), active
 

@@ -49,19 +49,34 @@ from drake_softcto.solvers.admm import ADMMSolver
 
 @dataclass
 class MpcPlan:
-    """One update's plan, in the paper's layout: ``times`` (H+1) plan
-    times of its knots, ``x`` (H+1, 29), ``u`` (H, 13), the DDP gains
-    ``K`` (H, 7, 17) of the model's layout, and how it was found."""
+    """One update's plan: ``times`` (H+1) plan times of its knots, the
+    model's ``model_x`` (H+1, 17) and ``model_u`` (H, 7), the DDP gains
+    ``K`` (H, 7, 17), and how it was found. :attr:`x` (H+1, 29) and
+    :attr:`u` (H, 13), the paper's layout, are computed when first read
+    (not in the loop: the conversion costs about half a linearization)."""
 
     times: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
+    model_x: np.ndarray
+    model_u: np.ndarray
     K: np.ndarray
     status: str
     iterations: int
     compute_s: float
-    model_x: np.ndarray | None = None
-    model_u: np.ndarray | None = None
+    to_paper_layout: object = None
+    _paper: tuple | None = None
+
+    def _converted(self) -> tuple:
+        if self._paper is None:
+            self._paper = self.to_paper_layout(self.model_x, self.model_u)
+        return self._paper
+
+    @property
+    def x(self) -> np.ndarray:
+        return self._converted()[0]
+
+    @property
+    def u(self) -> np.ndarray:
+        return self._converted()[1]
 
 
 class RecedingHorizonPlanner:
@@ -126,12 +141,12 @@ class RecedingHorizonPlanner:
         if result.x_trj is not None and np.all(np.isfinite(result.x_trj)):
             x, u = result.x_trj, result.u_trj
         self._previous = (times, x, u)
-        x29, u13 = w.to_paper_layout(x, u)
         K = result.feedback_gains
-        return MpcPlan(times, x29, u13,
+        return MpcPlan(times, x, u,
                        np.zeros((w.horizon, 7, 17)) if K is None else K,
                        result.status, result.iterations,
-                       time.perf_counter() - start, x, u)
+                       time.perf_counter() - start,
+                       w.dynamics.to_paper_layout)
 
 
 @dataclass
@@ -232,7 +247,7 @@ class MpcController(LeafSystem):
     def _interval(self, plan: MpcPlan, s: float) -> tuple[int, float]:
         """Knot interval and fraction of plan time ``s - settle``."""
         t = s - self.settle_time
-        n = plan.u.shape[0]
+        n = plan.model_u.shape[0]
         k = int(np.clip(np.floor((t - plan.times[0]) / self.planner.dt),
                         0, n - 1))
         return k, float(np.clip((t - plan.times[k]) / self.planner.dt,

@@ -145,6 +145,33 @@ class SoftContactProblem:
     def close(self) -> None:
         self.dynamics.close()
 
+    def shift(self, knots: int, x0: np.ndarray) -> None:
+        """The problem ``knots`` knots later, in place (a receding
+        horizon's next problem, for warm-start studies): the reference,
+        curvature, targets and sets advanced by ``knots`` (the task's end
+        held), starting at ``x0``. Plan times stay ``0..T``."""
+        if not (isinstance(knots, int) and 0 <= knots <= self.horizon):
+            raise ValueError(f"knots must be an integer in [0, "
+                             f"{self.horizon}] (got {knots!r})")
+        ref = self.reference
+
+        def advance(a):
+            a = np.asarray(a)
+            return np.concatenate([a[knots:], np.repeat(a[-1:], knots,
+                                                        axis=0)])
+
+        for name in ("p_WE", "v_WE", "a_WE", "normal_force", "force",
+                     "kappa", "kappa_rate", "q", "qdot", "x", "u"):
+            setattr(ref, name, advance(getattr(ref, name)))
+        self.dynamics.kappa[:] = ref.kappa
+        self.dynamics.kappa_rate[:] = ref.kappa_rate
+        self.x0 = L.check_state(x0, "x0").copy()
+        self.cost = TrackingCost(self.config.cost, ref, CostTargets.of(
+            self.config.cost.objective, ref, self.u_hold))
+        self.sets = constraint_sets(self.config, self.robot, self.tool.mass,
+                                    ref.kappa)
+        self._linearized = None
+
     # -- the solver protocol ------------------------------------------------
     def step(self, x: np.ndarray, u: np.ndarray, i: int) -> np.ndarray:
         return self.dynamics.step(x, u, i)
@@ -212,6 +239,18 @@ class SoftContactProblem:
         return float(max(self.violations(x, u).values()))
 
     # -- the transcription protocol (solvers.mathematical_program) --------
+    def variable_scale(self) -> tuple[np.ndarray, np.ndarray]:
+        """Typical magnitudes of the states and inputs for a solver's
+        variable scaling: 1 rad, 0.1 rad/s, 1 cm (the paths' size),
+        0.1 rad, 0.1 m/s, 1 rad/s, 1 N; the inputs' units
+        (:meth:`~drake_softcto.problem.constraints.ConstraintSets.
+        input_scale`)."""
+        x = np.concatenate([np.full(7, 1.0), np.full(7, 0.1),
+                            np.full(3, 0.01), np.full(3, 0.1),
+                            np.full(3, 0.1), np.full(3, 1.0),
+                            np.full(3, 1.0)])
+        return x, self.sets.input_scale()
+
     def variable_bounds(self) -> tuple:
         """Boxes ``(x_lower, x_upper, u_lower, u_upper)``, (N+1, 29) and
         (N, 13), ``+-inf`` where free; ``x[0]`` is fixed to ``x0``."""

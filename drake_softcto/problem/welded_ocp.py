@@ -198,7 +198,8 @@ class WeldedSoftContactProblem:
         if self._calculated is None or self._calculated[0] != key:
             kin, wrench = self.dynamics.kinematics_and_wrench(x, u)
             cost = float(np.sum(self.cost.calc(x, u, kin, wrench)))
-            self._calculated = (key, cost, self._path(x, kin, wrench))
+            self._calculated = (key, cost, self._path(x, kin, wrench), kin,
+                                wrench)
         return self._calculated[1], self._calculated[2].copy()
 
     def calc_diff(self, x: np.ndarray, u: np.ndarray) -> tuple:
@@ -248,7 +249,11 @@ class WeldedSoftContactProblem:
         the last ``(x, u)``."""
         key = (x.tobytes(), u.tobytes())
         if self._converted is None or self._converted[0] != key:
-            self._converted = (key, self.dynamics.to_paper_layout(x, u))
+            # The kinematics and wrench of a calc of the same iterate.
+            known = (self._calculated[3:] if self._calculated is not None
+                     and self._calculated[0] == key else (None, None))
+            self._converted = (key, self.dynamics.to_paper_layout(
+                x, u, *known))
         x29, u13 = self._converted[1]
         return x29.copy(), u13.copy()
 

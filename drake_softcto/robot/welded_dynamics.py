@@ -178,7 +178,8 @@ class WeldedDynamics:
             raise ValueError(f"kappa needs {horizon} knot values "
                              f"(got {kappa.shape[0]})")
         self.kappa = kappa
-        #: knot -> ((x, u) bytes, the arm's terms of that step).
+        #: knot -> ((x, u) bytes, the arm's terms of that step, its F+
+        #: and qddot+).
         self._terms_cache: dict = {}
         plant = robot.plant
         self.damping = np.array([
@@ -220,12 +221,6 @@ class WeldedDynamics:
         if seed:
             y = BatchDual.seed(np.hstack([v_E, F, v_pred]))
             args = (tuple(y[3:6]), tuple(y[0:3]), tuple(y[6:9]))
-        elif x.shape[0] == 1:  # one knot: plain floats are fastest
-            args = tuple(tuple(float(c) for c in a[0])
-                         for a in (F, v_E, v_pred))
-            mob = tuple(tuple(float(e) for e in row)
-                        for row in mobility_dt[0])
-            kappa = float(kappa[0])
         else:
             args = (_vec(F), _vec(v_E), _vec(v_pred))
         out = linearly_implicit_force(args[0], args[1], args[2], mob, kappa,
@@ -252,8 +247,8 @@ class WeldedDynamics:
             hit = self._terms_cache.get(int(knot))
             if hit is not None and hit[0] == (x[i].tobytes(),
                                               u[i].tobytes()):
-                for name, value in hit[1].items():
-                    getattr(out, name)[i] = value
+                for name in _TERM_FIELDS:
+                    getattr(out, name)[i] = getattr(hit[1], name)[0]
             else:
                 missing.append(i)
         if missing:
@@ -266,13 +261,51 @@ class WeldedDynamics:
 
     def step(self, x: np.ndarray, u: np.ndarray, knot: int = 0
              ) -> np.ndarray:
-        x = np.asarray(x, dtype=float)[None]
-        u = np.asarray(u, dtype=float)[None]
-        terms = self._step_terms([knot], x, u)
-        self._terms_cache[int(knot)] = (
-            (x[0].tobytes(), u[0].tobytes()),
-            {name: getattr(terms, name)[0] for name in _TERM_FIELDS})
-        return self._advance(terms, x, np.array([knot]), False).x_next[0]
+        """One step (:meth:`_advance` on one knot, in 1-D arrays and
+        floats: the rollouts' hot path; its terms are cached for the
+        linearization)."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        q, v, F = x[W.Q], x[W.V], x[W.F]
+        terms = self.arm.terms([knot], q[None], v[None], u[None], F[None])
+        self._terms_cache[int(knot)] = ((x.tobytes(), u.tobytes()), terms)
+        dt = self.dt
+        M_inv, J_v, qddot = terms.M_inv[0], terms.J[0, 3:], terms.qddot[0]
+        B = M_inv @ J_v.T
+        mobility_dt = dt * (J_v @ B)
+        v_pred = J_v @ (v + dt * qddot)
+        F_next = linearly_implicit_force(
+            tuple(F.tolist()), tuple((J_v @ v).tolist()),
+            tuple(v_pred.tolist()), tuple(map(tuple, mobility_dt.tolist())),
+            float(self.kappa[knot]), dt, self.contact, self.N)[0]
+        F_next = np.array(F_next, dtype=float)
+        qddot_next = qddot + B @ (F_next - F)
+        self._terms_cache[int(knot)] += (F_next, qddot_next)
+        x_next = np.empty(W.NX)
+        x_next[W.V] = v + dt * qddot_next
+        x_next[W.Q] = q + dt * x_next[W.V]
+        x_next[W.F] = F_next
+        return x_next
+
+    def _stepped(self, knots: np.ndarray, x: np.ndarray, u: np.ndarray
+                 ) -> _Step | None:
+        """The float step at ``knots`` as the last :meth:`step` calls
+        there left it (a rollout's), or None unless every knot was
+        stepped from the same state and input (only the fields the
+        wrench reads are set)."""
+        hits = []
+        for i, knot in enumerate(knots):
+            hit = self._terms_cache.get(int(knot))
+            if hit is None or hit[0] != (x[i].tobytes(), u[i].tobytes()):
+                return None
+            hits.append(hit)
+        terms = WeldedArmTerms(*(np.concatenate([getattr(h[1], name)
+                                                 for h in hits])
+                                 for name in _TERM_FIELDS))
+        F_next = np.array([h[2] for h in hits])
+        qddot_next = np.array([h[3] for h in hits])
+        return _Step(terms, None, None, None, None, None, F_next,
+                     qddot_next, None, None)
 
     def rollout(self, x0: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
         x0 = L.check(x0, W.NX, "x0")
@@ -330,8 +363,11 @@ class WeldedDynamics:
         from one evaluation of the arm's terms per knot."""
         n = u_trj.shape[0]
         knots = np.arange(n)
-        terms = self._step_terms(knots, x_trj[:n], u_trj)
-        s = self._advance(terms, x_trj[:n], knots, False)
+        s = self._stepped(knots, x_trj[:n], u_trj)
+        if s is None:
+            s = self._advance(self._step_terms(knots, x_trj[:n], u_trj),
+                              x_trj[:n], knots, False)
+        terms = s.terms
         last = self.arm.terms([n], x_trj[n:, W.Q], x_trj[n:, W.V])
         kin = self._kinematics(self._stack(terms, last), x_trj[:n + 1])
         return kin, self._wrench_values(s, x_trj[:n])
@@ -452,7 +488,9 @@ class WeldedDynamics:
         return values, np.einsum("niy,nyz->niz", dW_dP, dP)
 
     # -- the paper's layout ------------------------------------------------
-    def to_paper_layout(self, x_trj: np.ndarray, u_trj: np.ndarray
+    def to_paper_layout(self, x_trj: np.ndarray, u_trj: np.ndarray,
+                        kinematics: Kinematics | None = None,
+                        wrench: np.ndarray | None = None
                         ) -> tuple[np.ndarray, np.ndarray]:
         """The plan in the paper's 29-state / 13-input layout.
 
@@ -462,9 +500,13 @@ class WeldedDynamics:
         and ``tau_u = tau``: the arm-alone equation ``M_a qddot + h_a =
         tau_u - J_B^T W_u`` and the welded ``M qddot + h = tau + J_E^T F``
         differ exactly by the tool's Newton-Euler equation.
+        ``kinematics`` and ``wrench``: those of
+        :meth:`kinematics_and_wrench` for the same trajectory, if known.
         """
         n1 = x_trj.shape[0]
-        kin = self.kinematics(x_trj)
+        if kinematics is None or wrench is None:
+            kinematics, wrench = self.kinematics_and_wrench(x_trj, u_trj)
+        kin = kinematics
         x29 = np.zeros((n1, L.NX))
         x29[:, L.Q], x29[:, L.V] = x_trj[:, W.Q], x_trj[:, W.V]
         x29[:, L.P_E], x29[:, L.V_E] = kin.p_WE, kin.v_WE
@@ -475,6 +517,6 @@ class WeldedDynamics:
             x29[i, L.RPY_DOT] = rpy_rates_from_angular_velocity(
                 tuple(rpy), tuple(kin.w_WT[i]))
         u13 = np.zeros((u_trj.shape[0], L.NU))
-        u13[:, L.W_U] = self.wrench(x_trj, u_trj)
+        u13[:, L.W_U] = wrench
         u13[:, L.TAU_U] = u_trj
         return x29, u13

@@ -182,6 +182,35 @@ class ADMMTrace:
 
 
 @dataclass
+class ADMMDuals:
+    """The splitting's state at an iterate, for a warm start: the scaled
+    duals ``w_x`` (N+1, |S_x|), ``w_u`` (N, |S_u|), ``y`` (N+1, n_c or
+    None), the block penalties ``rho`` and the path penalty ``rho_c``,
+    and the projections ``z_x``, ``z_u``, ``c_hat``."""
+
+    w_x: np.ndarray
+    w_u: np.ndarray
+    y: np.ndarray | None
+    rho: np.ndarray
+    rho_c: float
+    z_x: np.ndarray
+    z_u: np.ndarray
+    c_hat: np.ndarray | None
+
+    def shifted(self, knots: int = 1) -> ADMMDuals:
+        """The same splitting ``knots`` knots later (the last knot's
+        values repeated), for a plan shifted as a receding horizon."""
+        def shift(a):
+            if a is None or knots == 0:
+                return None if a is None else a.copy()
+            return np.concatenate([a[knots:], np.repeat(a[-1:], knots,
+                                                        axis=0)])
+        return ADMMDuals(shift(self.w_x), shift(self.w_u), shift(self.y),
+                         self.rho.copy(), float(self.rho_c),
+                         shift(self.z_x), shift(self.z_u), shift(self.c_hat))
+
+
+@dataclass
 class ADMMResult:
     x_trj: np.ndarray
     u_trj: np.ndarray
@@ -203,6 +232,8 @@ class ADMMResult:
     #: The last DDP block's feedback gains ``K`` (N, nu, nx) about the
     #: returned trajectory (None if no DDP block ran).
     feedback_gains: np.ndarray | None = None
+    #: The splitting at the last iteration (``solve(..., duals=...)``).
+    duals: ADMMDuals | None = None
 
 
 class _AugmentedProblem:
@@ -306,12 +337,25 @@ class ADMMSolver:
 
     def solve(self, u_init: np.ndarray, x_init: np.ndarray | None = None,
               callback: Callable | None = None,
-              initial_is_rollout: bool = True) -> ADMMResult:
+              initial_is_rollout: bool = True,
+              on_iterate: Callable | None = None,
+              duals: ADMMDuals | None = None) -> ADMMResult:
         """Solve from ``u_init`` (and ``x_init``, its rollout, or with
         ``initial_is_rollout = False`` any reference; see
-        :meth:`DDPSolver.solve`)."""
+        :meth:`DDPSolver.solve`).
+
+        ``on_iterate(elapsed, x, u)``, if given, sees the DDP block's
+        trajectory after every iteration and the returned one at the end
+        (for traces of time against accuracy; it must not keep
+        references to the arrays without copying).
+        ``duals``: a previous solve's splitting (:attr:`ADMMResult.
+        duals`, e.g. :meth:`ADMMDuals.shifted`) to start from instead of
+        zero duals and the default penalties (a warm start of the dual
+        side; shapes must match the problem's).
+        """
         o, p = self.options, self.problem
         start = time.perf_counter()
+        self._on_iterate = on_iterate
         aug = _AugmentedProblem(p)
         ddp = DDPSolver(aug, DDPOptions(
             measure_stationarity=o.stationarity_test,
@@ -346,6 +390,13 @@ class ADMMSolver:
             c_lower, c_upper = path_bounds(p)
             c_hat, y = np.clip(c, c_lower, c_upper), np.zeros_like(c)
         rho_c = o.coupling_penalty
+        if duals is not None:
+            _check_duals(duals, wx, wu, c if has_c else None, rho)
+            wx, wu = duals.w_x.copy(), duals.w_u.copy()
+            zx_hat, zu_hat = duals.z_x.copy(), duals.z_u.copy()
+            rho, rho_c = duals.rho.copy(), float(duals.rho_c)
+            if has_c:
+                c_hat, y = duals.c_hat.copy(), duals.y.copy()
         # Bounded (inequality) path constraints are balanced like boxes.
         path_balancing = hasattr(p, "path_lower")
         path_change, path_changed = 0.0, -(10**9)
@@ -376,6 +427,8 @@ class ADMMSolver:
                 rule = f"ddp_{result.status}"
                 break
             x, u = result.x_trj, result.u_trj
+            if on_iterate is not None:
+                on_iterate(time.perf_counter() - start, x, u)
             zx, zu = x[:, aug.sx], u[:, aug.su]
             zx_prev, zu_prev = zx_hat, zu_hat
             rx = a * zx + (1.0 - a) * zx_prev
@@ -434,6 +487,9 @@ class ADMMSolver:
             if callback is not None:
                 callback(iteration, cost, r_pri, s_dual, c_max,
                          float(np.max(rho)), result.iterations, elapsed)
+            run.duals = ADMMDuals(wx, wu, y if has_c else None, rho.copy(),
+                                  float(rho_c), zx_hat, zu_hat,
+                                  c_hat if has_c else None)
             if (r_pri <= eps_pri and s_dual <= eps_dual and stationary
                     and c_max <= o.coupling_tolerance):
                 status, rule = "converged", "residuals"
@@ -728,13 +784,33 @@ class ADMMSolver:
                         if c is not None else 0.0)
         else:
             cost, violation, coupling = math.inf, math.inf, math.inf
+        solve_time = time.perf_counter() - start
+        if x is not None and getattr(self, "_on_iterate", None) is not None:
+            self._on_iterate(solve_time, x, u)
         return ADMMResult(
             x, u, status, message, run.iterations, run.ddp_iterations,
-            time.perf_counter() - start, float(cost), float(run.r_pri),
+            solve_time, float(cost), float(run.r_pri),
             float(run.s_dual), violation, run.trace, rho,
             ddp_statuses=dict(run.statuses),
             stationarity=float(run.stationarity),
-            coupling_violation=coupling, feedback_gains=run.gains)
+            coupling_violation=coupling, feedback_gains=run.gains,
+            duals=run.duals)
+
+
+def _check_duals(duals: ADMMDuals, wx, wu, c, rho) -> None:
+    """``ValueError`` naming the first array of a warm start's duals whose
+    shape differs from the problem's."""
+    expected = {"w_x": wx.shape, "w_u": wu.shape, "z_x": wx.shape,
+                "z_u": wu.shape, "rho": rho.shape}
+    if c is not None:
+        expected.update(y=c.shape, c_hat=c.shape)
+    for name, shape in expected.items():
+        value = getattr(duals, name)
+        if value is None or value.shape != shape:
+            raise ValueError(
+                f"duals.{name} has shape "
+                f"{None if value is None else value.shape}, the problem "
+                f"needs {shape}")
 
 
 @dataclass
@@ -753,6 +829,7 @@ class _Run:
     eps_pri: float = 0.0
     eps_dual: float = 0.0
     gains: np.ndarray | None = None
+    duals: ADMMDuals | None = None
 
     def count(self, result) -> None:
         self.ddp_iterations += result.iterations

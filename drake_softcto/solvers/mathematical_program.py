@@ -42,6 +42,31 @@ tolerances (``solver.relative_tolerance`` on optimality, a hundredth of
 from a far guess that loosened the optimality test and IPOPT stopped at
 3500 times the ADMM's cost).
 
+Settings chosen by measurement (circle, N = 50, from ``hold``, this
+machine, 2 cores; ADMM optimum 5.0688):
+
+* **variable scaling** (``variable_scaling``, on): the decision variables
+  are the states and inputs in their units (:meth:`~drake_softcto.
+  problem.ocp.SoftContactProblem.variable_scale`: 1 rad, 0.1 rad/s,
+  1 cm, 0.1 rad, 0.1 m/s, 1 rad/s, 1 N; 0.1 N m, 1 N, 10 N m) and the
+  defect rows are divided by their state's unit. Drake's
+  ``SetVariableScaling`` is ignored by its IpoptSolver ("doesn't support
+  the feature of variable scaling"; with ``nlp_scaling_method =
+  user-scaling`` the solve fails at once), so the change of variables is
+  done here, for both solvers. IPOPT at 300 s: unscaled cost 6.476 (28 %
+  above the optimum), scaled 5.0699 (0.02 %), violation 1e-8; SNOPT at
+  60 s: unscaled 5.934 / 4.2e-4, scaled 5.340 / 1.3e-5;
+* linear solver: the wheel's IPOPT has SPRAL only (``mumps``, ``ma27``,
+  ``ma57``, ``pardiso`` are refused as settings); ``OMP_NUM_THREADS=1``
+  against the default: 12.86 against 12.90 s for 20 iterations (no
+  effect);
+* ``knots_per_binding``: 5, 10, 25 took 12.7, 12.9, 13.9 s for 20 IPOPT
+  iterations (10 kept);
+* SNOPT ``Superbasics limit`` 500 (its default) against n + 1: cost
+  7.38 against 5.93 at 60 s (n + 1 kept); ``Hessian updates`` 30
+  (limited memory, instead of its full-memory default here): 8.72 /
+  1.5e-2 at 60 s (default kept). (These SNOPT runs were unscaled.)
+
 * IPOPT: ``mu_strategy = adaptive`` (the monotone default stalled on arm
   problems), ``nlp_scaling_method = none`` (its gradient-based scaling
   divides the objective by the large gradient of a far guess, so that
@@ -132,6 +157,13 @@ class TranscriptionOptions:
     feasibility_tolerance: float = 1e-5
     normalize_cost: bool = False
     ipopt_scaling: str = "none"
+    #: Decision variables in the problem's units (``problem.
+    #: variable_scale()``, when it has one): a change of variables done
+    #: here, as Drake's IpoptSolver ignores ``SetVariableScaling``.
+    variable_scaling: bool = True
+    #: Further native options (name -> value), e.g. from a benchmark.
+    ipopt_options: dict = field(default_factory=dict)
+    snopt_options: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -166,11 +198,18 @@ class _Window:
     ``k0+1..k0+n``.
     """
 
-    def __init__(self, problem, k0: int, n: int, cost_scale: float = 1.0):
+    def __init__(self, problem, k0: int, n: int, cost_scale: float = 1.0,
+                 scale: tuple | None = None):
         self.problem, self.k0, self.n = problem, k0, n
         self.nx, self.nu = problem.nx, problem.nu
         self.n_x, self.n_u = (n + 1) * self.nx, n * self.nu
         self.cost_scale = cost_scale
+        #: The variables' units ``z_natural = scale * z`` (ones if None).
+        x_s, u_s = scale or (np.ones(self.nx), np.ones(self.nu))
+        self.scale = np.concatenate([np.tile(x_s, n + 1), np.tile(u_s, n)])
+        self.row_scale = 1.0 / np.concatenate([
+            np.tile(x_s, n), np.ones(n * problem.path_constraint_bounds()[
+                0].size)])
         self.deadline = math.inf
         self.failed_evaluations = 0
         self._key = None
@@ -178,6 +217,8 @@ class _Window:
         self._outputs: dict = {}
 
     def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Natural-unit ``(x, u)`` of the window's (scaled) variables."""
+        z = z * self.scale
         x = z[:self.n_x].reshape(self.n + 1, self.nx)
         return x, z[self.n_x:].reshape(self.n, self.nu)
 
@@ -218,7 +259,7 @@ class _Window:
         e = self.evaluate(ExtractValue(z).reshape(-1))
         if "cost" not in self._outputs:
             gradient = np.concatenate([e["cost_x"].reshape(-1),
-                                       e["cost_u"].reshape(-1)])
+                                       e["cost_u"].reshape(-1)]) * self.scale
             self._outputs["cost"] = InitializeAutoDiff(
                 np.array([e["cost"]]) / self.cost_scale,
                 _chain(gradient[None, :] / self.cost_scale, z))[0, 0]
@@ -232,11 +273,12 @@ class _Window:
         if not autodiff or "g" not in self._outputs:
             x = self.split(values)[0]
             g = np.concatenate([(e["x_next"] - x[1:]).reshape(-1),
-                                e["g"].reshape(-1)])
+                                e["g"].reshape(-1)]) * self.row_scale
             if not autodiff:
                 return g
+            J = self._jacobian(e) * self.row_scale[:, None] * self.scale
             self._outputs["g"] = InitializeAutoDiff(
-                g, _chain(self._jacobian(e), z)).reshape(-1)
+                g, _chain(J, z)).reshape(-1)
         return self._outputs["g"]
 
     def _jacobian(self, e: dict) -> np.ndarray:
@@ -308,20 +350,26 @@ class Transcription:
         self.prog = prog
         self.x = prog.NewContinuousVariables(N + 1, nx, "x")
         self.u = prog.NewContinuousVariables(N, nu, "u")
+        self.x_scale, self.u_scale = np.ones(nx), np.ones(nu)
+        if self.options.variable_scaling and hasattr(problem,
+                                                     "variable_scale"):
+            self.x_scale, self.u_scale = (np.asarray(a, dtype=float) for a
+                                          in problem.variable_scale())
         x_lower, x_upper, u_lower, u_upper = problem.variable_bounds()
-        prog.AddBoundingBoxConstraint(x_lower.reshape(-1),
-                                      x_upper.reshape(-1),
-                                      self.x.reshape(-1))
-        prog.AddBoundingBoxConstraint(u_lower.reshape(-1),
-                                      u_upper.reshape(-1),
-                                      self.u.reshape(-1))
+        prog.AddBoundingBoxConstraint(
+            (x_lower / self.x_scale).reshape(-1),
+            (x_upper / self.x_scale).reshape(-1), self.x.reshape(-1))
+        prog.AddBoundingBoxConstraint(
+            (u_lower / self.u_scale).reshape(-1),
+            (u_upper / self.u_scale).reshape(-1), self.u.reshape(-1))
         g_lower, g_upper = problem.path_constraint_bounds()
         masks = problem.jacobian_structure()
         self.cost_scale = float(cost_scale)
         self.windows = []
         for k0 in range(0, N, b):
             n = min(b, N - k0)
-            window = _Window(problem, k0, n, self.cost_scale)
+            window = _Window(problem, k0, n, self.cost_scale,
+                             (self.x_scale, self.u_scale))
             variables = np.concatenate([self.x[k0:k0 + n + 1].reshape(-1),
                                         self.u[k0:k0 + n].reshape(-1)])
             cost = prog.AddCost(window.cost, variables)
@@ -344,10 +392,14 @@ class Transcription:
                       ) -> np.ndarray:
         guess = np.zeros(self.prog.num_vars())
         guess[self.prog.FindDecisionVariableIndices(self.x.reshape(-1))] = (
-            np.asarray(x_init, dtype=float).reshape(-1))
+            np.asarray(x_init, dtype=float) / self.x_scale).reshape(-1)
         guess[self.prog.FindDecisionVariableIndices(self.u.reshape(-1))] = (
-            np.asarray(u_init, dtype=float).reshape(-1))
+            np.asarray(u_init, dtype=float) / self.u_scale).reshape(-1)
         return guess
+
+    def natural(self, x: np.ndarray, u: np.ndarray) -> tuple:
+        """Natural-unit ``(x, u)`` of the program's variable values."""
+        return x * self.x_scale, u * self.u_scale
 
 
 def _solver_options(name: str, o: TranscriptionOptions, n_vars: int,
@@ -363,7 +415,8 @@ def _solver_options(name: str, o: TranscriptionOptions, n_vars: int,
                            ("max_iter", int(o.max_iterations)),
                            ("max_wall_time", float(o.time_limit)),
                            ("print_level", 0), ("file_print_level", 5),
-                           ("output_file", str(log))):
+                           ("output_file", str(log)),
+                           *o.ipopt_options.items()):
             options.SetOption(sid, key, value)
     else:
         solver = SnoptSolver()
@@ -376,7 +429,7 @@ def _solver_options(name: str, o: TranscriptionOptions, n_vars: int,
                 ("Iterations limit", int(1e7)),
                 ("Superbasics limit", int(n_vars + 1)),
                 ("Time limit", float(o.time_limit)),
-                ("Major print level", 1)):
+                ("Major print level", 1), *o.snopt_options.items()):
             options.SetOption(sid, key, value)
     if not solver.available() or not solver.enabled():
         raise RuntimeError(f"{name} is not available in this Drake build")
@@ -442,7 +495,8 @@ def _status(name: str, result) -> tuple[str, str]:
 def solve_with_mathematical_program(
         problem, solver: str, x_init: np.ndarray, u_init: np.ndarray,
         callback: Callable | None = None,
-        options: TranscriptionOptions | None = None) -> NLPResult:
+        options: TranscriptionOptions | None = None,
+        on_iterate: Callable | None = None) -> NLPResult:
     """Transcribe ``problem`` and solve it with IPOPT or SNOPT.
 
     ``(x_init, u_init)`` is the initial guess (every solver of a
@@ -450,6 +504,9 @@ def solve_with_mathematical_program(
     elapsed)``, if given, is called at each IPOPT iteration and about
     every 2 s of a SNOPT solve (Drake calls SNOPT's callbacks per function
     evaluation) with the iterate's cost and coupling violation.
+    ``on_iterate(elapsed, x, u)``, if given, sees every point Drake
+    reports (IPOPT: each iteration; SNOPT: each function evaluation,
+    trial points of its line search included) and the returned one.
     """
     if solver not in SOLVER_NAMES:
         raise ValueError(f"solver must be one of {', '.join(SOLVER_NAMES)} "
@@ -468,7 +525,11 @@ def solve_with_mathematical_program(
     last_report = [-math.inf]
     n_x = transcription.x.size
 
-    def on_iterate(z: np.ndarray) -> None:
+    def split(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return transcription.natural(z[:n_x].reshape(transcription.x.shape),
+                                     z[n_x:].reshape(transcription.u.shape))
+
+    def report(z: np.ndarray) -> None:
         now = time.perf_counter() - start
         times.append(now)
         if callback is None:
@@ -476,8 +537,7 @@ def solve_with_mathematical_program(
         if solver == "snopt" and now - last_report[0] < 2.0:
             return
         last_report[0] = now
-        x = z[:n_x].reshape(transcription.x.shape)
-        u = z[n_x:].reshape(transcription.u.shape)
+        x, u = split(z)
         cost, c = problem.calc(x, u)
         violation = (problem.path_constraint_violation(x, c)
                      if hasattr(problem, "path_constraint_violation")
@@ -488,7 +548,9 @@ def solve_with_mathematical_program(
 
     def remember(z: np.ndarray) -> None:
         latest["z"] = np.array(z)
-        on_iterate(z)
+        report(z)
+        if on_iterate is not None:
+            on_iterate(time.perf_counter() - start, *split(latest["z"]))
 
     prog.AddVisualizationCallback(
         remember, np.concatenate([transcription.x.reshape(-1),
@@ -518,18 +580,19 @@ def solve_with_mathematical_program(
                    "last iterate is returned" if failure is None else
                    f"{solver} failed ({failure}); the last iterate is "
                    "returned")
-        z = latest["z"] if latest["z"] is not None else guess
-        x = z[:n_x].reshape(transcription.x.shape)
-        u = z[n_x:].reshape(transcription.u.shape)
+        x, u = split(latest["z"] if latest["z"] is not None else guess)
     else:
         status, message = _status(solver, result)
-        x = np.asarray(result.GetSolution(transcription.x), dtype=float)
-        u = np.asarray(result.GetSolution(transcription.u), dtype=float)
+        x, u = transcription.natural(
+            np.asarray(result.GetSolution(transcription.x), dtype=float),
+            np.asarray(result.GetSolution(transcription.u), dtype=float))
     if solver == "ipopt":
         trace = _ipopt_trace(text)
         iterations = max(len(trace["cost"]) - 1, 0)
     else:
         trace, iterations = _snopt_trace(text)
+    if on_iterate is not None:
+        on_iterate(solve_time, x, u)
     quality = evaluate_solution(problem, x, u)
     primal = trace["primal_residual"][-1] if trace["primal_residual"] else (
         quality.max_constraint_violation)

@@ -7,24 +7,34 @@ from drake_softcto.cli.main import main
 
 def test_solver_benchmark_files_and_schema(tmp_path):
     out = tmp_path / "bench"
-    code = main(["benchmark", "--only", "solvers", "--tasks", "--horizons",
-                 "50", "60", "--solvers", "admm", "--reaching-horizons",
-                 "20", "--time-limit", "120", "--out", str(out)])
+    code = main(["benchmark", "--only", "solvers", "--cases", "circle",
+                 "--horizons", "50", "60", "--solvers", "admm",
+                 "--reaching-horizons", "20", "--time-limit", "120",
+                 "--out", str(out)])
     assert code == 0
     section = json.loads((out / "benchmark.json").read_text())["solvers"]
     assert [c["horizon"] for c in section["cases"]] == [50, 60]
     for case in section["cases"]:
         for key in ("task", "horizon", "solver", "status", "solve_time_s",
                     "iterations", "cost", "max_constraint_violation",
-                    "normal_force_rmse_N"):
+                    "normal_force_rmse_N", "time_to_accuracy_s",
+                    "reached_accuracy", "final_accurate"):
             assert key in case, key
         assert case["status"] == "converged"
+        assert case["reached_accuracy"]
+        trace = case["trace"]
+        # At most one row per ADMM iteration (thinned to 1 % of the time
+        # elapsed) and the returned iterate, in time.
+        assert 10 <= len(trace["time"]) <= case["iterations"] + 1
+        assert trace["time"] == sorted(trace["time"])
+        assert trace["time"][-1] == case["solve_time_s"]
     assert set(section["scaling_exponent"]) == {"admm"}
     assert [r["horizon"] for r in section["ratios"]] == [50, 60]
     reach = section["reaching"]["cases"]
     assert reach[0]["horizon"] == 20 and reach[0]["ours_iterations"] >= 1
     assert (out / "benchmark.md").read_text().startswith("# Solver")
     assert (out / "solve_time_vs_horizon.png").stat().st_size > 10_000
+    assert (out / "convergence_circle_n50.png").stat().st_size > 10_000
 
 
 def test_benchmark_refuses_bad_options(tmp_path):
@@ -32,3 +42,6 @@ def test_benchmark_refuses_bad_options(tmp_path):
                  "--out", str(tmp_path)]) == 2
     assert main(["benchmark", "--only", "solvers", "--horizons", "0",
                  "--out", str(tmp_path)]) == 2
+    assert main(["benchmark", "--only", "solvers", "--suite",
+                 "constrained", "--cases", "circle", "--out",
+                 str(tmp_path)]) == 2

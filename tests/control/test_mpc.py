@@ -32,6 +32,11 @@ def test_planner_closes_the_loop_on_its_own_model(config):
         x = planner.window.dynamics.step(x, plan.model_u[0], 0)
         t += planner.dt
         assert abs(x[16] - config.task.desired_normal_force) < 0.05
+    # The paper's layout, on demand: the same joints, the torques as
+    # tau_u.
+    assert plan.x.shape == (config.mpc.horizon + 1, 29)
+    np.testing.assert_array_equal(plan.x[:, :14], plan.model_x[:, :14])
+    np.testing.assert_array_equal(plan.u[:, 6:], plan.model_u)
 
 
 def test_mpc_in_the_station_tracks_force_through_a_mismatch(config):

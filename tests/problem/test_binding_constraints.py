@@ -10,51 +10,18 @@ duration short enough for the centripetal friction set.
 
 import pytest
 
+from drake_softcto.benchmarks.cases import (
+    BINDING_CASES,
+    binding_case_config,
+)
 from drake_softcto.planning import plan
 from drake_softcto.problem.config import load_config
 
-BASE = ("task: {{path: circle, size: 0.025{task}}}\n"
-        "solver: {{horizon: 30}}\n{extra}")
 
-CASES = {
-    # ~4 N of friction and inertia needed; 3.5 N allowed.
-    "wrench_force": (", duration: 2.0",
-                     "constraints: {wrench_force_limit: 3.5}\n",
-                     "input_limits"),
-    # F_d(t) = 5 + sin(2 pi t): peaks at 6 N, capped at 5.5 N.
-    "max_normal_force": (", duration: 2.0, force_profile: sine, "
-                         "force_amplitude: 1.0, force_period: 1.0, "
-                         "max_normal_force: 5.5", "", "max_normal_force"),
-    # F_d(t) ramps from 5 N to 1 N, floored at 2 N.
-    "min_normal_force": (", duration: 2.0, force_profile: ramp, "
-                         "force_amplitude: -4.0, min_normal_force: 2.0", "",
-                         "min_normal_force"),
-    # Joint 4 comes within 0.34 rad of its lower limit on the IK path
-    # (0.42 rad at the start); 0.40 rad is kept.
-    "joint_positions": (", duration: 2.0",
-                        "constraints: {joint_limit_margin: 0.4}\n",
-                        "joint_limits"),
-    # Joint 4 needs 0.47 rad/s; 30 % of its 1.31 rad/s limit is 0.39.
-    "joint_velocities": (", duration: 2.0",
-                         "constraints: {velocity_limit_fraction: 0.3}\n",
-                         "joint_limits"),
-    # Joint 2 needs 16.5 % of its 320 N m to hold, 18.6 % on the IK path;
-    # 17.5 % allowed. (Without solver.balancing_hold, rho flip-flopped
-    # between 0.4 and 0.8 every iteration here: 200 iterations.)
-    "effort": (", duration: 2.0",
-               "constraints: {effort_limit_fraction: 0.175}\n",
-               "input_limits"),
-    # The circle in 0.6 s: 0.49 m/s at its peak, where m |kappa| v^2 <=
-    # mu F_z allows 0.43 m/s.
-    "centripetal_friction": (", duration: 0.6", "",
-                             "centripetal_friction"),
-}
-
-
-@pytest.mark.parametrize("name", sorted(CASES))
+@pytest.mark.parametrize("name", sorted(BINDING_CASES))
 def test_binding_set_is_found_met_and_reported(name):
-    task, extra, violation = CASES[name]
-    result = plan(load_config(text=BASE.format(task=task, extra=extra)))
+    violation = BINDING_CASES[name][2]
+    result = plan(load_config(text=binding_case_config(name, 30)))
     assert result.status == "converged", result.message
     assert result.active_constraints[name] > 0
     # In the constraint's own unit (N).

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from drake_softcto.benchmarks.cases import BINDING_CASES, binding_case_config
 from drake_softcto.planning import make_problem, plan
 from drake_softcto.problem.config import ConfigError, load_config
 from drake_softcto.robot import state_layout as L
@@ -56,32 +57,22 @@ def test_paper_layout_is_the_forward_kinematics(circle):
                          - (problem.tool.mass * 9.81 - 5.0)) < 0.2)
 
 
-#: Binding sets of the welded problem, all nonlinear path constraints:
-#: (task, config extra, set reported active, violation key).
-BINDING = {
-    # A sine profile peaking at 6 N under a 5.5 N cap.
-    "max_normal_force": (
-        "path: circle, size: 0.025, duration: 2.0, force_profile: sine, "
-        "force_amplitude: 1.0, force_period: 1.0, max_normal_force: 5.5",
-        "kind: welded", "max_normal_force"),
-    # The circle in 0.6 s needs more centripetal force than friction
-    # gives: the friction margin binds (balanced like a block; the
-    # multiplier rule alone had grown its penalty to 4e4 and did not
-    # converge in 200 iterations).
-    "centripetal_friction": (
-        "path: circle, size: 0.025, duration: 0.6",
-        "kind: welded, derivatives: pinocchio", "centripetal_friction"),
-}
+#: Binding sets of the welded problem, all nonlinear path constraints
+#: (:data:`~drake_softcto.benchmarks.cases.BINDING_CASES`): the model.
+#: On the friction case the margin is balanced like a block (the
+#: multiplier rule alone had grown its penalty to 4e4 and did not
+#: converge in 200 iterations).
+BINDING = {"max_normal_force": "kind: welded",
+           "centripetal_friction": "kind: welded, derivatives: pinocchio"}
 
 
 @pytest.mark.parametrize("name", sorted(BINDING))
 def test_binding_set_is_met_through_the_path_constraints(name):
-    task, model, violation = BINDING[name]
-    result = plan(load_config(text=(
-        f"task: {{{task}}}\nsolver: {{horizon: 30}}\nmodel: {{{model}}}\n")))
+    result = plan(load_config(text=binding_case_config(name, 30)
+                              + f"model: {{{BINDING[name]}}}\n"))
     assert result.status == "converged", result.message
     assert result.active_constraints[name] > 0
-    assert result.violations[violation] <= 1e-4
+    assert result.violations[BINDING_CASES[name][2]] <= 1e-4
 
 
 def test_bad_model_keys_are_named():

@@ -97,6 +97,23 @@ def test_linearization_matches_finite_differences(dynamics):
         assert np.max(np.abs(lin.wrench_u[i] - jac[:, 17:])) < 1e-6 * scale
 
 
+def test_wrench_after_a_rollout_reuses_its_steps_exactly(dynamics):
+    """The rollout's cached steps give the wrench and kinematics that
+    the batch step computes from scratch."""
+    x, u = _trajectory(dynamics, n=6, seed=3)
+    x = dynamics.rollout(x[0], u)
+    assert dynamics._stepped(np.arange(6), x[:6], u) is not None
+    kin, W_u = dynamics.kinematics_and_wrench(x, u)
+    dynamics._terms_cache.clear()
+    kin_batch, W_batch = dynamics.kinematics_and_wrench(x, u)
+    np.testing.assert_allclose(W_u, W_batch, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(kin.v_WE, kin_batch.v_WE, rtol=0,
+                               atol=1e-15)
+    # Another input at one knot: not the rollout's step any more.
+    u[2] += 1.0
+    assert dynamics._stepped(np.arange(6), x[:6], u) is None
+
+
 def test_recovered_wrench_moves_the_free_tool_as_the_arm_does(dynamics):
     """The paper's free-tool dynamics, driven by the recovered wrench and
     the end-of-step force, accelerate the tool exactly as the welded arm

@@ -32,7 +32,8 @@ def small():
     problem.close()
 
 
-def test_window_derivatives_match_finite_differences_and_sparsity():
+@pytest.mark.parametrize("scaled", [False, True])
+def test_window_derivatives_match_finite_differences_and_sparsity(scaled):
     config = load_config(text="task: {path: circle, duration: 0.4, "
                               "size: 0.01}\nsolver: {horizon: 5, "
                               "workers: 1}\n")
@@ -40,11 +41,13 @@ def test_window_derivatives_match_finite_differences_and_sparsity():
     try:
         x, u = problem.initial_guess("hold")
         transcription = Transcription(problem, TranscriptionOptions(
-            knots_per_binding=3))
+            knots_per_binding=3, variable_scaling=scaled))
         assert len(transcription.windows) == 2
         window = transcription.windows[1]
         rng = np.random.default_rng(0)
         z = np.concatenate([x[3:6].reshape(-1), u[3:5].reshape(-1)])
+        z = z / window.scale  # the program's variables
+        assert np.any(window.scale != 1.0) == scaled
         z = z + 1e-3 * rng.standard_normal(z.size) * (np.abs(z) + 0.1)
         declared = check_window(problem, window, z)
         assert declared.mean() < 0.6  # the structural zeros are declared
@@ -52,13 +55,15 @@ def test_window_derivatives_match_finite_differences_and_sparsity():
         problem.close()
 
 
-def test_snopt_and_admm_reach_the_same_optimum_from_the_same_guess(small):
+@pytest.mark.parametrize("scaled", [False, True])
+def test_snopt_and_admm_reach_the_same_optimum_from_the_same_guess(small,
+                                                                    scaled):
     problem, x, u, admm = small
     assert admm.status == "converged"
     snopt = solve_with_mathematical_program(
         problem, "snopt", x, u, options=TranscriptionOptions(
             optimality_tolerance=1e-5, feasibility_tolerance=1e-7,
-            time_limit=120.0))
+            time_limit=120.0, variable_scaling=scaled))
     assert snopt.status == "converged", snopt.message
     # The task-space optimum is not known in advance (cost ~0.056 against
     # ~23 at the guess); both get there, and to the same states.
@@ -70,8 +75,9 @@ def test_snopt_and_admm_reach_the_same_optimum_from_the_same_guess(small):
     for result in (admm, snopt):
         quality = evaluate_solution(problem, result.x_trj, result.u_trj)
         assert quality.max_constraint_violation < 1e-6
-        # SNOPT's feasibility tolerance; the ADMM returns rollouts.
-        assert quality.violations["dynamics"] < 1e-7
+        # SNOPT's feasibility tolerance (relative to the variables'
+        # size, larger in the scaled units); the ADMM returns rollouts.
+        assert quality.violations["dynamics"] < (1e-6 if scaled else 1e-7)
     assert evaluate_solution(problem, admm.x_trj,
                              admm.u_trj).violations["dynamics"] < 1e-9
     dx = np.abs(snopt.x_trj - admm.x_trj)

@@ -1,0 +1,83 @@
+"""The solver benchmark's cases: the paper's tasks and the binding
+constraint variants (``softcto benchmark --only solvers --suite``).
+
+``tasks``: the line, circle and figure-eight at the default config.
+``constrained``: plans in which one constraint set must bind, from the
+planning issue (circle r = 25 mm; the optimizer has to find where):
+a wrench limit below the friction the circle needs, a normal-force cap
+under a sine force profile, a joint-limit margin that cuts the path's
+postures, and a duration short enough for the centripetal friction set.
+:data:`BINDING_CASES` holds these and three more (the test suite's).
+Every case is a config text at a given horizon ``N`` (the duration is
+the case's, ``dt = T / N``).
+"""
+
+from __future__ import annotations
+
+#: name -> (task keys, extra config, the violation key it binds).
+BINDING_CASES = {
+    # ~4 N of friction and inertia needed; 3.5 N allowed.
+    "wrench_force": (", duration: 2.0",
+                     "constraints: {wrench_force_limit: 3.5}\n",
+                     "input_limits"),
+    # F_d(t) = 5 + sin(2 pi t): peaks at 6 N, capped at 5.5 N.
+    "max_normal_force": (", duration: 2.0, force_profile: sine, "
+                         "force_amplitude: 1.0, force_period: 1.0, "
+                         "max_normal_force: 5.5", "", "max_normal_force"),
+    # F_d(t) ramps from 5 N to 1 N, floored at 2 N.
+    "min_normal_force": (", duration: 2.0, force_profile: ramp, "
+                         "force_amplitude: -4.0, min_normal_force: 2.0", "",
+                         "min_normal_force"),
+    # Joint 4 comes within 0.34 rad of its lower limit on the IK path
+    # (0.42 rad at the start); 0.40 rad is kept.
+    "joint_positions": (", duration: 2.0",
+                        "constraints: {joint_limit_margin: 0.4}\n",
+                        "joint_limits"),
+    # Joint 4 needs 0.47 rad/s; 30 % of its 1.31 rad/s limit is 0.39.
+    "joint_velocities": (", duration: 2.0",
+                         "constraints: {velocity_limit_fraction: 0.3}\n",
+                         "joint_limits"),
+    # Joint 2 needs 16.5 % of its 320 N m to hold, 18.6 % on the IK path;
+    # 17.5 % allowed.
+    "effort": (", duration: 2.0",
+               "constraints: {effort_limit_fraction: 0.175}\n",
+               "input_limits"),
+    # The circle in 0.6 s: 0.49 m/s at its peak, where m |kappa| v^2 <=
+    # mu F_z allows 0.43 m/s.
+    "centripetal_friction": (", duration: 0.6", "",
+                             "centripetal_friction"),
+}
+
+#: The constrained suite (the benchmark issue's four variants).
+CONSTRAINED = ("wrench_force", "max_normal_force", "joint_positions",
+               "centripetal_friction")
+TASKS = ("line", "circle", "eight")
+SUITES = {"tasks": TASKS, "constrained": CONSTRAINED}
+
+
+def binding_case_config(name: str, horizon: int = 30) -> str:
+    """The config text of binding case ``name`` at ``horizon``."""
+    if name not in BINDING_CASES:
+        raise ValueError(f"unknown binding case {name!r} (one of "
+                         f"{', '.join(sorted(BINDING_CASES))})")
+    task, extra, _ = BINDING_CASES[name]
+    return (f"task: {{path: circle, size: 0.025{task}}}\n"
+            f"solver: {{horizon: {int(horizon)}}}\n{extra}")
+
+
+def case_config(name: str, horizon: int, extra: str = "") -> str:
+    """The config text of a suite's case (a task or a binding case) at
+    ``horizon``, with ``extra`` solver keys (``, time_limit: 600``)."""
+    if name in TASKS:
+        text = f"task: {{path: {name}}}\nsolver: {{horizon: {int(horizon)}}}\n"
+    else:
+        text = binding_case_config(name, horizon)
+    return text.replace(f"horizon: {int(horizon)}}}",
+                        f"horizon: {int(horizon)}{extra}}}", 1)
+
+
+def suite_cases(suite: str) -> tuple[str, ...]:
+    if suite not in SUITES:
+        raise ValueError(f"--suite must be one of {', '.join(SUITES)} "
+                         f"(got {suite!r})")
+    return SUITES[suite]
