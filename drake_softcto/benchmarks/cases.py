@@ -55,25 +55,25 @@ TASKS = ("line", "circle", "eight")
 SUITES = {"tasks": TASKS, "constrained": CONSTRAINED}
 
 
-def binding_case_config(name: str, horizon: int = 30) -> str:
-    """The config text of binding case ``name`` at ``horizon``."""
+def binding_case_config(name: str, horizon: int = 30,
+                        solver_keys: str = "") -> str:
+    """The config text of binding case ``name`` at ``horizon`` (with
+    further ``solver_keys``, e.g. ``", time_limit: 600"``)."""
     if name not in BINDING_CASES:
         raise ValueError(f"unknown binding case {name!r} (one of "
                          f"{', '.join(sorted(BINDING_CASES))})")
     task, extra, _ = BINDING_CASES[name]
     return (f"task: {{path: circle, size: 0.025{task}}}\n"
-            f"solver: {{horizon: {int(horizon)}}}\n{extra}")
+            f"solver: {{horizon: {int(horizon)}{solver_keys}}}\n{extra}")
 
 
-def case_config(name: str, horizon: int, extra: str = "") -> str:
+def case_config(name: str, horizon: int, solver_keys: str = "") -> str:
     """The config text of a suite's case (a task or a binding case) at
-    ``horizon``, with ``extra`` solver keys (``, time_limit: 600``)."""
+    ``horizon``, with further ``solver_keys``."""
     if name in TASKS:
-        text = f"task: {{path: {name}}}\nsolver: {{horizon: {int(horizon)}}}\n"
-    else:
-        text = binding_case_config(name, horizon)
-    return text.replace(f"horizon: {int(horizon)}}}",
-                        f"horizon: {int(horizon)}{extra}}}", 1)
+        return (f"task: {{path: {name}}}\n"
+                f"solver: {{horizon: {int(horizon)}{solver_keys}}}\n")
+    return binding_case_config(name, horizon, solver_keys)
 
 
 def suite_cases(suite: str) -> tuple[str, ...]:

@@ -67,6 +67,7 @@ from drake_softcto.planning import plan
 from drake_softcto.problem.config import load_config
 from drake_softcto.problem.ocp import SoftContactProblem
 from drake_softcto.robot import state_layout as L
+from drake_softcto.solvers.admm import shift_knots
 from drake_softcto.solvers.evaluation import evaluate_solution
 
 SOLVERS = ("admm", "ipopt", "snopt")
@@ -181,15 +182,17 @@ def _shifted(problem, x: np.ndarray, u: np.ndarray, x0: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
     """The plan one knot later (last input repeated, its knot rolled
     out), starting at ``x0``."""
-    u_s = np.vstack([u[1:], u[-1:]])
-    x_last = problem.step(x[-1], u[-1], problem.horizon - 1)
-    x_s = np.vstack([x[1:], x_last[None]])
+    x_s = shift_knots(x, 1)
+    x_s[-1] = problem.step(x[-1], u[-1], problem.horizon - 1)
     x_s[0] = x0
-    return x_s, u_s
+    return x_s, shift_knots(u, 1)
 
 
 def _case(name: str, horizon: int, solvers, time_limit: float,
-          initial_guess: str, warm_start: bool, log) -> tuple[list, dict]:
+          initial_guess: str, warm_start: bool, log
+          ) -> tuple[list, dict | None, str | None]:
+    """The case's solves, its warm-start group (or None) and why it was
+    not run (or None)."""
     config = load_config(text=case_config(
         name, horizon, f", time_limit: {time_limit}, initial_guess: "
         f"{initial_guess}"))
@@ -198,8 +201,7 @@ def _case(name: str, horizon: int, solvers, time_limit: float,
         problem = SoftContactProblem(config)
     except ValueError as error:  # e.g. dt past the model's stability
         log(f"  {label}: not run ({error})")
-        return [], {"task": name, "horizon": int(horizon),
-                    "skipped": str(error)}
+        return [], None, str(error)
     rows, warm = [], None
     try:
         x_init, u_init = problem.initial_guess()
@@ -217,7 +219,7 @@ def _case(name: str, horizon: int, solvers, time_limit: float,
         problem.close()
     for row in rows:
         row.pop("_plan", None)
-    return rows, warm
+    return rows, warm, None
 
 
 def _warm_start(config, problem, admm: dict, solvers, label, log) -> dict:
@@ -282,9 +284,8 @@ def rejudge(section: dict) -> dict:
                      and c["horizon"] == warm["horizon"]
                      and c["solver"] == "admm"), {})
         _judge_warm(warm, admm.get("time_to_accuracy_s"))
-    for key in ("reaching",):
-        if key in section:
-            out[key] = section[key]
+    if "reaching" in section:
+        out["reaching"] = section["reaching"]
     return out
 
 
@@ -434,12 +435,14 @@ def run(suite: str = "tasks", horizons=HORIZONS, solvers=SOLVERS,
     skipped: list[dict] = []
     for name in names:
         for n in horizons:
-            case_rows, case_warm = _case(name, int(n), solvers, time_limit,
-                                         initial_guess, warm_start, log)
+            case_rows, case_warm, why = _case(name, int(n), solvers,
+                                              time_limit, initial_guess,
+                                              warm_start, log)
             rows += case_rows
-            if case_warm is not None and "skipped" in case_warm:
-                skipped.append(case_warm)
-            elif case_warm is not None:
+            if why is not None:
+                skipped.append({"task": name, "horizon": int(n),
+                                "skipped": why})
+            if case_warm is not None:
                 warm.append(dict(task=name, horizon=int(n), **case_warm))
             if on_progress is not None:
                 on_progress(_section(rows, initial_guess, time_limit, suite,

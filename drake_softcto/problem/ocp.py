@@ -47,6 +47,7 @@ from drake_softcto.robot.discrete import DiscreteDynamics
 from drake_softcto.robot.frame_kinematics import Kinematics
 from drake_softcto.robot.models import joint_limits, make_arm_plant
 from drake_softcto.robot.tool_contact_step import ContactStepError
+from drake_softcto.solvers.admm import shift_knots
 from drake_softcto.solvers.ddp import QuadraticModel
 
 #: Rows of the coupling a transcription states (see evaluate_block).
@@ -154,15 +155,9 @@ class SoftContactProblem:
             raise ValueError(f"knots must be an integer in [0, "
                              f"{self.horizon}] (got {knots!r})")
         ref = self.reference
-
-        def advance(a):
-            a = np.asarray(a)
-            return np.concatenate([a[knots:], np.repeat(a[-1:], knots,
-                                                        axis=0)])
-
         for name in ("p_WE", "v_WE", "a_WE", "normal_force", "force",
                      "kappa", "kappa_rate", "q", "qdot", "x", "u"):
-            setattr(ref, name, advance(getattr(ref, name)))
+            setattr(ref, name, shift_knots(getattr(ref, name), knots))
         self.dynamics.kappa[:] = ref.kappa
         self.dynamics.kappa_rate[:] = ref.kappa_rate
         self.x0 = L.check_state(x0, "x0").copy()

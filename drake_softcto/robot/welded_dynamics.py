@@ -268,7 +268,6 @@ class WeldedDynamics:
         u = np.asarray(u, dtype=float)
         q, v, F = x[W.Q], x[W.V], x[W.F]
         terms = self.arm.terms([knot], q[None], v[None], u[None], F[None])
-        self._terms_cache[int(knot)] = ((x.tobytes(), u.tobytes()), terms)
         dt = self.dt
         M_inv, J_v, qddot = terms.M_inv[0], terms.J[0, 3:], terms.qddot[0]
         B = M_inv @ J_v.T
@@ -280,7 +279,8 @@ class WeldedDynamics:
             float(self.kappa[knot]), dt, self.contact, self.N)[0]
         F_next = np.array(F_next, dtype=float)
         qddot_next = qddot + B @ (F_next - F)
-        self._terms_cache[int(knot)] += (F_next, qddot_next)
+        self._terms_cache[int(knot)] = ((x.tobytes(), u.tobytes()), terms,
+                                        F_next, qddot_next)
         x_next = np.empty(W.NX)
         x_next[W.V] = v + dt * qddot_next
         x_next[W.Q] = q + dt * x_next[W.V]
@@ -288,11 +288,10 @@ class WeldedDynamics:
         return x_next
 
     def _stepped(self, knots: np.ndarray, x: np.ndarray, u: np.ndarray
-                 ) -> _Step | None:
-        """The float step at ``knots`` as the last :meth:`step` calls
-        there left it (a rollout's), or None unless every knot was
-        stepped from the same state and input (only the fields the
-        wrench reads are set)."""
+                 ) -> tuple | None:
+        """``(terms, F+, qddot+)`` at ``knots`` as the last :meth:`step`
+        calls there left them (a rollout's), or None unless every knot
+        was stepped from the same state and input."""
         hits = []
         for i, knot in enumerate(knots):
             hit = self._terms_cache.get(int(knot))
@@ -302,10 +301,8 @@ class WeldedDynamics:
         terms = WeldedArmTerms(*(np.concatenate([getattr(h[1], name)
                                                  for h in hits])
                                  for name in _TERM_FIELDS))
-        F_next = np.array([h[2] for h in hits])
-        qddot_next = np.array([h[3] for h in hits])
-        return _Step(terms, None, None, None, None, None, F_next,
-                     qddot_next, None, None)
+        return (terms, np.array([h[2] for h in hits]),
+                np.array([h[3] for h in hits]))
 
     def rollout(self, x0: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
         x0 = L.check(x0, W.NX, "x0")
@@ -363,14 +360,15 @@ class WeldedDynamics:
         from one evaluation of the arm's terms per knot."""
         n = u_trj.shape[0]
         knots = np.arange(n)
-        s = self._stepped(knots, x_trj[:n], u_trj)
-        if s is None:
+        stepped = self._stepped(knots, x_trj[:n], u_trj)
+        if stepped is None:
             s = self._advance(self._step_terms(knots, x_trj[:n], u_trj),
                               x_trj[:n], knots, False)
-        terms = s.terms
+            stepped = (s.terms, s.F_next, s.qddot_next)
         last = self.arm.terms([n], x_trj[n:, W.Q], x_trj[n:, W.V])
-        kin = self._kinematics(self._stack(terms, last), x_trj[:n + 1])
-        return kin, self._wrench_values(s, x_trj[:n])
+        kin = self._kinematics(self._stack(stepped[0], last), x_trj[:n + 1])
+        P = self._wrench_inputs(*stepped, x_trj[:n])
+        return kin, np.stack(self._wrench_of(list(P.T)), axis=1)
 
     @staticmethod
     def _stack(terms: WeldedArmTerms, last: WeldedArmTerms
@@ -379,22 +377,21 @@ class WeldedDynamics:
                                                 getattr(last, f)])
                                 for f in _TERM_FIELDS))
 
-    def _wrench_inputs(self, s: _Step, x: np.ndarray) -> np.ndarray:
-        """``[R (9), w, w_dot, a_E, F+]`` (n, 21) of the wrench."""
-        A = np.einsum("nij,nj->ni", s.terms.J, s.qddot_next) + s.terms.bias
-        w = np.einsum("nij,nj->ni", s.terms.J[:, :3], x[:, W.V])
+    @staticmethod
+    def _wrench_inputs(terms: WeldedArmTerms, F_next: np.ndarray,
+                       qddot_next: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """``[R (9), w, w_dot, a_E, F+]`` (n, 21) of the wrench of steps
+        from ``x`` with ``terms``, ending at ``F+`` and ``qddot+``."""
+        A = np.einsum("nij,nj->ni", terms.J, qddot_next) + terms.bias
+        w = np.einsum("nij,nj->ni", terms.J[:, :3], x[:, W.V])
         n = x.shape[0]
-        return np.hstack([s.terms.R_WT.reshape(n, 9), w, A, s.F_next])
+        return np.hstack([terms.R_WT.reshape(n, 9), w, A, F_next])
 
     def _wrench_of(self, P) -> list:
         R = (tuple(P[0:3]), tuple(P[3:6]), tuple(P[6:9]))
         return list(tool_wrench(R, tuple(P[9:12]), tuple(P[12:15]),
                                 tuple(P[15:18]), tuple(P[18:21]),
                                 self.tool))
-
-    def _wrench_values(self, s: _Step, x: np.ndarray) -> np.ndarray:
-        P = self._wrench_inputs(s, x)
-        return np.stack(self._wrench_of(list(P.T)), axis=1)
 
     # -- derivatives -------------------------------------------------------
     def linearize(self, x_trj: np.ndarray, u_trj: np.ndarray,
@@ -472,7 +469,8 @@ class WeldedDynamics:
                             ) -> tuple[np.ndarray, np.ndarray]:
         n = x.shape[0]
         nz = W.NX + W.NU
-        P = BatchDual.seed(self._wrench_inputs(s, x))
+        P = BatchDual.seed(self._wrench_inputs(s.terms, s.F_next,
+                                               s.qddot_next, x))
         out = self._wrench_of(P)
         values = BatchDual.values(out)
         dW_dP = BatchDual.jacobian(out)  # (n, 6, 21)

@@ -201,13 +201,17 @@ class ADMMDuals:
         """The same splitting ``knots`` knots later (the last knot's
         values repeated), for a plan shifted as a receding horizon."""
         def shift(a):
-            if a is None or knots == 0:
-                return None if a is None else a.copy()
-            return np.concatenate([a[knots:], np.repeat(a[-1:], knots,
-                                                        axis=0)])
+            return None if a is None else shift_knots(a, knots)
         return ADMMDuals(shift(self.w_x), shift(self.w_u), shift(self.y),
                          self.rho.copy(), float(self.rho_c),
                          shift(self.z_x), shift(self.z_u), shift(self.c_hat))
+
+
+def shift_knots(a: np.ndarray, knots: int) -> np.ndarray:
+    """Per-knot rows ``a`` (first axis) ``knots`` knots later, the last
+    row repeated at the end (a new array; a receding horizon's shift)."""
+    a = np.asarray(a)
+    return np.concatenate([a[knots:], np.repeat(a[-1:], knots, axis=0)])
 
 
 @dataclass
@@ -355,13 +359,12 @@ class ADMMSolver:
         """
         o, p = self.options, self.problem
         start = time.perf_counter()
-        self._on_iterate = on_iterate
         aug = _AugmentedProblem(p)
         ddp = DDPSolver(aug, DDPOptions(
             measure_stationarity=o.stationarity_test,
             max_iterations=o.ddp_iterations, tolerance=o.ddp_tolerance,
             second_order=o.second_order))
-        run = _Run(trace=ADMMTrace())
+        run = _Run(trace=ADMMTrace(), on_iterate=on_iterate)
         bx = np.asarray(getattr(p, "state_blocks", np.zeros(aug.sx.size)),
                         dtype=int)
         bu = np.asarray(getattr(p, "input_blocks", np.zeros(aug.su.size)),
@@ -785,8 +788,8 @@ class ADMMSolver:
         else:
             cost, violation, coupling = math.inf, math.inf, math.inf
         solve_time = time.perf_counter() - start
-        if x is not None and getattr(self, "_on_iterate", None) is not None:
-            self._on_iterate(solve_time, x, u)
+        if x is not None and run.on_iterate is not None:
+            run.on_iterate(solve_time, x, u)
         return ADMMResult(
             x, u, status, message, run.iterations, run.ddp_iterations,
             solve_time, float(cost), float(run.r_pri),
@@ -830,6 +833,8 @@ class _Run:
     eps_dual: float = 0.0
     gains: np.ndarray | None = None
     duals: ADMMDuals | None = None
+    #: The caller's ``on_iterate`` of this solve (also sees the result).
+    on_iterate: Callable | None = None
 
     def count(self, result) -> None:
         self.ddp_iterations += result.iterations
