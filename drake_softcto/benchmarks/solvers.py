@@ -26,7 +26,15 @@ In one process and one run:
   within :data:`ACCURACY_COST_ABSOLUTE` (1e-6) when that best is ~0
   (two-sided). Per solve ``time_to_accuracy_s`` (the first traced time
   at which the iterate is accurate; null when never),
-  ``reached_accuracy``, ``final_accurate`` (the returned iterate);
+  ``reached_accuracy``, ``final_accurate`` (the returned iterate). The
+  ADMM's own promise is tied to it: its ``solver.coupling_tolerance``
+  (path constraints, 1e-3 by default) is lowered to, and its
+  ``solver.violation_tolerance`` (every set, none by default) set at,
+  :data:`ACCURACY_VIOLATION`, so that it does not stop as ``converged``
+  short of the accuracy judged here (measured: its relative residual
+  tolerance let the centripetal-friction case at N = 100 stop at
+  1.1e-4); the NLP solvers keep their feasibility tolerance (1e-2 of the
+  config's coupling tolerance, 1e-5);
 * ``ratios``: time to accuracy of IPOPT and SNOPT over the ADMM's. When
   the other solver never reached the accuracy, its whole solve time over
   the ADMM's is a lower bound (``*_over_admm_lower_bound``, written
@@ -56,6 +64,7 @@ against time, every solver).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -120,6 +129,8 @@ class IterateRecorder:
 def _solve(config, solver, problem, log, label, warm=None,
            duals=None) -> dict:
     log(f"  {label} {solver}{' (+ duals)' if duals else ''} ...")
+    if solver == "admm":
+        config = admm_config(config)
     recorder = IterateRecorder()
     result = plan(config, solver, problem=problem, warm_start=warm,
                   on_iterate=recorder, duals=duals)
@@ -141,6 +152,16 @@ def _solve(config, solver, problem, log, label, warm=None,
         "trace": recorder.judged(problem),
         "_plan": (result.model_x, result.model_u, result.duals),
     }
+
+
+def admm_config(config):
+    """``config`` with the ADMM's violation tolerances at most the
+    accuracy's violation bound (module docstring)."""
+    s = config.solver
+    return dataclasses.replace(config, solver=dataclasses.replace(
+        s, coupling_tolerance=min(s.coupling_tolerance, ACCURACY_VIOLATION),
+        violation_tolerance=min(s.violation_tolerance or math.inf,
+                                ACCURACY_VIOLATION)))
 
 
 def perturbed_start(problem: SoftContactProblem, x: np.ndarray,

@@ -142,7 +142,16 @@ def contact_force(F_z: Any, v: tuple, N: tuple, kappa: Any,
 
 def contact_force_partials(F_z: Any, v: tuple, N: tuple, kappa: Any,
                            params: ContactParameters) -> tuple[tuple, tuple]:
-    """``(dF_e/dF_z, dF_e/dv)`` of :func:`contact_force` (exact).
+    """``(dF_e/dF_z, dF_e/dv)`` of :func:`contact_force` (exact; see
+    :func:`contact_force_with_partials`)."""
+    return contact_force_with_partials(F_z, v, N, kappa, params)[1:]
+
+
+def contact_force_with_partials(F_z: Any, v: tuple, N: tuple, kappa: Any,
+                                params: ContactParameters
+                                ) -> tuple[tuple, tuple, tuple]:
+    """``(F_e, dF_e/dF_z, dF_e/dv)``: :func:`contact_force` and its exact
+    partials from one evaluation of their common terms.
 
     ``F_e`` depends on ``F_z`` directly and through the depth
     ``d = f^-1(F_z, -N.v)`` in the friction factor (``dd/dF_z = 1/k``,
@@ -179,7 +188,9 @@ def contact_force_partials(F_z: Any, v: tuple, N: tuple, kappa: Any,
     d_dv = ops.mat_add(ops.matmul(d_dvt, P_t),
                        ops.outer(ops.scale(-depth_term * c, v_t), N))
     rows = tuple(_mask(active, row) for row in d_dv)
-    return _mask(active, d_dFz), rows
+    F = ops.add(ops.scale(F_s, N), ops.scale(-s, v_t),
+                ops.scale(m * kappa * w, n_lat))
+    return _mask(active, F), _mask(active, d_dFz), rows
 
 
 def contact_force_rate_coefficients(

@@ -209,6 +209,9 @@ class SolverConfig:
     absolute_tolerance: float = 1e-4
     relative_tolerance: float = 1e-5
     coupling_tolerance: float = 1e-3
+    #: Largest constraint violation (natural units) of a ``converged``
+    #: ADMM plan, besides its residual tests; none by default.
+    violation_tolerance: typing.Optional[float] = None  # noqa: UP045
     rho: float = 0.1
     coupling_penalty: float = 0.01
     residual_balancing: bool = True
@@ -490,6 +493,9 @@ def resolve(config: Config) -> Config:
                  "time_limit", "balancing_ratio"):
         _check(lambda n=name: require_finite_positive(
             f"solver.{n}", getattr(s, n)))
+    if s.violation_tolerance is not None:
+        _check(lambda: require_finite_positive(
+            "solver.violation_tolerance", s.violation_tolerance))
     for f in dataclasses.fields(CostConfig):
         if f.name == "objective":
             continue

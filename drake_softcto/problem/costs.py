@@ -59,6 +59,13 @@ from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.frame_kinematics import Kinematics
 
 
+def _weighted_gram(A: np.ndarray, w: np.ndarray, B: np.ndarray
+                   ) -> np.ndarray:
+    """``A_k' diag(w) B_k`` per knot (batched matmul: ``einsum`` with
+    three operands is ~10x slower at these sizes)."""
+    return np.swapaxes(A, 1, 2) @ (w[:, None] * B)
+
+
 def fk_pose_cost(kin: Kinematics, p_target: np.ndarray,
                  w: CostConfig, orientation_weight: float | None = None
                  ) -> tuple[np.ndarray, np.ndarray]:
@@ -93,14 +100,13 @@ def fk_pose_cost_derivatives(kin: Kinematics, p_target: np.ndarray,
         - np.einsum("ki,kj->kij", e, e) / root[:, None, None] ** 3)
     J_p = kin.p_WE_x  # (n1, 3, 14)
     g = np.einsum("kij,ki->kj", J_p, g_e)
-    H = np.einsum("kia,kij,kjb->kab", J_p, H_e, J_p)
+    H = np.swapaxes(J_p, 1, 2) @ H_e @ J_p
     theta = so3.log(kin.R_WT)
-    J_theta = np.einsum("kij,kjq->kiq", so3.left_jacobian_inverse(theta),
-                        kin.angular_jacobian())
+    J_theta = so3.left_jacobian_inverse(theta) @ kin.angular_jacobian()
     w_R = (w.orientation_tracking if orientation_weight is None
            else orientation_weight)
     return (g, H, w_R * np.einsum("kiq,ki->kq", J_theta, theta),
-            w_R * np.einsum("kia,kib->kab", J_theta, J_theta))
+            w_R * (np.swapaxes(J_theta, 1, 2) @ J_theta))
 
 
 @dataclass
@@ -313,8 +319,8 @@ class WeldedTrackingCost(_KnotCost):
         for r, weight, J in self._residuals(x, kin, k):
             wr = weight * r
             l_x += np.einsum("kri,kr->ki", J, wr)
-            l_xx += np.einsum("kri,r,krj->kij", J,
-                              np.broadcast_to(weight, r.shape[1:]), J)
+            l_xx += _weighted_gram(J, np.broadcast_to(weight, r.shape[1:]),
+                                   J)
         g, H, g_R, H_R = fk_pose_cost_derivatives(kin, self.ref.p_WE[k],
                                                   self.w, self.w_R)
         l_x[:, :14] += g
@@ -325,11 +331,10 @@ class WeldedTrackingCost(_KnotCost):
         l_xx *= self.knot_weight[k, None, None]
         e_W = self.R_W * (wrench - self.ref.u[k[:n], :6])
         l_x[:n] += np.einsum("kwi,kw->ki", wrench_x, e_W)
-        l_xx[:n] += np.einsum("kwi,w,kwj->kij", wrench_x, self.R_W,
-                              wrench_x)
+        l_xx[:n] += _weighted_gram(wrench_x, self.R_W, wrench_x)
         l_u = (self.R_tau * (u - self.ref.u[k[:n], 6:])
                + np.einsum("kwu,kw->ku", wrench_u, e_W))
-        l_uu = np.einsum("kwu,w,kwv->kuv", wrench_u, self.R_W, wrench_u)
+        l_uu = _weighted_gram(wrench_u, self.R_W, wrench_u)
         l_uu[:, np.arange(7), np.arange(7)] += self.R_tau
-        l_ux = np.einsum("kwu,w,kwi->kui", wrench_u, self.R_W, wrench_x)
+        l_ux = _weighted_gram(wrench_u, self.R_W, wrench_x)
         return l_x, l_u, l_xx, l_uu, l_ux

@@ -214,8 +214,7 @@ class WeldedSoftContactProblem:
         c_x = np.zeros((n1, PATH_SCALE.size, W.NX))
         _, g_v, g_F = self.sets.contact_constraints(
             kin.v_WE, x[:, W.F], self.kappa[:n1])
-        c_x[:, :2, W.ARM] = np.einsum("kci,kix->kcx", g_v,
-                                      kin.V_WE_x[:, 3:])
+        c_x[:, :2, W.ARM] = g_v @ kin.V_WE_x[:, 3:]
         c_x[:, :2, W.F] = g_F
         c_x[:-1, 2:] = lin.wrench_x
         c_u = np.zeros((n1 - 1, PATH_SCALE.size, W.NU))
@@ -321,8 +320,7 @@ class WeldedSoftContactProblem:
             later.v_WE, x[1:, W.F], self.kappa[knots[1:]])
         m = PATH_SCALE.size
         g_x = np.zeros((n, m, W.NX))
-        g_x[:, :2, W.ARM] = np.einsum("kci,kix->kcx", g_v,
-                                      later.V_WE_x[:, 3:])
+        g_x[:, :2, W.ARM] = g_v @ later.V_WE_x[:, 3:]
         g_x[:, :2, W.F] = g_F
         g_x_start = np.zeros((n, m, W.NX))
         g_x_start[:, 2:] = lin.wrench_x

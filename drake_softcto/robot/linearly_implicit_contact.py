@@ -59,14 +59,16 @@ def linearly_implicit_force(F: tuple, v_start: tuple, v_pred: tuple,
                                              ops.dot(N, v_start), contact)
     depth0 = contact.normal_model.depth_from_force(F_s, rate_s)
     problem = _StepProblem(_ZERO3, v_pred, depth0, dt, N, kappa, contact)
-    phi = problem.force(v_pred)
     # With H0 = 0 the step problem's Jacobian is -Phi'.
-    minus_phi_v = problem.jacobian(v_pred)
+    phi, minus_phi_v = problem.force_and_jacobian(v_pred)
     S = ops.mat_add(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
                     ops.matmul(minus_phi_v, mobility_dt))
     delta = ops.solve3(S, ops.sub(phi, F))
     F_next = ops.add(F, delta)
     keep = active & (ops.value_of(ops.dot(N, F_next)) > 0.0)
+    if type(keep) is bool:  # one float knot (the rollouts' hot path)
+        return (F_next if keep else (0.0, 0.0, 0.0)), S, tuple(
+            (-a, -b, -c) for a, b, c in minus_phi_v), keep
     F_next = tuple(ops.where(keep, c, 0.0 * c) for c in F_next)
     plain = tuple(tuple(ops.value_of(e) for e in row) for row in S)
     phi_v = tuple(tuple(-ops.value_of(e) for e in row)

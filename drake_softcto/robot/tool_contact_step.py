@@ -56,8 +56,8 @@ from drake_softcto.autodiff import ops
 from drake_softcto.contact.force_model import (
     ContactParameters,
     contact_force,
-    contact_force_partials,
     contact_force_rate_coefficients,
+    contact_force_with_partials,
     safe_contact_state,
 )
 from drake_softcto.robot.tool_dynamics import (
@@ -143,11 +143,21 @@ class _StepProblem:
                        self.force(v))
 
     def jacobian(self, v: tuple) -> tuple:
-        d_dFz, d_dv = contact_force_partials(self.normal_force(v), v, self.N,
-                                             self.kappa, self.contact)
-        k = self.normal_stiffness(v)
-        return tuple(tuple(self.H0[i][j] + k * d_dFz[i] * self.N[j]
-                           - d_dv[i][j] for j in range(3)) for i in range(3))
+        return self.force_and_jacobian(v)[1]
+
+    def force_and_jacobian(self, v: tuple) -> tuple[tuple, tuple]:
+        """``(F(v), d residual / dv)`` from one evaluation of the normal
+        law and the friction model's common terms."""
+        law = self.contact.normal_model
+        force, depth, v_n, pressing = self._normal(v)
+        F_z = ops.where(pressing, force, 0.0 * force)
+        k = self.dt * law.stiffness(depth, -v_n) + law.damping(depth, -v_n)
+        k = ops.where(pressing, k, 0.0 * k)
+        F, d_dFz, d_dv = contact_force_with_partials(F_z, v, self.N,
+                                                     self.kappa, self.contact)
+        return F, tuple(tuple(self.H0[i][j] + k * d_dFz[i] * self.N[j]
+                              - d_dv[i][j] for j in range(3))
+                        for i in range(3))
 
 
 def _plain(x):

@@ -161,10 +161,12 @@ class DrakeWeldedArm:
     # -- AutoDiffXd --------------------------------------------------------
     def derivatives(self, q: np.ndarray, v: np.ndarray,
                     pairs: list[tuple[np.ndarray, np.ndarray]] | None,
-                    M_inv: np.ndarray | None) -> WeldedArmDerivatives:
+                    M_inv: np.ndarray | None,
+                    J: np.ndarray | None = None) -> WeldedArmDerivatives:
         """Derivatives at n knots; ``pairs`` a list of k
         ``(qddot (n, 7), F (n, 3))`` (None: only ``dJ/dq``, e.g. the
-        terminal knot), ``M_inv`` (n, 7, 7) from :meth:`terms`."""
+        terminal knot), ``M_inv`` (n, 7, 7) and ``J`` (n, 6, 7, unused
+        here: AutoDiffXd differentiates its own) from :meth:`terms`."""
         n = q.shape[0]
         k = 0 if pairs is None else len(pairs)
         out = WeldedArmDerivatives(np.zeros((n, k, 7, 14)),

@@ -133,7 +133,10 @@ class PinocchioWeldedArm:
                           None if F is None else F[i], out, i)
         return out
 
-    def derivatives(self, q, v, pairs, M_inv) -> WeldedArmDerivatives:
+    def derivatives(self, q, v, pairs, M_inv, J=None
+                    ) -> WeldedArmDerivatives:
+        """As :meth:`DrakeWeldedArm.derivatives`; ``J`` the tip Jacobians
+        of :meth:`terms` at ``q`` (computed when None)."""
         pin, model, data = self.pin, self.model, self.data
         n = q.shape[0]
         k = 0 if pairs is None else len(pairs)
@@ -141,23 +144,32 @@ class PinocchioWeldedArm:
                                    np.zeros((n, 6, 7, 7)),
                                    np.zeros((n, 6, 14)))
         D = np.diag(self.damping)
-        J = np.stack([self._angular_first(pin.computeFrameJacobian(
-            model, data, q[i], self._tip, self._LWA)) for i in range(n)])
+        if J is None:
+            J = np.stack([self._angular_first(pin.computeFrameJacobian(
+                model, data, q[i], self._tip, self._LWA))
+                for i in range(n)])
         out.J_q[:] = revolute_jacobian_derivative(J)
-        for i in range(k and n):
+        if not k:
+            return out
+        # The loop only calls Pinocchio; the products are batched below.
+        dtau = np.empty((k, n, 7, 14))
+        for i in range(n):
             pin.computeForwardKinematicsDerivatives(model, data, q[i], v[i],
                                                     self._zero)
             _, a_dq, a_dv, _ = pin.getFrameAccelerationDerivatives(
                 model, data, self._tip, self._LWA)
             _, c_dq, c_dv, _ = pin.getPointClassicAccelerationDerivatives(
                 model, data, self._joint, self._X_JE, self._LWA)
-            out.bias_x[i, :3] = np.hstack([a_dq[3:], a_dv[3:]])
-            out.bias_x[i, 3:] = np.hstack([c_dq, c_dv])
-            J_v_q = out.J_q[i, 3:]
-            for p, (qddot, F) in enumerate(pairs):
+            b = out.bias_x[i]
+            b[:3, :7], b[:3, 7:] = a_dq[3:], a_dv[3:]
+            b[3:, :7], b[3:, 7:] = c_dq, c_dv
+            for p, (qddot, _) in enumerate(pairs):
                 dtau_dq, dtau_dv, _ = pin.computeRNEADerivatives(
                     model, data, q[i], v[i], qddot[i])
-                dq = dtau_dq - np.einsum("rjk,r->jk", J_v_q, F[i])
-                out.qddot_x[i, p, :, :7] = -M_inv[i] @ dq
-                out.qddot_x[i, p, :, 7:] = -M_inv[i] @ (dtau_dv + D)
+                dtau[p, i, :, :7], dtau[p, i, :, 7:] = dtau_dq, dtau_dv
+        J_v_q = out.J_q[:, 3:]
+        for p, (_, F) in enumerate(pairs):
+            dtau[p, :, :, :7] -= np.einsum("nrjk,nr->njk", J_v_q, F)
+            dtau[p, :, :, 7:] += D
+            out.qddot_x[:, p] = -M_inv @ dtau[p]
         return out

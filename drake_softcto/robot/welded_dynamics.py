@@ -414,9 +414,12 @@ class WeldedDynamics:
         M_inv, J = terms.M_inv, terms.J
         J_v = J[:, 3:]
         d = self.arm.derivatives(q, v, [(terms.qddot, F),
-                                        (s.qddot_next, s.F_next)], M_inv)
+                                        (s.qddot_next, s.F_next)], M_inv,
+                                 J=J)
+        last_terms = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
+                                    x_trj[n:, W.V])
         last = self.arm.derivatives(x_trj[n:, W.Q], x_trj[n:, W.V], None,
-                                    None)
+                                    None, J=last_terms.J)
         d_a0, d_qn = d.qddot_x[:, 0], d.qddot_x[:, 1]
         J_v_q = d.J_q[:, 3:]
         # Inputs of the contact step w.r.t. z = (q, qdot, F, tau).
@@ -425,38 +428,34 @@ class WeldedDynamics:
         dy[:, 0:3, 0:7] = np.einsum("nrjk,nj->nrk", J_v_q, v)
         dy[:, 0:3, 7:14] = J_v
         dy[:, 3:6, 14:17] = _EYE3
-        J_v_da0 = np.einsum("nij,njk->nik", J_v, d_a0)
+        J_v_da0 = J_v @ d_a0
         dy[:, 6:9, 0:7] = (np.einsum("nrjk,nj->nrk", J_v_q, s.w_pred)
                            + dt * J_v_da0[:, :, :7])
         dy[:, 6:9, 7:14] = J_v + dt * J_v_da0[:, :, 7:]
         dy[:, 6:9, 14:17] = s.mobility_dt
-        dy[:, 6:9, 17:] = dt * np.einsum("nij,njk->nik", J_v, M_inv)
-        dF_next = np.einsum("niy,nyz->niz",
-                            BatchDual.jacobian(list(F_next_dual)), dy)
+        dy[:, 6:9, 17:] = dt * (J_v @ M_inv)
+        dF_next = BatchDual.jacobian(list(F_next_dual)) @ dy
         # The mobility's derivative, contracted with delta = F+ - F.
         B_delta = np.einsum("nij,nj->ni", s.B, s.F_next - F)
         dL_delta = dt * (np.einsum("nrjk,nj->nrk", J_v_q, B_delta)
-                         + np.einsum("nij,njk->nik", J_v,
-                                     d_qn[:, :, :7] - d_a0[:, :, :7]))
+                         + J_v @ (d_qn[:, :, :7] - d_a0[:, :, :7]))
         # S and Phi' as (3, 3, n) values of the batch: per knot (n, 3, 3).
         S_inv_phi = np.linalg.solve(np.moveaxis(np.array(S), 2, 0),
                                     np.moveaxis(np.array(phi_v), 2, 0))
         keep = np.asarray(keep, dtype=bool).reshape(-1)
         dF_next[:, :, 0:7] += np.where(
             keep[:, None, None],
-            np.einsum("nij,njk->nik", S_inv_phi, dL_delta), 0.0)
+            S_inv_phi @ dL_delta, 0.0)
         d_qddot = np.zeros((n, 7, nz))
         d_qddot[:, :, :14] = d_qn
         d_qddot[:, :, 17:] = M_inv
-        d_qddot += np.einsum("nij,njz->niz", s.B, dF_next)
+        d_qddot += s.B @ dF_next
         d_v = dt * d_qddot
         d_v[:, :, 7:14] += np.eye(7)
         d_q = dt * d_v
         d_q[:, :, 0:7] += np.eye(7)
         Z = np.concatenate([d_q, d_v, dF_next], axis=1)
         # Kinematics at knots 0..n (cost) and the wrench (constraints).
-        last_terms = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
-                                    x_trj[n:, W.V])
         kin = self._kinematics(self._stack(terms, last_terms), x_trj,
                                np.concatenate([d.J_q, last.J_q]))
         wrench, dW = self._wrench_derivatives(s, x, d, d_qddot, dF_next,
@@ -478,12 +477,12 @@ class WeldedDynamics:
         dP[:, 0:9, :14] = kin.R_WT_x[:n]
         dP[:, 9:12, :14] = kin.V_WE_x[:n, :3]
         J, J_q = s.terms.J, d.J_q
-        dA = np.einsum("nij,njz->niz", J, d_qddot)
+        dA = J @ d_qddot
         dA[:, :, 0:7] += np.einsum("nrjk,nj->nrk", J_q, s.qddot_next)
         dA[:, :, :14] += d.bias_x
         dP[:, 12:18] = dA
         dP[:, 18:21] = dF_next
-        return values, np.einsum("niy,nyz->niz", dW_dP, dP)
+        return values, dW_dP @ dP
 
     # -- the paper's layout ------------------------------------------------
     def to_paper_layout(self, x_trj: np.ndarray, u_trj: np.ndarray,

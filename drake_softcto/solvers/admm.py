@@ -79,8 +79,10 @@ Stopping conditions (``ADMMResult.status``, with the rule that fired in
 ``ADMMResult.stopping_rule``):
 
 * ``converged``, rule ``residuals``: ``r <= eps_pri``, ``s <= eps_dual``,
-  the stationarity test, and the largest path-constraint
-  violation (natural units) ``<= coupling_tolerance``. With ``polish``
+  the stationarity test, the largest path-constraint
+  violation (natural units) ``<= coupling_tolerance``, and, when
+  ``violation_tolerance`` is set, the largest violation of every set
+  (natural units) below it (polished iterates too). With ``polish``
   (default) the iterate is then polished (:meth:`ADMMSolver._polish`);
   the polished iterate replaces it only if it passes the polish's tests
   (rule ``residuals+polish``); otherwise the ADMM iterate, which passed
@@ -136,6 +138,10 @@ class ADMMOptions:
     absolute_tolerance: float = 1e-4
     relative_tolerance: float = 1e-5
     coupling_tolerance: float = 1e-3
+    #: Largest constraint violation (``constraint_violation``, natural
+    #: units) a ``converged`` iterate may have; None: only the residual
+    #: tests (their relative part can exceed an absolute bound).
+    violation_tolerance: float | None = None
     rho: float = 0.1
     rho_min: float = 1e-8
     rho_max: float = 1e6
@@ -156,6 +162,10 @@ class ADMMOptions:
     polish_rounds: int = 6
     polish_penalty_factor: float = 1000.0
     polish_cost_allowance: float = 1e-5
+    #: Active-set steps of a polish: held components released because
+    #: their multiplier has the wrong sign (each adds polish_rounds; 2
+    #: left the joint-limit circle at N = 200 at 79 iterations, 4 at 44).
+    polish_releases: int = 4
     early_polish_factor: float = 100.0
     early_polish_interval: int = 5
 
@@ -293,13 +303,13 @@ class _AugmentedProblem:
             c_x, c_u = c_x if isinstance(c_x, tuple) else (c_x, None)
             e = c - self.target_c
             l_x += self.rho_c * np.einsum("kcx,kc->kx", c_x, e)
-            l_xx += self.rho_c * np.einsum("kcx,kcy->kxy", c_x, c_x)
+            l_xx += self.rho_c * (np.swapaxes(c_x, 1, 2) @ c_x)
             if c_u is not None:
                 n = c_u.shape[0]
                 l_u += self.rho_c * np.einsum("kcu,kc->ku", c_u, e[:n])
-                l_uu += self.rho_c * np.einsum("kcu,kcv->kuv", c_u, c_u)
-                l_ux = l_ux + self.rho_c * np.einsum("kcu,kcx->kux", c_u,
-                                                     c_x[:n])
+                l_uu += self.rho_c * (np.swapaxes(c_u, 1, 2) @ c_u)
+                l_ux = l_ux + self.rho_c * (np.swapaxes(c_u, 1, 2)
+                                            @ c_x[:n])
         return QuadraticModel(model.F_x, model.F_u, l_x, l_u, l_xx, l_uu,
                               l_ux)
 
@@ -494,7 +504,8 @@ class ADMMSolver:
                                   float(rho_c), zx_hat, zu_hat,
                                   c_hat if has_c else None)
             if (r_pri <= eps_pri and s_dual <= eps_dual and stationary
-                    and c_max <= o.coupling_tolerance):
+                    and c_max <= o.coupling_tolerance
+                    and self._meets_violation(x, u)):
                 status, rule = "converged", "residuals"
                 message = "primal and dual residuals below tolerance"
                 if o.polish and not self._anything_active(
@@ -598,6 +609,12 @@ class ADMMSolver:
             self._check_converged(result, run)
         return result
 
+    def _meets_violation(self, x, u) -> bool:
+        """The ``violation_tolerance`` test (true when it is None)."""
+        tolerance = self.options.violation_tolerance
+        return tolerance is None or float(
+            self.problem.constraint_violation(x, u)) <= tolerance
+
     def _check_converged(self, result: ADMMResult, run: _Run) -> None:
         """The promise of ``converged``, re-tested on the returned iterate
         (raises: a failure here is a bug in the solver, not a status)."""
@@ -608,6 +625,9 @@ class ADMMSolver:
                  "stationarity": (0.0 if run.stationary else 1.0, 0.0),
                  "coupling": (result.coupling_violation,
                               o.coupling_tolerance)}
+        if o.violation_tolerance is not None:
+            tests["violation"] = (result.max_constraint_violation,
+                                  o.violation_tolerance)
         failed = [f"{name} {value:.3g} > {limit:.3g}"
                   for name, (value, limit) in tests.items()
                   if not value <= limit]
@@ -658,8 +678,19 @@ class ADMMSolver:
         boundary) by an augmented Lagrangian whose multiplier starts at
         the ADMM's ``rho w`` and is updated after each DDP solve (method
         of multipliers, at most ``polish_rounds`` rounds, until the
-        active components meet their targets within ``eps_pri / 100``); the
-        inactive components lose their proximal term; the coupling keeps
+        active components meet their targets within ``eps_pri / 100``);
+        components the iterate pushes out of their sets join the held
+        set at their projections; when the held set has settled or its
+        rounds are spent, held components whose multiplier leaves their
+        set's normal cone are released (an active-set step: at most
+        ``polish_releases`` times, each with ``polish_rounds`` more
+        rounds; a released component that an iterate pushes back out is
+        not released again in the solve, as for one coordinate of a set
+        that is not a box). Measured on the joint-limit circle, where the
+        ADMM's duals hold knots that should be free and every polish was
+        refused for it: N = 100 converges in 45 iterations (200 did not
+        before), N = 200 in 44 (600 s did not); the inactive components
+        lose their proximal term; the coupling keeps
         its augmented Lagrangian, whose multiplier is updated in the same
         rounds (from the ADMM's ``y``). Each DDP solve runs to
         ``polish_tolerance``. Targets are those after the last projection
@@ -698,8 +729,14 @@ class ADMMSolver:
         options.tolerance = o.polish_tolerance
         spent, result = 0, None
         xp, up = x, u
+        released, rounds, budget = 0, 0, max(1, o.polish_rounds)
+        if run.keep_x is None:
+            run.keep_x = np.zeros_like(hold_x)
+            run.keep_u = np.zeros_like(active_u)
+        gone_x, gone_u = np.zeros_like(hold_x), np.zeros_like(active_u)
         try:
-            for _ in range(max(1, o.polish_rounds)):
+            while rounds < budget:
+                rounds += 1
                 aug.target_x = zx_hat - mx / factor
                 aug.target_u = zu_hat - mu_ / factor
                 options.time_limit = o.time_limit - (time.perf_counter()
@@ -731,10 +768,33 @@ class ADMMSolver:
                 out_x[0] = False
                 out_u = np.abs(zu - pu) * aug.du > 1e-2 * run.eps_pri
                 new_x, new_u = out_x & ~hold_x, out_u & ~active_u
-                if gap <= 1e-2 * run.eps_pri and not (new_x.any()
-                                                       or new_u.any()):
-                    break
+                grown = new_x.any() or new_u.any()
+                settled = gap <= 1e-2 * run.eps_pri and not grown
+                if settled or rounds == budget:
+                    # Done with this held set: held components whose
+                    # multiplier points into their set are released (an
+                    # active-set step), with polish_rounds more rounds.
+                    free_x, free_u = _wrong_signs(p, aug, zx_hat, zu_hat,
+                                                  mx, mu_, hold_x, active_u,
+                                                  run.eps_pri)
+                    free_x &= ~run.keep_x
+                    free_u &= ~run.keep_u
+                    if (released < o.polish_releases
+                            and (free_x.any() or free_u.any())):
+                        released += 1
+                        budget += max(1, o.polish_rounds)
+                        gone_x, gone_u = gone_x | free_x, gone_u | free_u
+                        hold_x = hold_x & ~free_x
+                        active_u = active_u & ~free_u
+                        mx = np.where(free_x, 0.0, mx)
+                        mu_ = np.where(free_u, 0.0, mu_)
+                        hold(hold_x[1:], active_u)
+                        continue
+                    if settled:
+                        break
                 if new_x.any() or new_u.any():
+                    run.keep_x |= new_x & gone_x
+                    run.keep_u |= new_u & gone_u
                     zx_hat = np.where(new_x, px, zx_hat)
                     zu_hat = np.where(new_u, pu, zu_hat)
                     hold_x, active_u = hold_x | new_x, active_u | new_u
@@ -761,9 +821,14 @@ class ADMMSolver:
         if not path <= o.coupling_tolerance:
             reasons.append(f"coupling {path:.2g} > "
                            f"{o.coupling_tolerance:.2g}")
+        if not (o.violation_tolerance is None
+                or violation_after <= o.violation_tolerance):
+            reasons.append(f"violation {violation_after:.2g} > "
+                           f"{o.violation_tolerance:.2g}")
         if wrong_sign > run.eps_pri:
             reasons.append("a held constraint's multiplier has the wrong "
                            f"sign ({wrong_sign:.2g})")
+
         # A polished iterate that meets the sets more tightly than the
         # ADMM's (which approaches them from outside, at a lower cost) is
         # a KKT point by the tests above; otherwise it must not cost more.
@@ -798,6 +863,18 @@ class ADMMSolver:
             stationarity=float(run.stationarity),
             coupling_violation=coupling, feedback_gains=run.gains,
             duals=run.duals)
+
+
+def _wrong_signs(p, aug, zx_hat, zu_hat, mx, mu_, hold_x, hold_u,
+                 tolerance: float) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of the held components whose multiplier leaves the normal
+    cone of their set at ``z_hat`` (``Proj(z_hat + m) != z_hat`` by more
+    than ``tolerance``, scaled): constraints that should be released."""
+    px, pu = p.project(zx_hat + np.where(hold_x, mx, 0.0),
+                       zu_hat + np.where(hold_u, mu_, 0.0))
+    free_x = hold_x & (np.abs(px - zx_hat) * aug.dx > tolerance)
+    free_x[0] = False
+    return free_x, hold_u & (np.abs(pu - zu_hat) * aug.du > tolerance)
 
 
 def _check_duals(duals: ADMMDuals, wx, wu, c, rho) -> None:
@@ -835,6 +912,11 @@ class _Run:
     duals: ADMMDuals | None = None
     #: The caller's ``on_iterate`` of this solve (also sees the result).
     on_iterate: Callable | None = None
+    #: Components (of ``w_x``, ``w_u``) the polish no longer releases: a
+    #: released component that an iterate pushed back out of its set
+    #: (e.g. one coordinate of a set that is not a box) cycles.
+    keep_x: np.ndarray | None = None
+    keep_u: np.ndarray | None = None
 
     def count(self, result) -> None:
         self.ddp_iterations += result.iterations

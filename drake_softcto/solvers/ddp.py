@@ -78,7 +78,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
 
 
 @dataclass
@@ -225,14 +224,16 @@ class DDPSolver:
                 Q_ux = Q_ux + np.tensordot(V_x, hessians[1][i], axes=1)
                 Q_uu = Q_uu + np.tensordot(V_x, hessians[2][i], axes=1)
             H = Q_uu + mu * eye
+            # The Cholesky factor is the positive-definiteness test; one
+            # solve for both gains (numpy's: scipy's wrappers cost more
+            # than a 7x7 factorization).
             try:
-                factor = cho_factor(H, check_finite=False)
+                if not np.all(np.isfinite(np.linalg.cholesky(H))):
+                    return None
             except np.linalg.LinAlgError:
                 return None
-            if not np.all(np.isfinite(factor[0])):
-                return None
-            k[i] = -cho_solve(factor, Q_u, check_finite=False)
-            K[i] = -cho_solve(factor, Q_ux, check_finite=False)
+            gains = np.linalg.solve(H, np.column_stack([Q_u, Q_ux]))
+            k[i], K[i] = -gains[:, 0], -gains[:, 1:]
             if self.bounds is not None and u_bar is not None:
                 lower = self.bounds[0] - u_bar[i]
                 upper = self.bounds[1] - u_bar[i]

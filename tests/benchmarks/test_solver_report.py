@@ -7,9 +7,11 @@ import pytest
 
 from drake_softcto.benchmarks.cases import case_config
 from drake_softcto.benchmarks.solvers import (
+    ACCURACY_VIOLATION,
     IterateRecorder,
     _section,
     _shifted,
+    admm_config,
     markdown,
     perturbed_start,
     rejudge,
@@ -96,6 +98,23 @@ def test_a_saved_section_is_judged_again_from_its_traces():
     again = rejudge(section)
     assert again["ratios"][0]["snopt_over_admm"] == 20.0
     assert again["cases"][1]["time_to_accuracy_s"] == 40.0
+
+
+def test_admm_promise_is_no_looser_than_the_accuracy():
+    """The ADMM's path-constraint tolerance is lowered to the accuracy's
+    violation bound, never raised; nothing else changes."""
+    config = load_config(text=case_config("centripetal_friction", 50))
+    assert config.solver.coupling_tolerance > ACCURACY_VIOLATION
+    tight = admm_config(config)
+    assert tight.solver.coupling_tolerance == ACCURACY_VIOLATION
+    assert config.solver.violation_tolerance is None
+    assert tight.solver.violation_tolerance == ACCURACY_VIOLATION
+    assert tight.solver.horizon == config.solver.horizon
+    assert tight.constraints == config.constraints
+    tighter = admm_config(load_config(text=(
+        "solver: {coupling_tolerance: 1e-6, violation_tolerance: 1e-7}\n")))
+    assert tighter.solver.coupling_tolerance == 1e-6
+    assert tighter.solver.violation_tolerance == 1e-7
 
 
 def test_no_ratio_when_the_admm_is_not_accurate():

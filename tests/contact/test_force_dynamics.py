@@ -15,6 +15,7 @@ from drake_softcto.contact.force_model import (
     contact_force,
     contact_force_rate,
     contact_force_rate_coefficients,
+    contact_force_with_partials,
 )
 
 E_STAR = hertz.reduced_modulus(80e3, 0.49)
@@ -138,6 +139,32 @@ def test_vector_force_rate_is_derivative_of_force(law_name):
         fd = _central(force, t, 1e-4)
         np.testing.assert_allclose(rate, fd, rtol=2e-5,
                                    atol=2e-5 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize("law_name", sorted(LAWS))
+def test_force_with_partials_against_central_differences(law_name):
+    """``contact_force_with_partials``: the force is ``contact_force``'s
+    to round-off, its partials central differences in ``F_z`` and ``v``
+    (a tilted normal; floats), and none off contact."""
+    params = ContactParameters(LAWS[law_name], MU, KD, NU, R, M)
+    N = tuple(np.array([0.1, -0.2, 1.0]) / np.linalg.norm([0.1, -0.2, 1.0]))
+    F_z, v, kappa = 4.0, (0.03, -0.02, -1e-3), 12.0
+    F, d_dFz, d_dv = contact_force_with_partials(F_z, v, N, kappa, params)
+    np.testing.assert_allclose(F, contact_force(F_z, v, N, kappa, params),
+                               rtol=1e-14, atol=1e-14)
+
+    def f(F_z_, v_):
+        return np.array(contact_force(F_z_, tuple(v_), N, kappa, params))
+
+    h = 1e-6
+    np.testing.assert_allclose(d_dFz, (f(F_z + h, v) - f(F_z - h, v))
+                               / (2 * h), rtol=1e-6, atol=1e-8)
+    fd = np.column_stack([(f(F_z, v + h * e) - f(F_z, v - h * e)) / (2 * h)
+                          for e in np.eye(3)])
+    np.testing.assert_allclose(d_dv, fd, rtol=1e-6, atol=1e-6)
+    off = contact_force_with_partials(-1.0, v, N, kappa, params)
+    assert np.all(np.array(off[0]) == 0.0) and np.all(
+        np.array(off[2]) == 0.0)
 
 
 def test_affine_decomposition_is_exact():

@@ -35,6 +35,20 @@ def test_binding_set_is_found_met_and_reported(name):
                           warm_start=(result.x_trj, result.u_trj)))
 
 
+def test_joint_limit_at_n100_ends_with_an_active_set_step():
+    """The joint-limit case at N = 100: the ADMM's active set holds
+    knots whose multipliers point into the set; the polish releases them
+    (without that step every polish was refused for a wrong sign and 200
+    iterations ended at a violation of 4.7e-4)."""
+    result = plan(load_config(text=binding_case_config("joint_positions",
+                                                       100)))
+    assert result.status == "converged", result.message
+    assert result.stopping_rule == "early_polish"
+    assert result.active_constraints["joint_positions"] > 0
+    assert result.max_constraint_violation <= 1e-4
+    assert result.iterations <= 120
+
+
 def _certify(admm, nlp) -> None:
     # SNOPT's info 3 ("requested accuracy could not be achieved") is a
     # point it cannot improve; the cost test below still applies (seen on

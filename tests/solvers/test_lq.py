@@ -177,3 +177,46 @@ def test_admm_matches_qp_on_box_constrained_lq(x1_min, options):
     np.testing.assert_allclose(result.u_trj, u_qp, atol=1e-4)
     np.testing.assert_allclose(result.x_trj, x_qp, atol=1e-4)
     assert result.max_constraint_violation < 1e-4
+
+
+def test_held_components_with_inward_multipliers_are_released():
+    """The polish's active-set step: a component held at its bound whose
+    multiplier points into the set is flagged for release; one pointing
+    out (the constraint pushes) is kept; knot 0 and free components are
+    never flagged."""
+    from drake_softcto.solvers.admm import _AugmentedProblem, _wrong_signs
+
+    problem = LQProblem(u_max=1.0, x1_min=-0.35)
+    aug = _AugmentedProblem(problem)
+    zx_hat = np.full((N + 1, 1), -0.35)  # at the lower bound x1 >= -0.35
+    zu_hat = np.zeros((N, 2))
+    mx = np.zeros((N + 1, 1))
+    mx[3], mx[5], mx[0] = 0.1, -0.1, 0.1  # inward, outward, knot 0
+    hold_x = np.ones((N + 1, 1), dtype=bool)
+    hold_u = np.zeros((N, 2), dtype=bool)
+    free_x, free_u = _wrong_signs(problem, aug, zx_hat, zu_hat, mx,
+                                  np.zeros((N, 2)), hold_x, hold_u, 1e-3)
+    assert np.flatnonzero(free_x[:, 0]).tolist() == [3]
+    assert not free_u.any()
+    # Not held: not flagged, whatever its multiplier.
+    hold_x[3] = False
+    free_x, _ = _wrong_signs(problem, aug, zx_hat, zu_hat, mx,
+                             np.zeros((N, 2)), hold_x, hold_u, 1e-3)
+    assert not free_x.any()
+
+
+def test_violation_tolerance_holds_converged_to_an_absolute_bound():
+    """Loose residual tolerances stop the ADMM at a violation of ~1e-3;
+    with ``violation_tolerance`` its ``converged`` iterate meets it."""
+    results = {}
+    for tolerance in (None, 1e-7):
+        problem = LQProblem(u_max=1.2, x1_min=-0.35)
+        results[tolerance] = ADMMSolver(problem, ADMMOptions(
+            max_iterations=3000, absolute_tolerance=1e-3,
+            relative_tolerance=1e-3, polish=False,
+            violation_tolerance=tolerance)).solve(np.zeros((N, 2)))
+    loose, tight = results[None], results[1e-7]
+    assert loose.status == tight.status == "converged"
+    assert loose.max_constraint_violation > 1e-4
+    assert tight.max_constraint_violation <= 1e-7
+    assert tight.iterations > loose.iterations
