@@ -774,11 +774,10 @@ class ADMMSolver:
                     # Done with this held set: held components whose
                     # multiplier points into their set are released (an
                     # active-set step), with polish_rounds more rounds.
-                    free_x, free_u = _wrong_signs(p, aug, zx_hat, zu_hat,
-                                                  mx, mu_, hold_x, active_u,
-                                                  run.eps_pri)
-                    free_x &= ~run.keep_x
-                    free_u &= ~run.keep_u
+                    excess_x, excess_u = _cone_excess(
+                        p, aug, zx_hat, zu_hat, mx, mu_, hold_x, active_u)
+                    free_x = (excess_x > run.eps_pri) & ~run.keep_x
+                    free_u = (excess_u > run.eps_pri) & ~run.keep_u
                     if (released < o.polish_releases
                             and (free_x.any() or free_u.any())):
                         released += 1
@@ -792,7 +791,7 @@ class ADMMSolver:
                         continue
                     if settled:
                         break
-                if new_x.any() or new_u.any():
+                if grown:
                     run.keep_x |= new_x & gone_x
                     run.keep_u |= new_u & gone_u
                     zx_hat = np.where(new_x, px, zx_hat)
@@ -806,12 +805,10 @@ class ADMMSolver:
         violation_before = float(p.constraint_violation(x, u))
         violation_after = float(p.constraint_violation(xp, up))
         # Dual feasibility of the held set: each multiplier in the normal
-        # cone of its set at z_hat, i.e. Proj(z_hat + m) = z_hat (a wrong
-        # sign means the constraint should have been released).
-        px, pu = p.project(zx_hat + np.where(hold_x, mx, 0.0),
-                           zu_hat + np.where(active_u, mu_, 0.0))
-        wrong_sign = max(_amax((px - zx_hat)[1:] * aug.dx),
-                         _amax((pu - zu_hat) * aug.du))
+        # cone of its set at z_hat (a wrong sign means the constraint
+        # should have been released).
+        wrong_sign = max(_amax(a) for a in _cone_excess(
+            p, aug, zx_hat, zu_hat, mx, mu_, hold_x, active_u))
         reasons = []
         if not r <= run.eps_pri:
             reasons.append(f"primal residual {r:.2g} > {run.eps_pri:.2g}")
@@ -828,7 +825,6 @@ class ADMMSolver:
         if wrong_sign > run.eps_pri:
             reasons.append("a held constraint's multiplier has the wrong "
                            f"sign ({wrong_sign:.2g})")
-
         # A polished iterate that meets the sets more tightly than the
         # ADMM's (which approaches them from outside, at a lower cost) is
         # a KKT point by the tests above; otherwise it must not cost more.
@@ -865,16 +861,17 @@ class ADMMSolver:
             duals=run.duals)
 
 
-def _wrong_signs(p, aug, zx_hat, zu_hat, mx, mu_, hold_x, hold_u,
-                 tolerance: float) -> tuple[np.ndarray, np.ndarray]:
-    """Masks of the held components whose multiplier leaves the normal
-    cone of their set at ``z_hat`` (``Proj(z_hat + m) != z_hat`` by more
-    than ``tolerance``, scaled): constraints that should be released."""
+def _cone_excess(p, aug, zx_hat, zu_hat, mx, mu_, hold_x, hold_u
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Per held component, how far its multiplier ``m`` leaves the
+    normal cone of its set at ``z_hat``: ``|Proj(z_hat + m) - z_hat|``
+    (scaled; zero where not held and at knot 0). Positive: the
+    constraint pushes into its set and should be released."""
     px, pu = p.project(zx_hat + np.where(hold_x, mx, 0.0),
                        zu_hat + np.where(hold_u, mu_, 0.0))
-    free_x = hold_x & (np.abs(px - zx_hat) * aug.dx > tolerance)
-    free_x[0] = False
-    return free_x, hold_u & (np.abs(pu - zu_hat) * aug.du > tolerance)
+    out_x = np.where(hold_x, np.abs(px - zx_hat) * aug.dx, 0.0)
+    out_x[0] = 0.0
+    return out_x, np.where(hold_u, np.abs(pu - zu_hat) * aug.du, 0.0)
 
 
 def _check_duals(duals: ADMMDuals, wx, wu, c, rho) -> None:

@@ -184,7 +184,7 @@ def test_held_components_with_inward_multipliers_are_released():
     multiplier points into the set is flagged for release; one pointing
     out (the constraint pushes) is kept; knot 0 and free components are
     never flagged."""
-    from drake_softcto.solvers.admm import _AugmentedProblem, _wrong_signs
+    from drake_softcto.solvers.admm import _AugmentedProblem, _cone_excess
 
     problem = LQProblem(u_max=1.0, x1_min=-0.35)
     aug = _AugmentedProblem(problem)
@@ -194,15 +194,16 @@ def test_held_components_with_inward_multipliers_are_released():
     mx[3], mx[5], mx[0] = 0.1, -0.1, 0.1  # inward, outward, knot 0
     hold_x = np.ones((N + 1, 1), dtype=bool)
     hold_u = np.zeros((N, 2), dtype=bool)
-    free_x, free_u = _wrong_signs(problem, aug, zx_hat, zu_hat, mx,
-                                  np.zeros((N, 2)), hold_x, hold_u, 1e-3)
+    excess_x, excess_u = _cone_excess(problem, aug, zx_hat, zu_hat, mx,
+                                      np.zeros((N, 2)), hold_x, hold_u)
+    free_x, free_u = excess_x > 1e-3, excess_u > 1e-3
     assert np.flatnonzero(free_x[:, 0]).tolist() == [3]
     assert not free_u.any()
     # Not held: not flagged, whatever its multiplier.
     hold_x[3] = False
-    free_x, _ = _wrong_signs(problem, aug, zx_hat, zu_hat, mx,
-                             np.zeros((N, 2)), hold_x, hold_u, 1e-3)
-    assert not free_x.any()
+    excess_x, _ = _cone_excess(problem, aug, zx_hat, zu_hat, mx,
+                               np.zeros((N, 2)), hold_x, hold_u)
+    assert not (excess_x > 1e-3).any()
 
 
 def test_violation_tolerance_holds_converged_to_an_absolute_bound():
