@@ -62,9 +62,8 @@ from drake_softcto.contact.force_model import (
 )
 from drake_softcto.robot.tool_dynamics import (
     ToolInertia,
-    angular_mobility,
+    mobilities,
     rpy_accelerations,
-    tip_mobility,
     tool_accelerations,
     tool_kinematics,
 )
@@ -79,7 +78,6 @@ MAX_NEWTON_ITERATIONS = 50
 MAX_BACKTRACKS = 40
 
 _ZERO = (0.0, 0.0, 0.0)
-_IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
 class ContactStepError(RuntimeError):
@@ -87,8 +85,14 @@ class ContactStepError(RuntimeError):
 
 
 def _inverse3(m: tuple) -> tuple:
-    columns = [ops.solve3(m, e) for e in _IDENTITY]
-    return ops.transpose(tuple(columns))
+    """``m^-1`` by the adjugate (the same values as :func:`ops.solve3`
+    on the unit vectors: its rows are the cofactor columns over the
+    determinant)."""
+    c = (ops.cross(m[1], m[2]), ops.cross(m[2], m[0]),
+         ops.cross(m[0], m[1]))
+    inv_det = 1.0 / ops.dot(m[0], c[0])
+    return tuple(tuple(c[j][i] * inv_det for j in range(3))
+                 for i in range(3))
 
 
 def _knot_max(vec):
@@ -232,7 +236,8 @@ def _solve_end_velocity(problem: _StepProblem, v_start: tuple,
     solver: with a backtracking search the iterates bounce across the
     steep stick region instead of entering it.
     """
-    values = _plain_problem(problem)
+    values = (problem if type(problem.v_f[0]) is float
+              else _plain_problem(problem))
     v_safe = v_start if v_safe is None else v_safe
     for guess in ((v_start,) if v_safe is v_start else (v_start, v_safe)):
         quick = _newton_end_velocity(values, guess)
@@ -374,7 +379,7 @@ def tool_contact_step(p_E: tuple, rpy: tuple, v_E: tuple, rpy_dot: tuple,
     """
     kin = tool_kinematics(rpy, rpy_dot, tool)
     b_E, b_w = tool_accelerations(kin, tool, tau_B, f_B, _ZERO)
-    A = tip_mobility(kin, tool)
+    A, A_w = mobilities(kin, tool)
     law = contact.normal_model
     active, F_s, rate_s = safe_contact_state(ops.dot(N, F), ops.dot(N, v_E),
                                              contact)
@@ -398,7 +403,7 @@ def tool_contact_step(p_E: tuple, rpy: tuple, v_E: tuple, rpy_dot: tuple,
     v_next = tuple(ops.where(keep, v_next[i], v_f[i]) for i in range(3))
     F_next = tuple(ops.where(keep, e, 0.0 * e) for e in F_next)
 
-    w_dot = ops.add(ops.matvec(angular_mobility(kin, tool), F_next), b_w)
+    w_dot = ops.add(ops.matvec(A_w, F_next), b_w)
     rpy_ddot = rpy_accelerations(rpy, kin, w_dot)
     rpy_dot_next = ops.add(rpy_dot, ops.scale(dt, rpy_ddot))
     p_next = ops.add(p_E, ops.scale(dt, v_next))

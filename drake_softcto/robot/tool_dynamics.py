@@ -147,24 +147,30 @@ def tool_accelerations(kin: ToolKinematics, tool: ToolInertia,
     return a_E, w_dot
 
 
-def tip_mobility(kin: ToolKinematics, tool: ToolInertia) -> tuple:
-    """``A = da_E/dF_e = I/m - [r_CE]x I_W^-1 [r_CE]x`` (symmetric)."""
-    columns = []
+def mobilities(kin: ToolKinematics, tool: ToolInertia
+               ) -> tuple[tuple, tuple]:
+    """``(A, A_w)``: the tip mobility ``A = da_E/dF_e = I/m - [r_CE]x
+    I_W^-1 [r_CE]x`` (symmetric) and the angular mobility ``A_w =
+    dw_dot/dF_e = I_W^-1 [r_CE]x``, from one pass over the unit forces
+    (the columns of ``A_w`` are the angular accelerations in ``A``)."""
+    columns, angular = [], []
     for j in range(3):
         e = tuple(1.0 if i == j else 0.0 for i in range(3))
         w_dot = _inv_inertia_times(kin, tool, ops.cross(kin.r_CE, e))
+        angular.append(w_dot)
         columns.append(ops.add(ops.scale(1.0 / tool.mass, e),
                                ops.cross(w_dot, kin.r_CE)))
-    return ops.transpose(tuple(columns))
+    return ops.transpose(tuple(columns)), ops.transpose(tuple(angular))
+
+
+def tip_mobility(kin: ToolKinematics, tool: ToolInertia) -> tuple:
+    """``A = da_E/dF_e`` (:func:`mobilities`)."""
+    return mobilities(kin, tool)[0]
 
 
 def angular_mobility(kin: ToolKinematics, tool: ToolInertia) -> tuple:
-    """``dw_dot/dF_e = I_W^-1 [r_CE]x``."""
-    columns = []
-    for j in range(3):
-        e = tuple(1.0 if i == j else 0.0 for i in range(3))
-        columns.append(_inv_inertia_times(kin, tool, ops.cross(kin.r_CE, e)))
-    return ops.transpose(tuple(columns))
+    """``dw_dot/dF_e = I_W^-1 [r_CE]x`` (:func:`mobilities`)."""
+    return mobilities(kin, tool)[1]
 
 
 def rpy_accelerations(rpy: tuple, kin: ToolKinematics,

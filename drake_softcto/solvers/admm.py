@@ -34,10 +34,11 @@ Scaled ADMM (Boyd et al. 2011, Sec. 3.1.1), primal variables
 with over-relaxation (Sec. 3.4.3): ``z`` in the last two updates is
 replaced by ``a z + (1 - a) z_hat_prev``, ``a = over_relaxation`` (1.6).
 DDP is warm-started from the previous iterate and runs at most
-``ddp_iterations`` iterations. The nonlinear path constraints enter the
-DDP block as an augmented-Lagrangian term (Gauss-Newton), which is where
-their nonlinearity is handled: a nonconvex manifold has no projection,
-but its values can be clipped to the band.
+``ddp_iterations`` iterations; its line search starts from twice the
+step it last accepted (``step_growth``). The nonlinear path constraints
+enter the DDP block as an augmented-Lagrangian term (Gauss-Newton),
+which is where their nonlinearity is handled: a nonconvex manifold has
+no projection, but its values can be clipped to the band.
 
 Residuals (Boyd Sec. 3.3) in the infinity norm of the scaled variables,
 as OSQP does (Stellato et al. 2020; independent of the horizon):
@@ -91,13 +92,25 @@ Stopping conditions (``ADMMResult.status``, with the rule that fired in
   constraint strictly inside its bounds) there is nothing to hold and no
   polish is tried (early or final);
 * ``converged``, rule ``early_polish``: while the residuals are within
-  ``early_polish_factor`` (100) of their tolerances, a polish (the
+  ``early_polish_factor`` (1000) of their tolerances, a polish (the
   active set held as equalities) is tried every
-  ``early_polish_interval`` (5) iterations; its iterate is returned if
+  ``early_polish_interval`` (5) iterations, the first at that iteration
+  (a warm-started solve is within the factor at once, and its own
+  iterations reach the accuracy sooner than a polish of the active set
+  the duals have not settled yet); its iterate is returned if
   it passes the polish's tests (those of ``residuals`` on its own, and
   its multipliers' signs: a KKT point of the active set). This is what
   ends ADMM's linear tail on active sets (the N = 50 wrench-limit circle:
-  39 iterations, against 144 with a polish only at the end);
+  39 iterations, against 144 with a polish only at the end). The factor
+  by measurement (benchmark suites, N = 50 and 100, from ``hold``): at
+  1000 instead of 100 the wrench limit converges in 18 / 26 iterations
+  instead of 56 / 56, the joint limit in 18 / 16 instead of 46 / 45,
+  the normal-force cap in 17 / 26 instead of 22 / 25, the tasks in
+  16-28 instead of 21-37 (time to accuracy 0.6-1.0x on the constrained
+  cases, 0.9-1.2x on the tasks, whose iterates were accurate before the
+  polish certified them); at 10^4 and above polishes are tried before
+  the active set is found and most are refused (the circle at N = 50:
+  15-26 s against 11-15 s);
 * ``max_iterations``: ``max_iterations`` ADMM iterations done;
 * ``infeasible``: some block's ``rho`` is at its maximum, ``r`` has not
   decreased for ``stall_iterations`` iterations and is above ``1000
@@ -166,8 +179,16 @@ class ADMMOptions:
     #: their multiplier has the wrong sign (each adds polish_rounds; 2
     #: left the joint-limit circle at N = 200 at 79 iterations, 4 at 44).
     polish_releases: int = 4
-    early_polish_factor: float = 100.0
+    early_polish_factor: float = 1000.0
     early_polish_interval: int = 5
+    #: The DDP block's line search starts from twice its last accepted
+    #: step, kept across ADMM iterations (:class:`~.ddp.DDPOptions`
+    #: ``step_growth``; 0: from 1). Measured at N = 50 from ``hold``:
+    #: the same accepted steps, iterations and costs on the line, circle
+    #: and three constrained cases, in 0.58-0.84x the time (the circle's
+    #: first 12 ADMM iterations accept steps of 1/64-1/8 after 3-6
+    #: refused trials each).
+    step_growth: float = 2.0
 
 
 @dataclass
@@ -373,7 +394,7 @@ class ADMMSolver:
         ddp = DDPSolver(aug, DDPOptions(
             measure_stationarity=o.stationarity_test,
             max_iterations=o.ddp_iterations, tolerance=o.ddp_tolerance,
-            second_order=o.second_order))
+            second_order=o.second_order, step_growth=o.step_growth))
         run = _Run(trace=ADMMTrace(), on_iterate=on_iterate)
         bx = np.asarray(getattr(p, "state_blocks", np.zeros(aug.sx.size)),
                         dtype=int)
@@ -414,7 +435,7 @@ class ADMMSolver:
         path_balancing = hasattr(p, "path_lower")
         path_change, path_changed = 0.0, -(10**9)
         best_primal, stalled = math.inf, 0
-        next_polish = 1
+        next_polish = o.early_polish_interval  # the first try
         r_c_prev = math.inf
         status, message = "max_iterations", "ADMM iteration limit reached"
         rule = "max_iterations"

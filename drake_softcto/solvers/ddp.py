@@ -104,6 +104,15 @@ class DDPOptions:
     regularization_factor: float = 10.0
     line_search_steps: int = 10
     armijo: float = 1e-4
+    #: The line search's first trial step: ``min(1, step_growth *
+    #: alpha_prev)`` with ``alpha_prev`` the solver's last accepted step
+    #: (kept across solves; Nocedal and Wright 2006, Sec. 3.5, "initial
+    #: step length"), doubled while accepted (up to 1), halved while
+    #: refused; the largest accepted of those is taken. Where Armijo
+    #: acceptance is monotone in the step it takes the step of the plain
+    #: search (the largest accepted power of 1/2) with fewer rollouts.
+    #: 0: the plain backtracking search from 1.
+    step_growth: float = 0.0
     second_order: bool = False
     time_limit: float = math.inf
     verbose: bool = False
@@ -154,6 +163,7 @@ class DDPSolver:
         #: ``S^-2``: the regularization's metric on the inputs.
         self.regularization_metric = np.diag(1.0 / scale**2)
         self.expected_reduction = math.inf  # of the last backward pass
+        self.step_size = 1.0  # the last accepted step
         bounds = getattr(problem, "input_bounds", None)
         if bounds is not None:
             lower, upper = (np.asarray(b, dtype=float) for b in bounds)
@@ -324,18 +334,7 @@ class DDPSolver:
                     "tolerance"
                 self._record(trace, cost, 0.0, expected_full, 0.0, start)
                 break
-            accepted = False
-            alpha = 1.0
-            for _ in range(o.line_search_steps):
-                rolled = self.rollout(p.x0, u, x, k, K, alpha)
-                if rolled is not None:
-                    new_cost = self._cost(*rolled)
-                    expected = -(alpha * dV1 + alpha**2 * dV2)
-                    actual = cost - new_cost
-                    if actual > o.armijo * expected and actual > 0.0:
-                        accepted = True
-                        break
-                alpha *= 0.5
+            accepted, best = self._line_search(x, u, k, K, cost, dV1, dV2)
             if not accepted:
                 self._record(trace, cost, 0.0, expected_full, 0.0, start)
                 self._increase()
@@ -347,8 +346,9 @@ class DDPSolver:
                 if callback is not None:
                     callback(iteration, cost, self.regularization, 0.0)
                 continue
-            x, u = rolled
+            (x, u), new_cost, alpha, expected, actual = best
             model = None
+            self.step_size = alpha
             self._record(trace, new_cost, alpha, expected, actual, start)
             self._decrease()
             old_cost, cost = cost, new_cost
@@ -373,6 +373,33 @@ class DDPSolver:
                 self._increase()
         return self._result(x, u, cost, status, iteration, message, trace, k,
                             K, measured=model is not None)
+
+    def _line_search(self, x, u, k, K, cost, dV1, dV2):
+        """``(accepted, (rolled, cost, alpha, expected, actual))``: the
+        Armijo search along ``alpha`` (see ``step_growth``)."""
+        o, p = self.options, self.problem
+        alpha = (min(1.0, o.step_growth * self.step_size)
+                 if o.step_growth > 0.0 else 1.0)
+        expanding, best = alpha < 1.0, None
+        for _ in range(o.line_search_steps):
+            rolled = self.rollout(p.x0, u, x, k, K, alpha)
+            ok = False
+            if rolled is not None:
+                new_cost = self._cost(*rolled)
+                expected = -(alpha * dV1 + alpha**2 * dV2)
+                actual = cost - new_cost
+                ok = actual > o.armijo * expected and actual > 0.0
+            if ok:
+                best = (rolled, new_cost, alpha, expected, actual)
+                if not expanding or alpha >= 1.0:
+                    break
+                alpha = min(1.0, 2.0 * alpha)
+            elif best is not None:
+                break  # the larger step failed: keep the last accepted
+            else:
+                expanding = False
+                alpha *= 0.5
+        return best is not None, best
 
     def _local_model(self, x, u):
         """``(calc_diff, dynamics Hessians or None)`` at ``(x, u)``."""

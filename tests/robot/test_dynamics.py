@@ -26,12 +26,14 @@ from drake_softcto.robot.discrete import (
 from drake_softcto.robot.models import make_arm_plant
 from drake_softcto.robot.tool import ToolParameters
 from drake_softcto.robot.tool_contact_step import (
+    _inverse3,
     tool_contact_derivatives,
     tool_contact_step,
 )
 from drake_softcto.robot.tool_dynamics import (
     ToolInertia,
     angular_velocity_from_rpy_rates,
+    mobilities,
     rotation_from_rpy,
     rpy_accelerations,
     tool_accelerations,
@@ -266,6 +268,35 @@ def test_tool_accelerations_against_a_free_body_plant():
         np.testing.assert_allclose(w_dot, accel.rotational(), rtol=1e-10,
                                    atol=1e-10)
         np.testing.assert_allclose(a_E, a_tip, rtol=1e-10, atol=1e-10)
+
+
+def test_mobilities_are_the_derivatives_of_the_accelerations():
+    """``(A, A_w)`` against central differences of ``(a_E, w_dot)`` in
+    the contact force (affine, so to round-off); ``A`` symmetric."""
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        kin = tool_kinematics(tuple(rng.normal(0, 0.3, 3)),
+                              tuple(rng.normal(0, 0.8, 3)), INERTIA)
+        tau_B, f_B = tuple(rng.normal(0, 0.1, 3)), tuple(rng.normal(0, 3, 3))
+        F_e = rng.normal(0, 3, 3)
+        A, A_w = (np.array(m) for m in mobilities(kin, INERTIA))
+        h = 1e-3
+        for j in range(3):
+            e = h * np.eye(3)[j]
+            plus = tool_accelerations(kin, INERTIA, tau_B, f_B,
+                                      tuple(F_e + e))
+            minus = tool_accelerations(kin, INERTIA, tau_B, f_B,
+                                       tuple(F_e - e))
+            np.testing.assert_allclose(
+                (np.array(plus[0]) - minus[0]) / (2 * h), A[:, j],
+                rtol=1e-8, atol=1e-8)
+            np.testing.assert_allclose(
+                (np.array(plus[1]) - minus[1]) / (2 * h), A_w[:, j],
+                rtol=1e-8, atol=1e-8)
+        np.testing.assert_allclose(A, A.T, rtol=1e-12, atol=1e-12)
+        m = A + rng.normal(0, 1.0, (3, 3))  # not symmetric
+        np.testing.assert_allclose(np.array(_inverse3(tuple(map(tuple, m)))),
+                                   np.linalg.inv(m), rtol=1e-10, atol=1e-12)
 
 
 def test_tool_falling_under_gravity():

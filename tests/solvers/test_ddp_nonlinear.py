@@ -73,3 +73,53 @@ def test_full_ddp_reaches_the_ilqr_optimum_in_fewer_iterations():
     # Mayne's second-order terms: fewer iterations near the optimum.
     assert ddp.iterations < ilqr.iterations
     np.testing.assert_allclose(ddp.u_trj, ilqr.u_trj, atol=1e-3)
+
+
+class _Parabola:
+    """One step ``x1 = u`` with cost ``1 - u + c u^2``: along ``k = 1``
+    (``dV1 = -1``, ``dV2 = 1/2``) Armijo accepts steps below ~``1/c``."""
+
+    nx, nu, horizon = 1, 1, 1
+    x0 = np.zeros(1)
+
+    def __init__(self, c: float):
+        self.c = c
+
+    def step(self, x, u, i):
+        return x + u
+
+    def calc(self, x, u):
+        return 1.0 - u[0, 0] + self.c * u[0, 0] ** 2
+
+
+def _search(c: float, step_growth: float, previous: float):
+    solver = DDPSolver(_Parabola(c), DDPOptions(step_growth=step_growth))
+    solver.step_size = previous
+    count = [0]
+    rollout = solver.rollout
+
+    def counted(*args, **kwargs):
+        count[0] += 1
+        return rollout(*args, **kwargs)
+
+    solver.rollout = counted
+    x, u = np.zeros((2, 1)), np.zeros((1, 1))
+    k, K = np.ones((1, 1)), np.zeros((1, 1, 1))
+    accepted, best = solver._line_search(x, u, k, K, 1.0, -1.0, 0.5)
+    return (best[2] if accepted else None), count[0]
+
+
+def test_line_search_from_the_last_step_takes_the_plain_searchs_step():
+    """``step_growth``: the step of the plain backtracking search (the
+    largest accepted power of 1/2) from any previous step, with fewer
+    rollouts when the previous step is the answer."""
+    for c, answer in ((0.3, 1.0), (1.5, 0.5), (3.5, 0.25), (20.0, 1 / 32),
+                      (300.0, 1 / 512)):
+        plain, plain_rollouts = _search(c, 0.0, 1.0)
+        assert plain == answer
+        for previous in (1.0, 0.5, 1 / 8, 1 / 64, 1 / 256):
+            alpha, _ = _search(c, 2.0, previous)
+            assert alpha == answer, (c, previous)
+        alpha, rollouts = _search(c, 2.0, answer)
+        assert alpha == answer
+        assert rollouts <= 2 < plain_rollouts or answer >= 0.5
