@@ -108,10 +108,10 @@ class DDPOptions:
     #: alpha_prev)`` with ``alpha_prev`` the solver's last accepted step
     #: (kept across solves; Nocedal and Wright 2006, Sec. 3.5, "initial
     #: step length"), doubled while accepted (up to 1), halved while
-    #: refused; the largest accepted of those is taken. Where Armijo
-    #: acceptance is monotone in the step it takes the step of the plain
-    #: search (the largest accepted power of 1/2) with fewer rollouts.
-    #: 0: the plain backtracking search from 1.
+    #: refused; the largest accepted of those is taken. With a power of
+    #: 2 here and Armijo acceptance monotone in the step, that is the
+    #: step of the plain search (the largest accepted power of 1/2),
+    #: found with fewer rollouts. 0: the plain backtracking search.
     step_growth: float = 0.0
     second_order: bool = False
     time_limit: float = math.inf
