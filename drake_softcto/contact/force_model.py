@@ -140,13 +140,6 @@ def contact_force(F_z: Any, v: tuple, N: tuple, kappa: Any,
     return _mask(active, F)
 
 
-def contact_force_partials(F_z: Any, v: tuple, N: tuple, kappa: Any,
-                           params: ContactParameters) -> tuple[tuple, tuple]:
-    """``(dF_e/dF_z, dF_e/dv)`` of :func:`contact_force` (exact; see
-    :func:`contact_force_with_partials`)."""
-    return contact_force_with_partials(F_z, v, N, kappa, params)[1:]
-
-
 def contact_force_with_partials(F_z: Any, v: tuple, N: tuple, kappa: Any,
                                 params: ContactParameters
                                 ) -> tuple[tuple, tuple, tuple]:

@@ -173,7 +173,10 @@ def _plain(x):
 
 
 def _plain_problem(problem: _StepProblem) -> _StepProblem:
-    """The same problem on plain values (floats or arrays)."""
+    """The same problem on plain values (floats or arrays); the problem
+    itself when it is one float knot already (the rollouts')."""
+    if type(problem.v_f[0]) is float:
+        return problem
     return _StepProblem(
         tuple(tuple(_plain(e) for e in row) for row in problem.H0),
         tuple(_plain(e) for e in problem.v_f), _plain(problem.depth0),
@@ -236,8 +239,7 @@ def _solve_end_velocity(problem: _StepProblem, v_start: tuple,
     solver: with a backtracking search the iterates bounce across the
     steep stick region instead of entering it.
     """
-    values = (problem if type(problem.v_f[0]) is float
-              else _plain_problem(problem))
+    values = _plain_problem(problem)
     v_safe = v_start if v_safe is None else v_safe
     for guess in ((v_start,) if v_safe is v_start else (v_start, v_safe)):
         quick = _newton_end_velocity(values, guess)

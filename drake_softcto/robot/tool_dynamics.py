@@ -163,16 +163,6 @@ def mobilities(kin: ToolKinematics, tool: ToolInertia
     return ops.transpose(tuple(columns)), ops.transpose(tuple(angular))
 
 
-def tip_mobility(kin: ToolKinematics, tool: ToolInertia) -> tuple:
-    """``A = da_E/dF_e`` (:func:`mobilities`)."""
-    return mobilities(kin, tool)[0]
-
-
-def angular_mobility(kin: ToolKinematics, tool: ToolInertia) -> tuple:
-    """``dw_dot/dF_e = I_W^-1 [r_CE]x`` (:func:`mobilities`)."""
-    return mobilities(kin, tool)[1]
-
-
 def rpy_accelerations(rpy: tuple, kin: ToolKinematics,
                       w_dot: tuple) -> tuple:
     """``rpy_ddot = T^-1 (w_dot - T_dot rpy_dot)``."""

@@ -526,7 +526,8 @@ class ADMMSolver:
                                   c_hat if has_c else None)
             if (r_pri <= eps_pri and s_dual <= eps_dual and stationary
                     and c_max <= o.coupling_tolerance
-                    and self._meets_violation(x, u)):
+                    and self._meets_violation(
+                        p.constraint_violation(x, u))):
                 status, rule = "converged", "residuals"
                 message = "primal and dual residuals below tolerance"
                 if o.polish and not self._anything_active(
@@ -630,11 +631,11 @@ class ADMMSolver:
             self._check_converged(result, run)
         return result
 
-    def _meets_violation(self, x, u) -> bool:
-        """The ``violation_tolerance`` test (true when it is None)."""
+    def _meets_violation(self, violation: float) -> bool:
+        """The ``violation_tolerance`` test of a largest violation
+        (natural units; true when the tolerance is None)."""
         tolerance = self.options.violation_tolerance
-        return tolerance is None or float(
-            self.problem.constraint_violation(x, u)) <= tolerance
+        return tolerance is None or float(violation) <= tolerance
 
     def _check_converged(self, result: ADMMResult, run: _Run) -> None:
         """The promise of ``converged``, re-tested on the returned iterate
@@ -839,8 +840,7 @@ class ADMMSolver:
         if not path <= o.coupling_tolerance:
             reasons.append(f"coupling {path:.2g} > "
                            f"{o.coupling_tolerance:.2g}")
-        if not (o.violation_tolerance is None
-                or violation_after <= o.violation_tolerance):
+        if not self._meets_violation(violation_after):
             reasons.append(f"violation {violation_after:.2g} > "
                            f"{o.violation_tolerance:.2g}")
         if wrong_sign > run.eps_pri:

@@ -334,8 +334,8 @@ class DDPSolver:
                     "tolerance"
                 self._record(trace, cost, 0.0, expected_full, 0.0, start)
                 break
-            accepted, best = self._line_search(x, u, k, K, cost, dV1, dV2)
-            if not accepted:
+            best = self._line_search(x, u, k, K, cost, dV1, dV2)
+            if best is None:
                 self._record(trace, cost, 0.0, expected_full, 0.0, start)
                 self._increase()
                 if self.regularization > o.max_regularization:
@@ -375,8 +375,9 @@ class DDPSolver:
                             K, measured=model is not None)
 
     def _line_search(self, x, u, k, K, cost, dV1, dV2):
-        """``(accepted, (rolled, cost, alpha, expected, actual))``: the
-        Armijo search along ``alpha`` (see ``step_growth``)."""
+        """``(rolled, cost, alpha, expected, actual)`` of the Armijo
+        search along ``alpha`` (see ``step_growth``); None if no step
+        was accepted."""
         o, p = self.options, self.problem
         alpha = (min(1.0, o.step_growth * self.step_size)
                  if o.step_growth > 0.0 else 1.0)
@@ -399,7 +400,7 @@ class DDPSolver:
             else:
                 expanding = False
                 alpha *= 0.5
-        return best is not None, best
+        return best
 
     def _local_model(self, x, u):
         """``(calc_diff, dynamics Hessians or None)`` at ``(x, u)``."""

@@ -105,8 +105,8 @@ def _search(c: float, step_growth: float, previous: float):
     solver.rollout = counted
     x, u = np.zeros((2, 1)), np.zeros((1, 1))
     k, K = np.ones((1, 1)), np.zeros((1, 1, 1))
-    accepted, best = solver._line_search(x, u, k, K, 1.0, -1.0, 0.5)
-    return (best[2] if accepted else None), count[0]
+    best = solver._line_search(x, u, k, K, 1.0, -1.0, 0.5)
+    return (None if best is None else best[2]), count[0]
 
 
 def test_line_search_from_the_last_step_takes_the_plain_searchs_step():
