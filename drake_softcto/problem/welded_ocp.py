@@ -256,14 +256,28 @@ class WeldedSoftContactProblem:
         x29, u13 = self._converted[1]
         return x29.copy(), u13.copy()
 
+    def _constrained_layout(self, x: np.ndarray, u: np.ndarray
+                            ) -> tuple[np.ndarray, np.ndarray]:
+        """The paper's layout as the constraint sets read it (joint
+        positions, tip velocity, force, inputs): no orientation states
+        (their per-knot conversion is most of the cost; NaN there), or the
+        full conversion if cached."""
+        key = (x.tobytes(), u.tobytes())
+        if self._converted is not None and self._converted[0] == key:
+            return self._converted[1]
+        known = (self._calculated[3:] if self._calculated is not None
+                 and self._calculated[0] == key else (None, None))
+        return self.dynamics.to_paper_layout(x, u, *known,
+                                             orientation=False)
+
     def violations(self, x: np.ndarray, u: np.ndarray) -> dict:
-        return self.sets.violation(*self.to_paper_layout(x, u))
+        return self.sets.violation(*self._constrained_layout(x, u))
 
     def constraint_violation(self, x: np.ndarray, u: np.ndarray) -> float:
         return float(max(self.violations(x, u).values()))
 
     def active_counts(self, x: np.ndarray, u: np.ndarray) -> dict:
-        return self.sets.active_counts(*self.to_paper_layout(x, u))
+        return self.sets.active_counts(*self._constrained_layout(x, u))
 
     # -- the transcription protocol (solvers.mathematical_program) --------
     def variable_bounds(self) -> tuple:

@@ -33,14 +33,19 @@ over knots for values, BatchDual for derivatives.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 from drake_softcto.autodiff import ops
 from drake_softcto.contact.force_model import (
     ContactParameters,
     safe_contact_state,
 )
+from drake_softcto.contact.normal_models import in_contact
 from drake_softcto.robot.tool_contact_step import _StepProblem
 
 _ZERO3 = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+_EYE = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
 def linearly_implicit_force(F: tuple, v_start: tuple, v_pred: tuple,
@@ -74,3 +79,87 @@ def linearly_implicit_force(F: tuple, v_start: tuple, v_pred: tuple,
     phi_v = tuple(tuple(-ops.value_of(e) for e in row)
                   for row in minus_phi_v)
     return F_next, plain, phi_v, keep
+
+
+def linearly_implicit_force_float(F: Sequence[float],
+                                  v_start: Sequence[float],
+                                  v_pred: Sequence[float],
+                                  mobility_dt: Sequence[Sequence[float]],
+                                  kappa: float, dt: float,
+                                  contact: ContactParameters,
+                                  N: tuple = (0.0, 0.0, 1.0)) -> tuple:
+    """``F+`` of :func:`linearly_implicit_force` at one knot in Python
+    floats, the rollouts' hot path (~4x faster than the generic code on
+    floats; equal to it to round-off, tested).
+
+    The same step written out: the depth implied by ``F`` (lost contact:
+    ``F+ = 0``); the normal law at the end-of-step depth ``d0 - dt N.v_p``
+    and rate ``-N.v_p``, pressing or ``F+ = 0``; ``Phi(v_p)`` and ``Phi'
+    = dPhi/dv - (dt k + c) (dPhi/dF_z) N^T`` from :func:`~drake_softcto.
+    contact.force_model.contact_force_with_partials` (with ``(dPhi/dv_t)
+    P_t`` expanded: ``v_t`` and ``N x v_t`` are normal to ``N``); one
+    3x3 solve by Cramer's rule. Vectors as 3 floats (tuples or lists),
+    ``mobility_dt`` as rows of ``dt Lambda``.
+    """
+    law = contact.normal_model
+    n0, n1, n2 = N
+    F_z = n0 * F[0] + n1 * F[1] + n2 * F[2]
+    rate = -(n0 * v_start[0] + n1 * v_start[1] + n2 * v_start[2])
+    if not in_contact(law, F_z, rate):
+        return (0.0, 0.0, 0.0)
+    depth0 = law.depth_from_force(F_z, rate)
+    v0, v1, v2 = v_pred
+    v_n = n0 * v0 + n1 * v1 + n2 * v2
+    depth = depth0 - dt * v_n
+    if not depth > 0.0:
+        return (0.0, 0.0, 0.0)
+    F_z = law.force(depth, -v_n)
+    if not F_z > 0.0:  # pressing (then each law admits the depth)
+        return (0.0, 0.0, 0.0)
+    # The friction model at (F_z, v_p) and its partials; its depth
+    # f^-1(F_z) is ``depth`` (to round-off).
+    k, c = law.stiffness(depth, -v_n), law.damping(depth, -v_n)
+    k_v = dt * k + c
+    mu, m = contact.friction_coefficient, contact.tool_mass
+    phi_slope = (2.0 * contact.poisson_ratio - 1.0) * 0.3 / contact.radius
+    phi = 1.0 + phi_slope * depth
+    t0, t1, t2 = v0 - v_n * n0, v1 - v_n * n1, v2 - v_n * n2
+    vt2 = t0 * t0 + t1 * t1 + t2 * t2
+    inv_v = 1.0 / math.sqrt(vt2 + contact.speed_regularization**2)
+    s = mu * F_z * phi * inv_v + contact.damping
+    gamma = mu * F_z * phi * inv_v**3
+    depth_term = mu * F_z * phi_slope * inv_v / k
+    w = vt2 * inv_v
+    zeta = 2.0 * inv_v - vt2 * inv_v**3
+    l0, l1, l2 = n1 * t2 - n2 * t1, n2 * t0 - n0 * t2, n0 * t1 - n1 * t0
+    lateral = m * kappa
+    a = mu * phi * inv_v + depth_term  # -(dPhi/dF_z) along v_t
+    phi_F = (F_z * n0 - s * t0 + lateral * w * l0,
+             F_z * n1 - s * t1 + lateral * w * l1,
+             F_z * n2 - s * t2 + lateral * w * l2)
+    # -Phi' = -(dPhi/dv) + k_v (dPhi/dF_z) N^T
+    #       = s I + (k_v - s) N N^T + v_t r^T + n_lat g^T - m kappa w [N]x,
+    # r = (depth_term c - k_v a) N - gamma v_t, g = -m kappa zeta v_t.
+    c_n, c_r = k_v - s, depth_term * c - k_v * a
+    r0, r1, r2 = c_r * n0 - gamma * t0, c_r * n1 - gamma * t1, \
+        c_r * n2 - gamma * t2
+    c_g, c_x = -lateral * zeta, lateral * w
+    P = []  # rows of -Phi'; sk: those of s I - m kappa w [N]x
+    for ni, ti, li, sk in ((n0, t0, l0, (s, c_x * n2, -c_x * n1)),
+                           (n1, t1, l1, (-c_x * n2, s, c_x * n0)),
+                           (n2, t2, l2, (c_x * n1, -c_x * n0, s))):
+        cn, cg = c_n * ni, c_g * li
+        P.append((cn * n0 + ti * r0 + cg * t0 + sk[0],
+                  cn * n1 + ti * r1 + cg * t1 + sk[1],
+                  cn * n2 + ti * r2 + cg * t2 + sk[2]))
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = mobility_dt
+    S = tuple((p0 * m00 + p1 * m10 + p2 * m20 + e0,
+               p0 * m01 + p1 * m11 + p2 * m21 + e1,
+               p0 * m02 + p1 * m12 + p2 * m22 + e2)
+              for (p0, p1, p2), (e0, e1, e2) in zip(P, _EYE, strict=True))
+    delta = ops.solve3(S, (phi_F[0] - F[0], phi_F[1] - F[1],
+                           phi_F[2] - F[2]))
+    F_next = (F[0] + delta[0], F[1] + delta[1], F[2] + delta[2])
+    if not n0 * F_next[0] + n1 * F_next[1] + n2 * F_next[2] > 0.0:
+        return (0.0, 0.0, 0.0)
+    return F_next

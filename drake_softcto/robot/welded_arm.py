@@ -78,14 +78,24 @@ def revolute_jacobian_derivative(J: np.ndarray) -> np.ndarray:
     rows); for ``k >= j`` the axis ``w_j`` and joint j stay and only the
     point moves, ``dJ_v,j/dq_k = w_j x J_v,k`` and ``dJ_w,j/dq_k = 0``.
     """
-    W = np.transpose(J[:, :3], (0, 2, 1))  # (n, 7, 3): w_j
-    V = np.transpose(J[:, 3:], (0, 2, 1))
-    upstream = np.tril(np.ones((7, 7), dtype=bool), -1)[None, :, :, None]
-    d_w = np.where(upstream, np.cross(W[:, None], W[:, :, None]), 0.0)
-    d_v = np.where(upstream, np.cross(W[:, None], V[:, :, None]),
-                   np.cross(W[:, :, None], V[:, None]))
-    return np.concatenate([np.transpose(d_w, (0, 3, 1, 2)),
-                           np.transpose(d_v, (0, 3, 1, 2))], axis=1)
+    w, v = J[:, :3], J[:, 3:]  # (n, 3, 7): components first
+    w_j, w_k = w[:, :, :, None], w[:, :, None, :]
+    d_w = np.where(_UPSTREAM, _cross(w_k, w_j), 0.0)  # (n, 3, j, k)
+    d_v = np.where(_UPSTREAM, _cross(w_k, v[:, :, :, None]),
+                   _cross(w_j, v[:, :, None, :]))
+    return np.concatenate([d_w, d_v], axis=1)
+
+
+#: ``[j, k]``: joint k is upstream of joint j (k < j).
+_UPSTREAM = np.tril(np.ones((7, 7), dtype=bool), -1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` along axis 1 (broadcast; ``np.cross`` costs several
+    times more for these small arrays)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
 
 
 class DrakeWeldedArm:

@@ -106,14 +106,18 @@ class PinocchioWeldedArm:
         linear]``."""
         return np.concatenate([M[3:], M[:3]])
 
-    def terms_at(self, q, v, tau, F, out: WeldedArmTerms, i: int) -> None:
+    def terms_at(self, knot: int, q, v, tau, F, out: WeldedArmTerms,
+                 i: int) -> None:
+        """The terms of one knot into row ``i`` of ``out`` (``qddot =
+        M^-1 (tau - D qdot - nle + J_v^T F)``, with Pinocchio's ``M^-1``
+        and nonlinear effects: ``aba`` costs more than the product;
+        ``knot`` unused: one Data serves every knot)."""
         pin, model, data = self.pin, self.model, self.data
         pin.forwardKinematics(model, data, q, v, self._zero)
-        pin.updateFramePlacement(model, data, self._tip)
-        X = data.oMf[self._tip]
+        X = pin.updateFramePlacement(model, data, self._tip)
         out.p_WE[i], out.R_WT[i] = X.translation, X.rotation
-        out.J[i] = self._angular_first(pin.computeFrameJacobian(
-            model, data, q, self._tip, self._LWA))
+        J = pin.computeFrameJacobian(model, data, q, self._tip, self._LWA)
+        out.J[i, :3], out.J[i, 3:] = J[3:], J[:3]  # angular first
         if tau is None:
             return
         a = pin.getFrameClassicalAcceleration(model, data, self._tip,
@@ -122,14 +126,18 @@ class PinocchioWeldedArm:
         m_inv = out.M_inv[i]
         m_inv[:] = pin.computeMinverse(model, data, q)  # upper triangle
         m_inv[self._lower] = m_inv.T[self._lower]
-        out.qddot[i] = pin.aba(model, data, q, v, tau - self.damping * v
-                               + out.J[i, 3:].T @ F)
+        generalized = tau - self.damping * v - pin.nonLinearEffects(
+            model, data, q, v)
+        if F is not None:
+            generalized += J[:3].T @ F
+        out.qddot[i] = m_inv @ generalized
 
     def terms(self, knots, q, v, tau=None, F=None) -> WeldedArmTerms:
         knots = list(knots)
         out = WeldedArmTerms.empty(len(knots))
         for i in range(len(knots)):
-            self.terms_at(q[i], v[i], None if tau is None else tau[i],
+            self.terms_at(knots[i], q[i], v[i],
+                          None if tau is None else tau[i],
                           None if F is None else F[i], out, i)
         return out
 

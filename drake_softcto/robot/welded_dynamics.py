@@ -46,6 +46,7 @@ from drake_softcto.robot import welded_layout as W
 from drake_softcto.robot.frame_kinematics import Kinematics
 from drake_softcto.robot.linearly_implicit_contact import (
     linearly_implicit_force,
+    linearly_implicit_force_float,
 )
 from drake_softcto.robot.models import RobotModel
 from drake_softcto.robot.tool_dynamics import (
@@ -179,8 +180,10 @@ class WeldedDynamics:
                              f"(got {kappa.shape[0]})")
         self.kappa = kappa
         #: knot -> ((x, u) bytes, the arm's terms of that step, its F+
-        #: and qddot+).
+        #: and qddot+); the terms are the knot's buffer, made up front.
         self._terms_cache: dict = {}
+        self._step_buffers = [WeldedArmTerms.empty(1)
+                              for _ in range(horizon + 1)]
         plant = robot.plant
         self.damping = np.array([
             plant.get_joint(j).default_damping()
@@ -267,25 +270,22 @@ class WeldedDynamics:
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         q, v, F = x[W.Q], x[W.V], x[W.F]
-        terms = self.arm.terms([knot], q[None], v[None], u[None], F[None])
+        while len(self._step_buffers) <= knot:
+            self._step_buffers.append(WeldedArmTerms.empty(1))
+        terms = self._step_buffers[knot]
+        self.arm.terms_at(knot, q, v, u, F, terms, 0)
         dt = self.dt
-        M_inv, J_v, qddot = terms.M_inv[0], terms.J[0, 3:], terms.qddot[0]
-        B = M_inv @ J_v.T
-        mobility_dt = dt * (J_v @ B)
-        v_pred = J_v @ (v + dt * qddot)
-        F_next = linearly_implicit_force(
-            tuple(F.tolist()), tuple((J_v @ v).tolist()),
-            tuple(v_pred.tolist()), tuple(map(tuple, mobility_dt.tolist())),
-            float(self.kappa[knot]), dt, self.contact, self.N)[0]
-        F_next = np.array(F_next, dtype=float)
+        J_v, qddot = terms.J[0, 3:], terms.qddot[0]
+        B = terms.M_inv[0] @ J_v.T
+        F_next = np.array(linearly_implicit_force_float(
+            F.tolist(), (J_v @ v).tolist(), (J_v @ (v + dt * qddot)).tolist(),
+            (dt * (J_v @ B)).tolist(), float(self.kappa[knot]), dt,
+            self.contact, self.N))
         qddot_next = qddot + B @ (F_next - F)
         self._terms_cache[int(knot)] = ((x.tobytes(), u.tobytes()), terms,
                                         F_next, qddot_next)
-        x_next = np.empty(W.NX)
-        x_next[W.V] = v + dt * qddot_next
-        x_next[W.Q] = q + dt * x_next[W.V]
-        x_next[W.F] = F_next
-        return x_next
+        v_next = v + dt * qddot_next
+        return np.concatenate([q + dt * v_next, v_next, F_next])
 
     def _stepped(self, knots: np.ndarray, x: np.ndarray, u: np.ndarray
                  ) -> tuple | None:
@@ -487,7 +487,8 @@ class WeldedDynamics:
     # -- the paper's layout ------------------------------------------------
     def to_paper_layout(self, x_trj: np.ndarray, u_trj: np.ndarray,
                         kinematics: Kinematics | None = None,
-                        wrench: np.ndarray | None = None
+                        wrench: np.ndarray | None = None,
+                        orientation: bool = True
                         ) -> tuple[np.ndarray, np.ndarray]:
         """The plan in the paper's 29-state / 13-input layout.
 
@@ -499,6 +500,9 @@ class WeldedDynamics:
         differ exactly by the tool's Newton-Euler equation.
         ``kinematics`` and ``wrench``: those of
         :meth:`kinematics_and_wrench` for the same trajectory, if known.
+        ``orientation = False``: the RollPitchYaw states and rates are
+        left NaN (a per-knot conversion; the constraint sets do not read
+        them).
         """
         n1 = x_trj.shape[0]
         if kinematics is None or wrench is None:
@@ -508,7 +512,9 @@ class WeldedDynamics:
         x29[:, L.Q], x29[:, L.V] = x_trj[:, W.Q], x_trj[:, W.V]
         x29[:, L.P_E], x29[:, L.V_E] = kin.p_WE, kin.v_WE
         x29[:, L.F] = x_trj[:, W.F]
-        for i in range(n1):
+        if not orientation:
+            x29[:, L.RPY] = x29[:, L.RPY_DOT] = np.nan
+        for i in range(n1 if orientation else 0):
             rpy = RollPitchYaw(RotationMatrix(kin.R_WT[i])).vector()
             x29[i, L.RPY] = rpy
             x29[i, L.RPY_DOT] = rpy_rates_from_angular_velocity(

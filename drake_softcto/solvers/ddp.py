@@ -78,6 +78,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import lapack
 
 
 @dataclass
@@ -181,15 +182,17 @@ class DDPSolver:
         x = np.empty((n + 1, p.nx))
         u = np.empty_like(u_bar)
         x[0] = x0
+        u_ff = u_bar if k is None else u_bar + alpha * k
         try:
             for i in range(n):
-                u[i] = u_bar[i]
-                if k is not None:
-                    u[i] = u[i] + alpha * k[i] + K[i] @ (x[i] - x_bar[i])
+                if k is None:
+                    u[i] = u_ff[i]
+                else:
+                    u[i] = u_ff[i] + K[i] @ (x[i] - x_bar[i])
                 if self.bounds is not None:
                     u[i] = np.clip(u[i], *self.bounds)
                 x[i + 1] = p.step(x[i], u[i], i)
-                if not np.all(np.isfinite(x[i + 1])):
+                if not math.isfinite(x[i + 1].sum()):
                     return None
         except (ArithmeticError, RuntimeError, ValueError):
             return None
@@ -221,44 +224,59 @@ class DDPSolver:
         dV1 = dV2 = 0.0
         eye = self.regularization_metric
         self.expected_reduction = math.inf
+        # One product per knot: with z = (x, u) and the columns (1, x, u),
+        # Q = L + F_z^T [V_x, V_xx F_z] holds (Q_x, Q_xx, Q_ux^T; Q_u,
+        # Q_ux, Q_uu), L the cost's blocks likewise, F_z = [F_x, F_u].
+        F_z_T = np.concatenate([model.F_x, model.F_u], axis=2).transpose(
+            0, 2, 1).copy()
+        L = np.empty((n, nx + nu, 1 + nx + nu))
+        L[:, :nx, 0], L[:, nx:, 0] = model.l_x[:n], model.l_u
+        L[:, :nx, 1:1 + nx], L[:, nx:, 1 + nx:] = model.l_xx[:n], model.l_uu
+        L[:, nx:, 1:1 + nx] = model.l_ux
+        L[:, :nx, 1 + nx:] = np.transpose(model.l_ux, (0, 2, 1))
+        right = np.empty((nx, 1 + nx + nu))
         for i in range(n - 1, -1, -1):
-            A, B = model.F_x[i], model.F_u[i]
-            VB = V_xx @ B
-            Q_x = model.l_x[i] + A.T @ V_x
-            Q_u = model.l_u[i] + B.T @ V_x
-            Q_xx = model.l_xx[i] + A.T @ V_xx @ A
-            Q_uu = model.l_uu[i] + B.T @ VB
-            Q_ux = model.l_ux[i] + VB.T @ A
+            right[:, 0] = V_x
+            np.matmul(V_xx, F_z_T[i].T, out=right[:, 1:])
+            Q = L[i] + F_z_T[i] @ right
+            Q_x, Q_xx = Q[:nx, 0], Q[:nx, 1:1 + nx]
+            Q_g = Q[nx:, :1 + nx]  # [Q_u, Q_ux]
+            Q_u, Q_ux, Q_uu = Q_g[:, 0], Q_g[:, 1:], Q[nx:, 1 + nx:]
             if hessians is not None:
-                Q_xx = Q_xx + np.tensordot(V_x, hessians[0][i], axes=1)
-                Q_ux = Q_ux + np.tensordot(V_x, hessians[1][i], axes=1)
-                Q_uu = Q_uu + np.tensordot(V_x, hessians[2][i], axes=1)
+                Q_xx += np.tensordot(V_x, hessians[0][i], axes=1)
+                Q_ux += np.tensordot(V_x, hessians[1][i], axes=1)
+                Q_uu += np.tensordot(V_x, hessians[2][i], axes=1)
             H = Q_uu + mu * eye
-            # The Cholesky factor is the positive-definiteness test; one
-            # solve for both gains (numpy's: scipy's wrappers cost more
-            # than a 7x7 factorization).
-            try:
-                if not np.all(np.isfinite(np.linalg.cholesky(H))):
-                    return None
-            except np.linalg.LinAlgError:
+            # The Cholesky factor is the positive-definiteness test and
+            # solves for both gains (LAPACK's potrf/potrs called directly:
+            # numpy's and scipy's wrappers cost 5x more at 7x7).
+            factor, info = lapack.dpotrf(H, lower=False, clean=False)
+            if info != 0:
                 return None
-            gains = np.linalg.solve(H, np.column_stack([Q_u, Q_ux]))
-            k[i], K[i] = -gains[:, 0], -gains[:, 1:]
+            G, info = lapack.dpotrs(factor, Q_g, lower=False)  # -[k, K]
+            if info != 0 or not math.isfinite(G.sum()):
+                return None
+            np.negative(G, out=G)
             if self.bounds is not None and u_bar is not None:
                 lower = self.bounds[0] - u_bar[i]
                 upper = self.bounds[1] - u_bar[i]
-                if np.any(k[i] < lower) or np.any(k[i] > upper) or np.any(
-                        lower >= 0.0) or np.any(upper <= 0.0):
-                    k[i], free = box_qp(H, Q_u, lower, upper, k[i])
-                    K[i] = 0.0
+                if np.any(G[:, 0] < lower) or np.any(G[:, 0] > upper) \
+                        or np.any(lower >= 0.0) or np.any(upper <= 0.0):
+                    G[:, 0], free = box_qp(H, Q_u, lower, upper, G[:, 0])
+                    G[:, 1:] = 0.0
                     if free.any():
                         H_ff = H[np.ix_(free, free)]
-                        K[i][free] = -np.linalg.solve(H_ff, Q_ux[free])
-            V_x = Q_x + K[i].T @ (Q_uu @ k[i] + Q_u) + Q_ux.T @ k[i]
-            V_xx = Q_xx + K[i].T @ Q_uu @ K[i] + K[i].T @ Q_ux + Q_ux.T @ K[i]
+                        G[free, 1:] = -np.linalg.solve(H_ff, Q_ux[free])
+            k[i], K[i] = G[:, 0], G[:, 1:]
+            QG = Q_uu @ G
+            # V = Q_xx + K^T Q_uu K + K^T Q_ux + Q_ux^T K (and its
+            # gradient in the first column), from the augmented blocks.
+            A = G.T @ (QG + Q_g) + Q_g.T @ G
+            V_x = Q_x + A[1:, 0]
+            V_xx = Q_xx + A[1:, 1:]
             V_xx = 0.5 * (V_xx + V_xx.T)
-            dV1 += k[i] @ Q_u
-            dV2 += 0.5 * k[i] @ Q_uu @ k[i]
+            dV1 += G[:, 0] @ Q_u
+            dV2 += 0.5 * G[:, 0] @ QG[:, 0]
         self.expected_reduction = -(dV1 + dV2)
         return k, K, dV1, dV2
 

@@ -6,8 +6,14 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
 from drake_softcto.contact.material import MaterialParameters
+from drake_softcto.contact.force_model import ContactParameters
+from drake_softcto.contact.normal_models import (
+    HuntCrossleyModel,
+    KelvinVoigtModel,
+)
 from drake_softcto.robot.linearly_implicit_contact import (
     linearly_implicit_force,
+    linearly_implicit_force_float,
 )
 from drake_softcto.robot.models import make_welded_plant
 from drake_softcto.robot.tool import ToolParameters
@@ -166,6 +172,45 @@ def test_linearly_implicit_step_is_second_order_in_its_residual():
         residuals.append(np.max(np.abs(np.array(exact) - F_next)))
     assert residuals[0] / residuals[1] > 3.5
     assert residuals[1] / residuals[2] > 3.5
+
+
+def test_float_contact_step_equals_the_generic_step():
+    """The rollouts' float specialization against the scalar-generic step
+    (which the linearization differentiates): equal to round-off for
+    each normal law, tilted normals and curvature, and zero exactly where
+    the generic step loses contact (at the start, by leaving the pad, or
+    with a non-positive end force)."""
+    hertz = MaterialParameters().contact_parameters(0.04, 0.3)
+    laws = [hertz,
+            ContactParameters(KelvinVoigtModel(2e3, 30.0), 0.45, 13.0, 0.49,
+                              0.04, 0.3),
+            ContactParameters(HuntCrossleyModel(4e4, 1.5, 50.0), 0.45, 13.0,
+                              0.3, 0.04, 0.3)]
+    rng = np.random.default_rng(1)
+    in_contact = 0
+    for contact in laws:
+        for trial in range(400):
+            N = rng.standard_normal(3) if trial % 2 else np.array(
+                [0.0, 0.0, 1.0])
+            N = tuple(N / np.linalg.norm(N))
+            F = tuple(rng.uniform(-1.0, 8.0) * np.array(N)
+                      + rng.standard_normal(3))
+            v_start = tuple(0.05 * rng.standard_normal(3))
+            v_pred = tuple(0.05 * rng.standard_normal(3))
+            A = rng.standard_normal((3, 3))
+            mob = tuple(map(tuple, 0.04 * (0.1 * A @ A.T
+                                           + 0.05 * np.eye(3))))
+            kappa = float(rng.uniform(-20.0, 20.0))
+            args = (F, v_start, v_pred, mob, kappa, 0.04, contact, N)
+            generic = np.array(linearly_implicit_force(*args)[0],
+                               dtype=float)
+            fast = np.array(linearly_implicit_force_float(*args))
+            assert np.all((generic == 0.0) == (fast == 0.0))
+            assert np.max(np.abs(fast - generic)) <= 1e-12 * (
+                1.0 + np.max(np.abs(generic)))
+            in_contact += bool(np.any(generic))
+    # Both branches were exercised.
+    assert 300 < in_contact < 1100
 
 
 def test_pinocchio_backend_matches_drake_autodiff(dynamics):
