@@ -99,11 +99,13 @@ class RecedingHorizonPlanner:
         self.options = dataclasses.replace(
             self._converged_options, max_iterations=m.iterations,
             ddp_iterations=m.ddp_iterations, polish=False,
-            stationarity_test=False)
+            stationarity_test=False, expand_steps=False)
         self._previous: tuple | None = None
+        self._first_step = 1.0
 
     def reset(self) -> None:
         self._previous = None
+        self._first_step = 1.0
 
     def _guess(self, x0: np.ndarray, times: np.ndarray):
         w = self.window
@@ -137,7 +139,9 @@ class RecedingHorizonPlanner:
             # rolled out from the measurement are the warm start.
             x = w.dynamics.rollout(x0, u)
         result = ADMMSolver(w, options).solve(
-            u, x, initial_is_rollout=self._previous is not None)
+            u, x, initial_is_rollout=self._previous is not None,
+            first_step=self._first_step)
+        self._first_step = result.next_step
         if result.x_trj is not None and np.all(np.isfinite(result.x_trj)):
             x, u = result.x_trj, result.u_trj
         self._previous = (times, x, u)

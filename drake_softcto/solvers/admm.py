@@ -189,6 +189,9 @@ class ADMMOptions:
     #: first 12 ADMM iterations accept steps of 1/64-1/8 after 3-6
     #: refused trials each).
     step_growth: float = 2.0
+    #: :class:`~.ddp.DDPOptions` ``expand_steps`` of the DDP block
+    #: (receding-horizon updates turn it off).
+    expand_steps: bool = True
 
 
 @dataclass
@@ -269,6 +272,9 @@ class ADMMResult:
     feedback_gains: np.ndarray | None = None
     #: The splitting at the last iteration (``solve(..., duals=...)``).
     duals: ADMMDuals | None = None
+    #: The first trial of the DDP line search that would come next
+    #: (``solve(..., first_step=...)`` of a warm-started solve).
+    next_step: float = 1.0
 
 
 class _AugmentedProblem:
@@ -374,7 +380,8 @@ class ADMMSolver:
               callback: Callable | None = None,
               initial_is_rollout: bool = True,
               on_iterate: Callable | None = None,
-              duals: ADMMDuals | None = None) -> ADMMResult:
+              duals: ADMMDuals | None = None,
+              first_step: float = 1.0) -> ADMMResult:
         """Solve from ``u_init`` (and ``x_init``, its rollout, or with
         ``initial_is_rollout = False`` any reference; see
         :meth:`DDPSolver.solve`).
@@ -387,6 +394,9 @@ class ADMMSolver:
         duals`, e.g. :meth:`ADMMDuals.shifted`) to start from instead of
         zero duals and the default penalties (a warm start of the dual
         side; shapes must match the problem's).
+        ``first_step``: the first trial of the DDP's first line search
+        (with ``step_growth``; :attr:`ADMMResult.next_step` of a previous
+        solve, e.g. the last receding-horizon update's).
         """
         o, p = self.options, self.problem
         start = time.perf_counter()
@@ -394,7 +404,12 @@ class ADMMSolver:
         ddp = DDPSolver(aug, DDPOptions(
             measure_stationarity=o.stationarity_test,
             max_iterations=o.ddp_iterations, tolerance=o.ddp_tolerance,
-            second_order=o.second_order, step_growth=o.step_growth))
+            second_order=o.second_order, step_growth=o.step_growth,
+            expand_steps=o.expand_steps))
+        if not 0.0 < first_step <= 1.0:
+            raise ValueError(f"first_step must be in (0, 1] (got "
+                             f"{first_step!r})")
+        ddp.next_step = float(first_step)
         run = _Run(trace=ADMMTrace(), on_iterate=on_iterate)
         bx = np.asarray(getattr(p, "state_blocks", np.zeros(aug.sx.size)),
                         dtype=int)
@@ -627,6 +642,7 @@ class ADMMSolver:
                 r_c_prev = r_c
         result = self._finish(x, u, status, message, run, start, rho)
         result.stopping_rule = rule
+        result.next_step = ddp.next_step
         if status == "converged":
             self._check_converged(result, run)
         return result

@@ -114,6 +114,14 @@ class DDPOptions:
     #: step of the plain search (the largest accepted power of 1/2),
     #: found with fewer rollouts. 0: the plain backtracking search.
     step_growth: float = 0.0
+    #: With ``step_growth``: whether an accepted trial below 1 is doubled
+    #: while accepted (above). False: the first accepted trial is taken
+    #: (one rollout when the first trial is accepted), and the next
+    #: search starts from ``step_growth`` times it when it was the first
+    #: trial, from it again when trials were refused (a trust-region
+    #: rule for the step; for receding-horizon updates, one DDP
+    #: iteration each with the step carried across them).
+    expand_steps: bool = True
     second_order: bool = False
     time_limit: float = math.inf
     verbose: bool = False
@@ -164,7 +172,8 @@ class DDPSolver:
         #: ``S^-2``: the regularization's metric on the inputs.
         self.regularization_metric = np.diag(1.0 / scale**2)
         self.expected_reduction = math.inf  # of the last backward pass
-        self.step_size = 1.0  # the last accepted step
+        #: The first trial of the next line search (``step_growth``).
+        self.next_step = 1.0
         bounds = getattr(problem, "input_bounds", None)
         if bounds is not None:
             lower, upper = (np.asarray(b, dtype=float) for b in bounds)
@@ -366,7 +375,6 @@ class DDPSolver:
                 continue
             (x, u), new_cost, alpha, expected, actual = best
             model = None
-            self.step_size = alpha
             self._record(trace, new_cost, alpha, expected, actual, start)
             self._decrease()
             old_cost, cost = cost, new_cost
@@ -394,12 +402,12 @@ class DDPSolver:
 
     def _line_search(self, x, u, k, K, cost, dV1, dV2):
         """``(rolled, cost, alpha, expected, actual)`` of the Armijo
-        search along ``alpha`` (see ``step_growth``); None if no step
-        was accepted."""
+        search along ``alpha`` (see ``step_growth``, ``expand_steps``);
+        None if no step was accepted. Sets :attr:`next_step`."""
         o, p = self.options, self.problem
-        alpha = (min(1.0, o.step_growth * self.step_size)
-                 if o.step_growth > 0.0 else 1.0)
-        expanding, best = alpha < 1.0, None
+        first = alpha = self.next_step if o.step_growth > 0.0 else 1.0
+        expanding = alpha < 1.0 and o.expand_steps
+        best = None
         for _ in range(o.line_search_steps):
             rolled = self.rollout(p.x0, u, x, k, K, alpha)
             ok = False
@@ -418,6 +426,11 @@ class DDPSolver:
             else:
                 expanding = False
                 alpha *= 0.5
+        if best is not None and o.step_growth > 0.0:
+            alpha = best[2]
+            grow = o.expand_steps or alpha == first
+            self.next_step = min(1.0, o.step_growth * alpha) if grow \
+                else alpha
         return best
 
     def _local_model(self, x, u):

@@ -5,8 +5,8 @@ import pytest
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
-from drake_softcto.contact.material import MaterialParameters
 from drake_softcto.contact.force_model import ContactParameters
+from drake_softcto.contact.material import MaterialParameters
 from drake_softcto.contact.normal_models import (
     HuntCrossleyModel,
     KelvinVoigtModel,

@@ -92,9 +92,11 @@ class _Parabola:
         return 1.0 - u[0, 0] + self.c * u[0, 0] ** 2
 
 
-def _search(c: float, step_growth: float, previous: float):
-    solver = DDPSolver(_Parabola(c), DDPOptions(step_growth=step_growth))
-    solver.step_size = previous
+def _search(c: float, step_growth: float, previous: float,
+            expand_steps: bool = True):
+    solver = DDPSolver(_Parabola(c), DDPOptions(
+        step_growth=step_growth, expand_steps=expand_steps))
+    solver.next_step = min(1.0, step_growth * previous)
     count = [0]
     rollout = solver.rollout
 
@@ -106,7 +108,7 @@ def _search(c: float, step_growth: float, previous: float):
     x, u = np.zeros((2, 1)), np.zeros((1, 1))
     k, K = np.ones((1, 1)), np.zeros((1, 1, 1))
     best = solver._line_search(x, u, k, K, 1.0, -1.0, 0.5)
-    return (None if best is None else best[2]), count[0]
+    return (None if best is None else best[2]), count[0], solver.next_step
 
 
 def test_line_search_from_the_last_step_takes_the_plain_searchs_step():
@@ -115,11 +117,27 @@ def test_line_search_from_the_last_step_takes_the_plain_searchs_step():
     rollouts when the previous step is the answer."""
     for c, answer in ((0.3, 1.0), (1.5, 0.5), (3.5, 0.25), (20.0, 1 / 32),
                       (300.0, 1 / 512)):
-        plain, plain_rollouts = _search(c, 0.0, 1.0)
+        plain, plain_rollouts, _ = _search(c, 0.0, 1.0)
         assert plain == answer
         for previous in (1.0, 0.5, 1 / 8, 1 / 64, 1 / 256):
-            alpha, _ = _search(c, 2.0, previous)
+            alpha, _, _ = _search(c, 2.0, previous)
             assert alpha == answer, (c, previous)
-        alpha, rollouts = _search(c, 2.0, answer)
+        alpha, rollouts, _ = _search(c, 2.0, answer)
         assert alpha == answer
         assert rollouts <= 2 < plain_rollouts or answer >= 0.5
+
+
+def test_line_search_without_expansion_is_a_trust_region_on_the_step():
+    """``expand_steps = False``: the first accepted trial is taken (one
+    rollout when the first trial is accepted, the next search then from
+    twice it), and after refusals the next search starts from the
+    accepted step itself."""
+    # Accepted below ~1/c: from 1/8, c = 3.5 accepts 1/8 at once.
+    alpha, rollouts, next_step = _search(3.5, 2.0, 1 / 16, False)
+    assert (alpha, rollouts, next_step) == (1 / 8, 1, 1 / 4)
+    # From 1: 1 and 1/2 refused, 1/4 accepted, the next from 1/4.
+    alpha, rollouts, next_step = _search(3.5, 2.0, 1.0, False)
+    assert (alpha, rollouts, next_step) == (1 / 4, 3, 1 / 4)
+    # The expanding search from 1/8 doubles to the plain search's 1/4.
+    alpha, rollouts, next_step = _search(3.5, 2.0, 1 / 16)
+    assert (alpha, rollouts, next_step) == (1 / 4, 3, 1 / 2)
