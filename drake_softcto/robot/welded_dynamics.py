@@ -179,16 +179,36 @@ class WeldedDynamics:
             raise ValueError(f"kappa needs {horizon} knot values "
                              f"(got {kappa.shape[0]})")
         self.kappa = kappa
-        #: knot -> ((x, u) bytes, the arm's terms of that step, its F+
-        #: and qddot+); the terms are the knot's buffer, made up front.
-        self._terms_cache: dict = {}
-        self._step_buffers = [WeldedArmTerms.empty(1)
-                              for _ in range(horizon + 1)]
+        #: The last step at each knot: its ``(x, u)`` bytes by knot, and
+        #: its arm terms, F+ and qddot+ in row ``knot`` of buffers made up
+        #: front (grown if a step comes past them).
+        self._stepped_keys: dict = {}
+        self._allocate_steps(horizon + 1)
         plant = robot.plant
         self.damping = np.array([
             plant.get_joint(j).default_damping()
             for j in plant.GetJointIndices(robot.iiwa)
             if plant.get_joint(j).num_velocities() == 1])
+
+    def _allocate_steps(self, n: int) -> None:
+        """Step buffers for knots 0..n-1 (keeping what they held)."""
+        rows = WeldedArmTerms.empty(n)
+        F_next, qddot_next = np.zeros((n, 3)), np.zeros((n, 7))
+        if hasattr(self, "_step_rows"):
+            m = self._step_F_next.shape[0]
+            for name in _TERM_FIELDS:
+                getattr(rows, name)[:m] = getattr(self._step_rows, name)
+            F_next[:m] = self._step_F_next
+            qddot_next[:m] = self._step_qddot_next
+        self._step_rows = rows
+        self._step_F_next, self._step_qddot_next = F_next, qddot_next
+
+    def _hits(self, knots, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Mask of the knots whose last step was from ``(x[i], u[i])``."""
+        keys = self._stepped_keys
+        return np.array([keys.get(int(k)) == (x[i].tobytes(),
+                                              u[i].tobytes())
+                         for i, k in enumerate(knots)], dtype=bool)
 
     def max_time_step(self, q: np.ndarray) -> float:
         """``2 / lambda_max(M^-1 D)`` at posture ``q`` (module doc)."""
@@ -245,17 +265,13 @@ class WeldedDynamics:
         (a rollout's cost and its linearization revisit every step)."""
         knots = np.asarray(knots).reshape(-1)
         out = WeldedArmTerms.empty(knots.size)
-        missing = []
-        for i, knot in enumerate(knots):
-            hit = self._terms_cache.get(int(knot))
-            if hit is not None and hit[0] == (x[i].tobytes(),
-                                              u[i].tobytes()):
-                for name in _TERM_FIELDS:
-                    getattr(out, name)[i] = getattr(hit[1], name)[0]
-            else:
-                missing.append(i)
-        if missing:
-            m = np.asarray(missing)
+        hit = self._hits(knots, x, u)
+        if hit.any():
+            for name in _TERM_FIELDS:
+                getattr(out, name)[hit] = getattr(self._step_rows,
+                                                  name)[knots[hit]]
+        if not hit.all():
+            m = np.flatnonzero(~hit)
             fresh = self.arm.terms(knots[m], x[m][:, W.Q], x[m][:, W.V],
                                    u[m], x[m][:, W.F])
             for name in _TERM_FIELDS:
@@ -270,20 +286,21 @@ class WeldedDynamics:
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         q, v, F = x[W.Q], x[W.V], x[W.F]
-        while len(self._step_buffers) <= knot:
-            self._step_buffers.append(WeldedArmTerms.empty(1))
-        terms = self._step_buffers[knot]
-        self.arm.terms_at(knot, q, v, u, F, terms, 0)
+        if knot >= self._step_F_next.shape[0]:
+            self._allocate_steps(2 * (knot + 1))
+        rows = self._step_rows
+        self.arm.terms_at(knot, q, v, u, F, rows, knot)
         dt = self.dt
-        J_v, qddot = terms.J[0, 3:], terms.qddot[0]
-        B = terms.M_inv[0] @ J_v.T
+        J_v, qddot = rows.J[knot, 3:], rows.qddot[knot]
+        B = rows.M_inv[knot] @ J_v.T
         F_next = np.array(linearly_implicit_force_float(
             F.tolist(), (J_v @ v).tolist(), (J_v @ (v + dt * qddot)).tolist(),
             (dt * (J_v @ B)).tolist(), float(self.kappa[knot]), dt,
             self.contact, self.N))
         qddot_next = qddot + B @ (F_next - F)
-        self._terms_cache[int(knot)] = ((x.tobytes(), u.tobytes()), terms,
-                                        F_next, qddot_next)
+        self._step_F_next[knot], self._step_qddot_next[knot] = (
+            F_next, qddot_next)
+        self._stepped_keys[int(knot)] = (x.tobytes(), u.tobytes())
         v_next = v + dt * qddot_next
         return np.concatenate([q + dt * v_next, v_next, F_next])
 
@@ -292,17 +309,13 @@ class WeldedDynamics:
         """``(terms, F+, qddot+)`` at ``knots`` as the last :meth:`step`
         calls there left them (a rollout's), or None unless every knot
         was stepped from the same state and input."""
-        hits = []
-        for i, knot in enumerate(knots):
-            hit = self._terms_cache.get(int(knot))
-            if hit is None or hit[0] != (x[i].tobytes(), u[i].tobytes()):
-                return None
-            hits.append(hit)
-        terms = WeldedArmTerms(*(np.concatenate([getattr(h[1], name)
-                                                 for h in hits])
-                                 for name in _TERM_FIELDS))
-        return (terms, np.array([h[2] for h in hits]),
-                np.array([h[3] for h in hits]))
+        knots = np.asarray(knots).reshape(-1)
+        if not self._hits(knots, x, u).all():
+            return None
+        rows = self._step_rows
+        return (WeldedArmTerms(*(getattr(rows, name)[knots]
+                                 for name in _TERM_FIELDS)),
+                self._step_F_next[knots], self._step_qddot_next[knots])
 
     def rollout(self, x0: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
         x0 = L.check(x0, W.NX, "x0")
