@@ -12,7 +12,7 @@ the budget, not a tolerance, ends the solve). Its line search starts
 from the step the last update left (:attr:`~drake_softcto.solvers.admm.
 ADMMResult.next_step`) and takes the first accepted trial (``DDPOptions.
 expand_steps`` off): on the eight with mismatch 1.56 rollouts per update
-instead of 2.39 from 1, the force as good (0.14 N RMSE both).
+instead of 2.39 from 1, force RMSE 0.140 N against 0.153 N.
 Its first plan, before the task starts, is solved to convergence from
 the nominal start (as the offline plan is).
 

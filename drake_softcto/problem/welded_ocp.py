@@ -248,13 +248,17 @@ class WeldedSoftContactProblem:
         the last ``(x, u)``."""
         key = (x.tobytes(), u.tobytes())
         if self._converted is None or self._converted[0] != key:
-            # The kinematics and wrench of a calc of the same iterate.
-            known = (self._calculated[3:] if self._calculated is not None
-                     and self._calculated[0] == key else (None, None))
             self._converted = (key, self.dynamics.to_paper_layout(
-                x, u, *known))
+                x, u, *self._calculated_kinematics(key)))
         x29, u13 = self._converted[1]
         return x29.copy(), u13.copy()
+
+    def _calculated_kinematics(self, key: tuple) -> tuple:
+        """``(kinematics, wrench)`` of a :meth:`calc` of the iterate with
+        ``key``, or ``(None, None)``."""
+        if self._calculated is not None and self._calculated[0] == key:
+            return self._calculated[3:]
+        return None, None
 
     def _constrained_layout(self, x: np.ndarray, u: np.ndarray
                             ) -> tuple[np.ndarray, np.ndarray]:
@@ -265,10 +269,8 @@ class WeldedSoftContactProblem:
         key = (x.tobytes(), u.tobytes())
         if self._converted is not None and self._converted[0] == key:
             return self._converted[1]
-        known = (self._calculated[3:] if self._calculated is not None
-                 and self._calculated[0] == key else (None, None))
-        return self.dynamics.to_paper_layout(x, u, *known,
-                                             orientation=False)
+        return self.dynamics.to_paper_layout(
+            x, u, *self._calculated_kinematics(key), orientation=False)
 
     def violations(self, x: np.ndarray, u: np.ndarray) -> dict:
         return self.sets.violation(*self._constrained_layout(x, u))

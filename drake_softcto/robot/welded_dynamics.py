@@ -525,13 +525,14 @@ class WeldedDynamics:
         x29[:, L.Q], x29[:, L.V] = x_trj[:, W.Q], x_trj[:, W.V]
         x29[:, L.P_E], x29[:, L.V_E] = kin.p_WE, kin.v_WE
         x29[:, L.F] = x_trj[:, W.F]
-        if not orientation:
+        if orientation:
+            for i in range(n1):
+                rpy = RollPitchYaw(RotationMatrix(kin.R_WT[i])).vector()
+                x29[i, L.RPY] = rpy
+                x29[i, L.RPY_DOT] = rpy_rates_from_angular_velocity(
+                    tuple(rpy), tuple(kin.w_WT[i]))
+        else:
             x29[:, L.RPY] = x29[:, L.RPY_DOT] = np.nan
-        for i in range(n1 if orientation else 0):
-            rpy = RollPitchYaw(RotationMatrix(kin.R_WT[i])).vector()
-            x29[i, L.RPY] = rpy
-            x29[i, L.RPY_DOT] = rpy_rates_from_angular_velocity(
-                tuple(rpy), tuple(kin.w_WT[i]))
         u13 = np.zeros((u_trj.shape[0], L.NU))
         u13[:, L.W_U] = wrench
         u13[:, L.TAU_U] = u_trj
