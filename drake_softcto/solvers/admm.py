@@ -46,8 +46,9 @@ as OSQP does (Stellato et al. 2020; independent of the horizon):
 z_hat_prev)|, rho_c |c_hat - c_hat_prev|)``, over knots 1..N (``rho``
 per block). ADMM's dual residual assumes an exact primal update; the
 *stationarity test* checks it: the DDP block's Newton decrement at the
-iterate it returned (:class:`~.ddp.DDPResult` ``expected_reduction``)
-must be below ``ddp_tolerance |J| + 1e-12``, i.e. the augmented
+iterate it returned (:class:`~.ddp.DDPResult` ``expected_reduction``,
+taken at the least regularization, never at the ``mu`` its line
+searches grew) must be below ``ddp_tolerance |J| + 1e-12``, i.e. the augmented
 Lagrangian (the coupling's and the proximal terms) is stationary there.
 It is the coupling's stationarity test: with a zero band ``c_hat = 0``
 and the coupling's split dual residual vanishes identically, while the
@@ -77,40 +78,50 @@ own residuals lets the penalty of a block whose constraints are inactive
 fall away, so that its proximal term stops slowing the DDP block down.
 
 Stopping conditions (``ADMMResult.status``, with the rule that fired in
-``ADMMResult.stopping_rule``):
+``ADMMResult.stopping_rule``). Every ``converged`` iterate has passed
+the **KKT judge** (:mod:`.kkt`, ``options.kkt``; skipped only for a
+problem without the transcription protocol, or with ``kkt = None``):
+stationarity of the Lagrangian measured at the least regularization,
+feasibility as distances to the sets, complementarity; its report is
+``ADMMResult.kkt`` (also for iterates that did not pass). The residual
+tests below only say *when* to ask the judge:
 
 * ``converged``, rule ``residuals``: ``r <= eps_pri``, ``s <= eps_dual``,
-  the stationarity test, the largest path-constraint
-  violation (natural units) ``<= coupling_tolerance``, and, when
-  ``violation_tolerance`` is set, the largest violation of every set
-  (natural units) below it (polished iterates too). With ``polish``
-  (default) the iterate is then polished (:meth:`ADMMSolver._polish`);
-  the polished iterate replaces it only if it passes the polish's tests
-  (rule ``residuals+polish``); otherwise the ADMM iterate, which passed
-  the rules above, is returned and ``message`` says why the polish was
-  rejected. With nothing active (no active projection, every path
-  constraint strictly inside its bounds) there is nothing to hold and no
-  polish is tried (early or final);
+  the stationarity test, the largest path-constraint violation (natural
+  units) ``<= coupling_tolerance``, and, when ``violation_tolerance`` is
+  set, the largest violation of every set below it; then, with
+  something active and ``polish`` (default), the polished iterate
+  (:meth:`ADMMSolver._polish`) if it passes the polish's tests and the
+  judge (rule ``residuals+polish``), else the ADMM iterate if the judge
+  passes it;
+* ``converged``, rule ``kkt`` / ``kkt+polish``: nothing active (no
+  active projection, every path constraint strictly inside its bounds),
+  the DDP block stationary and the residuals within
+  ``early_polish_factor`` of their tolerances (over-relaxation leaves
+  ``r`` decaying as ``(1 - a)^k`` there): the ADMM iterate if the judge
+  passes it, else a finishing DDP on the cost alone (the polish with an
+  empty held set, to ``polish_tolerance``) if the judge passes that;
+  when it does not, the ADMM goes on from the finishing DDP's iterate if
+  it lowered the cost at no larger violation (the splitting's proximal
+  terms slow the DDP block near the end: the welded circle at N = 50
+  went from 200 iterations, refused by the judge at a decrement 33x its
+  tolerance, to 9);
 * ``converged``, rule ``early_polish``: while the residuals are within
-  ``early_polish_factor`` (1000) of their tolerances, a polish (the
-  active set held as equalities) is tried every
+  ``early_polish_factor`` (1000) of their tolerances and something is
+  active, a polish (the active set held as equalities) is tried every
   ``early_polish_interval`` (5) iterations, the first at that iteration
   (a warm-started solve is within the factor at once, and its own
   iterations reach the accuracy sooner than a polish of the active set
   the duals have not settled yet); its iterate is returned if
   it passes the polish's tests (those of ``residuals`` on its own, and
-  its multipliers' signs: a KKT point of the active set). This is what
-  ends ADMM's linear tail on active sets (the N = 50 wrench-limit circle:
-  39 iterations, against 144 with a polish only at the end). The factor
-  by measurement (benchmark suites, N = 50 and 100, from ``hold``): at
-  1000 instead of 100 the wrench limit converges in 18 / 26 iterations
-  instead of 56 / 56, the joint limit in 18 / 16 instead of 46 / 45,
-  the normal-force cap in 17 / 26 instead of 22 / 25, the tasks in
-  16-28 instead of 21-37 (time to accuracy 0.6-1.0x on the constrained
-  cases, 0.9-1.2x on the tasks, whose iterates were accurate before the
-  polish certified them); at 10^4 and above polishes are tried before
-  the active set is found and most are refused (the circle at N = 50:
-  15-26 s against 11-15 s);
+  its multipliers' signs) and the judge. This is what ends ADMM's
+  linear tail on active sets. The factor
+  by measurement (benchmark suites, N = 50 and 100, from ``hold``, the
+  paper's model): at 1000 instead of 100 the wrench limit converges in
+  18 / 26 iterations instead of 56 / 56, the joint limit in 18 / 16
+  instead of 46 / 45, the normal-force cap in 17 / 26 instead of 22 /
+  25; at 10^4 and above polishes are tried before the active set is
+  found and most are refused;
 * ``max_iterations``: ``max_iterations`` ADMM iterations done;
 * ``infeasible``: some block's ``rho`` is at its maximum, ``r`` has not
   decreased for ``stall_iterations`` iterations and is above ``1000
@@ -137,6 +148,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
+from drake_softcto.solvers.kkt import (
+    KKTReport,
+    KKTTolerances,
+    kkt_report,
+    supports_kkt,
+)
 
 
 @dataclass
@@ -192,6 +209,11 @@ class ADMMOptions:
     #: :class:`~.ddp.DDPOptions` ``expand_steps`` of the DDP block
     #: (receding-horizon updates turn it off).
     expand_steps: bool = True
+    #: The KKT judge's tolerances (:mod:`.kkt`): an iterate is returned
+    #: ``converged`` only when it passes. None: no judge (the residual
+    #: rules alone; for problems without the transcription protocol the
+    #: judge is skipped too).
+    kkt: KKTTolerances | None = field(default_factory=KKTTolerances)
 
 
 @dataclass
@@ -275,6 +297,9 @@ class ADMMResult:
     #: The first trial of the DDP line search that would come next
     #: (``solve(..., first_step=...)`` of a warm-started solve).
     next_step: float = 1.0
+    #: The KKT judge's measures of the returned iterate (None without a
+    #: judge, or in a solve without the stationarity test).
+    kkt: KKTReport | None = None
 
 
 class _AugmentedProblem:
@@ -310,7 +335,7 @@ class _AugmentedProblem:
                       + float(np.sum(self.wu * eu * eu)))
         if c is not None:
             e = c - self.target_c
-            cost += 0.5 * self.rho_c * float(np.sum(e * e))
+            cost += 0.5 * float(np.sum(self.rho_c * e * e))
         return cost
 
     def calc(self, x, u) -> float:
@@ -328,15 +353,18 @@ class _AugmentedProblem:
         l_ux = model.l_ux
         if c is not None:
             c_x, c_u = c_x if isinstance(c_x, tuple) else (c_x, None)
+            # rho_c: a scalar, or per row (N+1, n_c) in a polish.
+            w = np.broadcast_to(self.rho_c, c.shape)
             e = c - self.target_c
-            l_x += self.rho_c * np.einsum("kcx,kc->kx", c_x, e)
-            l_xx += self.rho_c * (np.swapaxes(c_x, 1, 2) @ c_x)
+            l_x += np.einsum("kcx,kc->kx", c_x, w * e)
+            wc_x = w[:, :, None] * c_x
+            l_xx += np.swapaxes(c_x, 1, 2) @ wc_x
             if c_u is not None:
                 n = c_u.shape[0]
-                l_u += self.rho_c * np.einsum("kcu,kc->ku", c_u, e[:n])
-                l_uu += self.rho_c * (np.swapaxes(c_u, 1, 2) @ c_u)
-                l_ux = l_ux + self.rho_c * (np.swapaxes(c_u, 1, 2)
-                                            @ c_x[:n])
+                l_u += np.einsum("kcu,kc->ku", c_u, (w * e)[:n])
+                wc_u = w[:n, :, None] * c_u
+                l_uu += np.swapaxes(c_u, 1, 2) @ wc_u
+                l_ux = l_ux + np.swapaxes(wc_u, 1, 2) @ c_x[:n]
         return QuadraticModel(model.F_x, model.F_u, l_x, l_u, l_xx, l_uu,
                               l_ux)
 
@@ -539,48 +567,59 @@ class ADMMSolver:
             run.duals = ADMMDuals(wx, wu, y if has_c else None, rho.copy(),
                                   float(rho_c), zx_hat, zu_hat,
                                   c_hat if has_c else None)
-            if (r_pri <= eps_pri and s_dual <= eps_dual and stationary
-                    and c_max <= o.coupling_tolerance
-                    and self._meets_violation(
-                        p.constraint_violation(x, u))):
-                status, rule = "converged", "residuals"
-                message = "primal and dual residuals below tolerance"
-                if o.polish and not self._anything_active(
-                        aug, wx, wu, y if has_c else None):
-                    message += "; nothing active to polish"
-                elif o.polish:
-                    polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat,
-                                            wx, wu, rho, bx, bu, start, run,
-                                            y if has_c else None)
-                    if polished.accepted:
-                        x, u, rule = polished.x, polished.u, (
-                            "residuals+polish")
-                        message += (f"; polished ({polished.iterations} DDP"
-                                    " iterations)")
-                    else:
-                        message += f"; polish rejected ({polished.reason})"
-                break
-            if (o.polish and o.early_polish_factor > 0.0
-                    and iteration >= next_polish
-                    and r_pri <= o.early_polish_factor * eps_pri
+            near = (r_pri <= o.early_polish_factor * eps_pri
                     and s_dual <= o.early_polish_factor * eps_dual
                     and c_max <= o.early_polish_factor
-                    * o.coupling_tolerance
-                    and self._anything_active(aug, wx, wu,
-                                              y if has_c else None)):
+                    * o.coupling_tolerance)
+            active = self._anything_active(aug, wx, wu,
+                                           y if has_c else None)
+            residuals = (r_pri <= eps_pri and s_dual <= eps_dual
+                         and stationary and c_max <= o.coupling_tolerance
+                         and self._meets_violation(
+                             p.constraint_violation(x, u)))
+            ending = None
+            if residuals or (near and stationary and not active):
+                # The residual rules, or nothing active (over-relaxation
+                # leaves r decaying as (1 - a)^k there): the judge decides.
+                ending = self._certify_plain(
+                    aug, ddp, x, u, zx_hat, zu_hat, wx, wu, rho, bx, bu,
+                    start, run, y if has_c else None,
+                    polish=o.polish and iteration >= next_polish,
+                    active=active,
+                    rule="residuals" if residuals else "kkt")
+                if o.polish and iteration >= next_polish:
+                    next_polish = iteration + o.early_polish_interval
+                if ending is None and run.resume is not None:
+                    x, u = run.resume
+                    run.resume = None
+                    zx_hat, zu_hat = p.project(x[:, aug.sx], u[:, aug.su])
+                    if has_c:
+                        c_hat = np.clip(p.calc(x, u)[1] + y, c_lower,
+                                        c_upper)
+            elif (o.polish and o.early_polish_factor > 0.0
+                    and iteration >= next_polish and near and active):
                 next_polish = iteration + o.early_polish_interval
                 polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat, wx,
                                         wu, rho, bx, bu, start, run,
                                         y if has_c else None)
                 if polished.accepted:
-                    x, u = polished.x, polished.u
-                    status, rule = "converged", "early_polish"
-                    message = (
-                        "the polished iterate (active set held as "
-                        "equalities) is stationary, feasible and its "
-                        "multipliers have the right signs "
-                        f"({polished.iterations} DDP iterations)")
-                    break
+                    kkt = self._judge(polished.x, polished.u)
+                    if kkt is None or kkt.passed:
+                        run.set(polished.primal_residual, run.s_dual,
+                                polished.stationarity, True, run.eps_pri,
+                                run.eps_dual)
+                        ending = (polished.x, polished.u, "early_polish", (
+                            "the polished iterate (active set held as "
+                            "equalities) is a KKT point "
+                            f"({polished.iterations} DDP iterations)"), kkt)
+                    else:
+                        run.last_refusal = ("early polish refused by the "
+                                            "KKT judge: " + "; ".join(
+                                                kkt.failures()))
+            if ending is not None:
+                x, u, rule, message, run.kkt = ending
+                status = "converged"
+                break
             if r_pri < 0.999 * best_primal:
                 best_primal, stalled = r_pri, 0
             else:
@@ -647,6 +686,75 @@ class ADMMSolver:
             self._check_converged(result, run)
         return result
 
+    def _judge(self, x, u) -> KKTReport | None:
+        """The KKT judge's report of ``(x, u)`` (None without one)."""
+        if self.options.kkt is None or not supports_kkt(self.problem):
+            return None
+        return kkt_report(self.problem, x, u, self.options.kkt)
+
+    def _certify_plain(self, aug, ddp, x, u, zx_hat, zu_hat, wx, wu, rho,
+                       bx, bu, start, run: _Run, y, polish: bool,
+                       rule: str, active: bool) -> tuple | None:
+        """``(x, u, rule, message, kkt)`` to return at a candidate stop, or
+        None to go on. With something ``active``, the polished iterate
+        (with ``polish``) if it passes the polish's tests and the judge,
+        else the ADMM iterate if the judge passes it; with nothing
+        active, the ADMM iterate first, then (with ``polish``) the
+        polished one (a DDP on the cost alone, to ``polish_tolerance``:
+        the proximal terms of the splitting slow the DDP block down near
+        the end)."""
+        if not active:
+            kkt = self._judge(x, u)
+            if kkt is None or kkt.passed:
+                return x, u, rule, self._message(rule, kkt, run), kkt
+            run.last_refusal = ("KKT judge refused the iterate: "
+                                + "; ".join(kkt.failures()))
+        if polish:
+            polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat, wx, wu,
+                                    rho, bx, bu, start, run, y)
+            if polished.accepted:
+                kkt = self._judge(polished.x, polished.u)
+                if kkt is None or kkt.passed:
+                    run.set(polished.primal_residual, run.s_dual,
+                            polished.stationarity, True, run.eps_pri,
+                            run.eps_dual)
+                    return (polished.x, polished.u, f"{rule}+polish",
+                            "primal and dual residuals below tolerance; "
+                            f"polished ({polished.iterations} DDP "
+                            "iterations); KKT judge passed", kkt)
+                run.last_refusal = ("polish refused by the KKT judge: "
+                                    + "; ".join(kkt.failures()))
+            else:
+                run.last_refusal = f"polish rejected ({polished.reason})"
+            if not active and polished.tried is not None:
+                # Nothing active: the finishing DDP's iterate, if it
+                # lowered the cost at no larger violation, is where the
+                # ADMM goes on from (else each try restarts behind it).
+                xp, up, cost_after, violation_after = polished.tried
+                if (cost_after < self.problem.calc(x, u)[0]
+                        and violation_after <= max(
+                            self.problem.constraint_violation(x, u),
+                            o_violation(self.options))):
+                    run.resume = (xp, up)
+        if not active:
+            return None
+        kkt = self._judge(x, u)
+        if kkt is not None and not kkt.passed:
+            run.last_refusal = ("KKT judge refused the iterate: "
+                                + "; ".join(kkt.failures()))
+            return None
+        return x, u, rule, self._message(rule, kkt, run), kkt
+
+    @staticmethod
+    def _message(rule: str, kkt, run: _Run) -> str:
+        message = ("primal and dual residuals below tolerance"
+                   if rule == "residuals" else
+                   "nothing active and the DDP block stationary")
+        message += "; KKT judge passed" if kkt is not None else ""
+        if run.last_refusal:
+            message += f" (earlier: {run.last_refusal})"
+        return message
+
     def _meets_violation(self, violation: float) -> bool:
         """The ``violation_tolerance`` test of a largest violation
         (natural units; true when the tolerance is None)."""
@@ -657,18 +765,21 @@ class ADMMSolver:
         """The promise of ``converged``, re-tested on the returned iterate
         (raises: a failure here is a bug in the solver, not a status)."""
         o = self.options
-        tests = {"primal residual": (result.primal_residual,
-                                     run.eps_pri),
-                 "dual residual": (result.dual_residual, run.eps_dual),
-                 "stationarity": (0.0 if run.stationary else 1.0, 0.0),
+        tests = {"stationarity": (0.0 if run.stationary else 1.0, 0.0),
                  "coupling": (result.coupling_violation,
                               o.coupling_tolerance)}
+        if result.stopping_rule == "residuals":
+            tests["primal residual"] = (result.primal_residual,
+                                        run.eps_pri)
+            tests["dual residual"] = (result.dual_residual, run.eps_dual)
         if o.violation_tolerance is not None:
             tests["violation"] = (result.max_constraint_violation,
                                   o.violation_tolerance)
         failed = [f"{name} {value:.3g} > {limit:.3g}"
                   for name, (value, limit) in tests.items()
                   if not value <= limit]
+        if result.kkt is not None and not result.kkt.passed:
+            failed += result.kkt.failures()
         if failed:
             raise AssertionError("ADMM would return 'converged' for an "
                                  "iterate that fails its stopping rules: "
@@ -728,24 +839,33 @@ class ADMMSolver:
         ADMM's duals hold knots that should be free and every polish was
         refused for it: N = 100 converges in 45 iterations (200 did not
         before), N = 200 in 44 (600 s did not); the inactive components
-        lose their proximal term; the coupling keeps
-        its augmented Lagrangian, whose multiplier is updated in the same
-        rounds (from the ADMM's ``y``). Each DDP solve runs to
-        ``polish_tolerance``. Targets are those after the last projection
-        and dual update. (OSQP solves the reduced KKT system with the
-        active constraints as equalities; an equality-constrained DDP
-        has no cheaper exact form here, and the multiplier rounds reach
-        the same point to the tolerance.)
+        lose their proximal term. Path constraints likewise: the rows at
+        a bound (nonzero ``y``) or outside it are held with ``factor *
+        rho_c`` and the multiplier ``rho_c y`` (updated in the same
+        rounds; rows the iterate pushes out join), the others are free
+        (without a term: the ADMM's two-sided clip target would pull
+        them to where they were). Measured on a wrench-limited eight (N
+        = 100): path rows held with ``rho_c`` alone never met their
+        bounds within the rounds (every polish refused for feasibility,
+        200 ADMM iterations); held like the boxes, converged in 27.
+        Each DDP solve runs to ``polish_tolerance``. Targets are those
+        after the last projection and dual update. (OSQP solves the
+        reduced KKT system with the active constraints as equalities; an
+        equality-constrained DDP has no cheaper exact form here, and the
+        multiplier rounds reach the same point to the tolerance.)
 
         The polished iterate is accepted only if it passes the ADMM's
         stopping tests on its own (primal residual against its own
-        projection ``<= eps_pri``, DDP stationarity, coupling ``<=
-        coupling_tolerance``), every held multiplier lies in its set's
+        projection ``<= eps_pri``, DDP stationarity unless a KKT judge
+        decides it, coupling ``<= coupling_tolerance``), every held
+        multiplier lies in its set's
         normal cone (``Proj(z_hat + m) = z_hat``: a KKT point of the
         active set, not one that should release a constraint), and it
         either meets the sets more tightly than the ADMM iterate (which
         approaches them from outside, at a lower cost) or does not cost
-        more (``polish_cost_allowance``, 1e-5, relative).
+        more (``polish_cost_allowance``, 1e-5, relative); the caller then
+        asks the KKT judge. ``_Polish.tried`` holds the polished
+        trajectory either way.
         """
         o, p = self.options, self.problem
         active_x, active_u = self._active(aug, wx, wu)
@@ -761,6 +881,20 @@ class ADMMSolver:
 
         hold(active_x, active_u)
         mx, mu_ = wx.copy(), wu.copy()
+        saved_rho_c = aug.rho_c
+        if y is not None:
+            # Path rows: only those at a bound (nonzero multiplier) or
+            # outside it keep their augmented term; the others are free
+            # (a two-sided clip target would pull them to where they
+            # were, a proximal term that stalls the DDP).
+            c0 = p.calc(x, u)[1]
+            lower_c, upper_c = path_bounds(p)
+            held_c = (np.abs(y) > 1e-12) | (c0 < lower_c) | (c0 > upper_c)
+            # Held rows as held boxes: penalty factor * rho_c, target
+            # c_hat - y / factor (the same multiplier rho_c y).
+            aug.rho_c = np.where(held_c, factor * saved_rho_c, 0.0)
+            aug.target_c = np.clip(c0 + y / factor, lower_c,
+                                   upper_c) - y / factor
         options = ddp.options
         saved = (options.max_iterations, options.tolerance)
         options.max_iterations = o.polish_iterations
@@ -787,11 +921,18 @@ class ADMMSolver:
                                    f"its DDP {result.status}")
                 xp, up = result.x_trj, result.u_trj
                 if y is not None:
+                    # y: the multiplier in units of rho_c (held rows'
+                    # penalty factor * rho_c, scaled dual y / factor).
                     c = p.calc(xp, up)[1]
-                    c_hat = np.clip(c + y, *path_bounds(p))
-                    y = y + c - c_hat
-                    aug.target_c = c_hat - y
-                    c_gap = _amax(c - c_hat)
+                    c_hat = np.clip(c + y / factor, lower_c, upper_c)
+                    y = np.where(held_c, y + factor * (c - c_hat), 0.0)
+                    aug.target_c = c_hat - y / factor
+                    c_gap = _amax(np.where(held_c, c - c_hat, 0.0))
+                    out_c = (c < lower_c) | (c > upper_c)
+                    if np.any(out_c & ~held_c):
+                        held_c = held_c | out_c
+                        aug.rho_c = np.where(held_c, factor * saved_rho_c,
+                                             0.0)
                 else:
                     c_gap = 0.0
                 ex = np.where(hold_x, xp[:, aug.sx] - zx_hat, 0.0)
@@ -838,6 +979,7 @@ class ADMMSolver:
                     hold(hold_x[1:], active_u)
         finally:
             options.max_iterations, options.tolerance = saved
+            aug.rho_c = saved_rho_c
         r, path, cost_after = self._residuals_of(aug, xp, up)
         cost_before = p.calc(x, u)[0]
         violation_before = float(p.constraint_violation(x, u))
@@ -850,7 +992,9 @@ class ADMMSolver:
         reasons = []
         if not r <= run.eps_pri:
             reasons.append(f"primal residual {r:.2g} > {run.eps_pri:.2g}")
-        if not result.stationary:
+        judged = o.kkt is not None and supports_kkt(p)
+        if not result.stationary and not judged:
+            # (With a KKT judge, stationarity is the judge's test.)
             reasons.append("its DDP is not stationary (expected reduction "
                            f"{result.expected_reduction:.2g})")
         if not path <= o.coupling_tolerance:
@@ -870,10 +1014,11 @@ class ADMMSolver:
             reasons.append(f"cost {cost_after:.8g} > {cost_before:.8g} "
                            "at no smaller violation")
         if reasons:
-            return _Polish(False, x, u, spent, ", ".join(reasons))
-        run.set(r, 0.0, result.expected_reduction, True, run.eps_pri,
-                run.eps_dual)
-        return _Polish(True, xp, up, spent, "")
+            return _Polish(False, x, u, spent, ", ".join(reasons),
+                           tried=(xp, up, cost_after, violation_after))
+        return _Polish(True, xp, up, spent, "", r,
+                       float(result.expected_reduction),
+                       tried=(xp, up, cost_after, violation_after))
 
     def _finish(self, x, u, status, message, run: _Run, start, rho
                 ) -> ADMMResult:
@@ -888,6 +1033,12 @@ class ADMMSolver:
         solve_time = time.perf_counter() - start
         if x is not None and run.on_iterate is not None:
             run.on_iterate(solve_time, x, u)
+        kkt = run.kkt
+        if (kkt is None and x is not None and status != "converged"
+                and self.options.stationarity_test):
+            kkt = self._judge(x, u)  # what the returned iterate lacks
+            if kkt is not None and run.last_refusal:
+                message += f" (last candidate: {run.last_refusal})"
         return ADMMResult(
             x, u, status, message, run.iterations, run.ddp_iterations,
             solve_time, float(cost), float(run.r_pri),
@@ -895,7 +1046,15 @@ class ADMMSolver:
             ddp_statuses=dict(run.statuses),
             stationarity=float(run.stationarity),
             coupling_violation=coupling, feedback_gains=run.gains,
-            duals=run.duals)
+            duals=run.duals, kkt=kkt)
+
+
+def o_violation(options: ADMMOptions) -> float:
+    """The violation a finishing DDP may leave (``violation_tolerance``,
+    else the KKT judge's feasibility bound, else 0)."""
+    if options.violation_tolerance is not None:
+        return float(options.violation_tolerance)
+    return float(options.kkt.feasibility) if options.kkt else 0.0
 
 
 def _cone_excess(p, aug, zx_hat, zu_hat, mx, mu_, hold_x, hold_u
@@ -951,6 +1110,12 @@ class _Run:
     #: (e.g. one coordinate of a set that is not a box) cycles.
     keep_x: np.ndarray | None = None
     keep_u: np.ndarray | None = None
+    #: The judge's report of the iterate returned ``converged``.
+    kkt: KKTReport | None = None
+    #: Why the last candidate stop was refused (for the message).
+    last_refusal: str = ""
+    #: A finishing DDP's iterate the ADMM goes on from, or None.
+    resume: tuple | None = None
 
     def count(self, result) -> None:
         self.ddp_iterations += result.iterations
@@ -974,3 +1139,10 @@ class _Polish:
     u: np.ndarray
     iterations: int
     reason: str
+    #: Measured at the polished iterate: its primal residual against its
+    #: own projection and its DDP's decrement.
+    primal_residual: float = math.inf
+    stationarity: float = math.inf
+    #: The polished trajectory, accepted or not, with its cost and
+    #: largest violation (None when its DDP failed).
+    tried: tuple | None = None

@@ -43,8 +43,11 @@ Iteration (Tassa, Erez, Todorov 2012; Li, Todorov 2004):
 Every result carries ``expected_reduction`` ``-(dV1 + dV2)`` of a
 backward pass at the returned iterate (a Newton decrement: affine
 invariant, zero exactly at a stationary point, where ``Q_u = 0`` at
-every knot) and ``stationary``: whether it is below the convergence
-threshold ``tolerance |J| + absolute_tolerance``. This is the
+every knot), taken at ``min_regularization`` (grown tenfold only while
+``Q_uu`` is not positive definite), never at the ``mu`` the line
+searches left, and ``stationary``: whether it is below the convergence
+threshold ``tolerance |J| + absolute_tolerance`` (with input bounds,
+the box QP's decrement). This is the
 stationarity test a caller can apply to any returned iterate, whatever
 stopped the solve. Two measures that were tried and are not used: the
 largest scaled ``|Q_u|`` (with input scales from 0.1 to 10 and ``Q_uu``
@@ -57,8 +60,9 @@ Stopping conditions (``DDPResult.status``):
 
 * ``converged``: the expected reduction is below ``tolerance * |J| +
   absolute_tolerance`` (relative: the soft-contact costs are ~1e-5, where
-  a ``1 + |J|`` form would stop at once), or an accepted step changed the
-  cost by less than that;
+  a ``1 + |J|`` form would stop at once) at the current ``mu`` and at the
+  least regularization (above), or an accepted step changed the cost by
+  less than that (``stationary`` then says whether the decrement agrees);
 * ``max_iterations``: ``max_iterations`` iterations done;
 * ``stalled``: ``mu`` exceeded ``max_regularization`` without a step
   that reduced the cost (the iterate is kept);
@@ -356,7 +360,9 @@ class DDPSolver:
                                         K)
             k, K, dV1, dV2 = backward
             expected_full = -(dV1 + dV2)
-            if expected_full < self._threshold(cost):
+            if (expected_full < self._threshold(cost)
+                    and self._decrement(model, hessians, u) < self._threshold(
+                        cost)):
                 status, message = "converged", "expected reduction below " \
                     "tolerance"
                 self._record(trace, cost, 0.0, expected_full, 0.0, start)
@@ -392,13 +398,35 @@ class DDPSolver:
                     model, hessians = self._local_model(x, u)
             except (ArithmeticError, RuntimeError, ValueError):
                 model = None  # no measure: not stationary
-            # The measure at (x, u), with mu grown until Q_uu is PD.
-            while (model is not None
-                   and self.backward_pass(model, hessians, u) is None
-                   and self.regularization <= o.max_regularization):
-                self._increase()
+            if model is not None:
+                self._decrement(model, hessians, u)
+        elif model is not None:
+            self._decrement(model, hessians, u)
         return self._result(x, u, cost, status, iteration, message, trace, k,
                             K, measured=model is not None)
+
+    def _decrement(self, model: QuadraticModel, hessians=None,
+                   u_bar: np.ndarray | None = None) -> float:
+        """The Newton decrement at the local model with the least
+        regularization that makes ``Q_uu`` positive definite, from
+        ``min_regularization`` up (tenfold steps); sets
+        :attr:`expected_reduction` and leaves the solver's own ``mu``
+        unchanged. A decrement taken at a ``mu`` grown by failed line
+        searches shrinks like 1/mu and certifies nothing (a sign-flipped
+        gradient 'converged' at mu = 1e8 that way); this one does not.
+        With input bounds it is the box QP's (``u_bar``)."""
+        o = self.options
+        saved = self.regularization
+        self.regularization = o.min_regularization
+        try:
+            while self.backward_pass(model, hessians, u_bar) is None:
+                self.regularization *= o.regularization_factor
+                if self.regularization > o.max_regularization:
+                    self.expected_reduction = math.inf
+                    break
+        finally:
+            self.regularization = saved
+        return self.expected_reduction
 
     def _line_search(self, x, u, k, K, cost, dV1, dV2):
         """``(rolled, cost, alpha, expected, actual)`` of the Armijo

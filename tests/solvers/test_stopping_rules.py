@@ -91,9 +91,14 @@ def test_converged_admm_reports_its_rule_and_ddp_statuses():
     assert result.max_constraint_violation < 1e-6
     trace = result.trace
     assert len(trace.primal_tolerance) == result.iterations
-    # The rule held at the returned iterate (re-tested by the solver).
+    # The rule held at the returned iterate (re-tested by the solver): a
+    # polished iterate's primal residual is measured against its own
+    # projection; its dual residual is the last ADMM iterate's, measured,
+    # never assigned (the polish has no splitting of its own).
     assert result.primal_residual <= trace.primal_tolerance[-1]
-    assert result.dual_residual <= trace.dual_tolerance[-1]
+    assert result.dual_residual == trace.dual_residual[-1]
+    if result.stopping_rule == "residuals":
+        assert result.dual_residual <= trace.dual_tolerance[-1]
 
 
 class _StuckLQ(LQProblem):
