@@ -20,11 +20,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_softcto.problem import config as cfg
+from drake_softcto.problem.feasibility import sliding_window
 from drake_softcto.problem.ocp import SoftContactProblem
 from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
 from drake_softcto.provenance import package_version
 from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
 from drake_softcto.solvers.evaluation import evaluate_solution
+from drake_softcto.solvers.kkt import (
+    KKTReport,
+    KKTTolerances,
+    kkt_report,
+    supports_kkt,
+)
 
 SCHEMA_VERSION = 1
 SOLVERS = ("admm", "ipopt", "snopt")
@@ -62,6 +69,8 @@ class PlanResult:
     model_u: np.ndarray | None = None
     #: The ADMM's splitting at its last iteration (a dual warm start).
     duals: object = None
+    #: The KKT judge's report of the returned plan (every solver's).
+    kkt: KKTReport | None = None
 
     @property
     def converged(self) -> bool:
@@ -96,6 +105,7 @@ class PlanResult:
             "horizon": int(self.config.solver.horizon),
             "dt": float(self.config.solver.dt),
             "model": self.config.model.kind,
+            "kkt": self.kkt.as_dict() if self.kkt is not None else None,
         }
 
 
@@ -120,7 +130,11 @@ def admm_options(config: cfg.Config) -> ADMMOptions:
         balancing_ratio=s.balancing_ratio,
         balancing_hold=s.balancing_hold, time_limit=s.time_limit,
         second_order=s.second_order, polish=s.polish,
-        polish_iterations=s.polish_iterations)
+        polish_iterations=s.polish_iterations,
+        kkt=KKTTolerances(
+            stationarity=s.kkt_stationarity_tolerance,
+            feasibility=s.kkt_feasibility_tolerance,
+            complementarity=s.kkt_complementarity_tolerance))
 
 
 def transcription_options(config: cfg.Config):
@@ -179,13 +193,25 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
         if x is None:
             x, u = x_init, u_init
         quality = evaluate_solution(problem, x, u)
+        status, message = result.status, result.message
+        kkt = getattr(result, "kkt", None)
+        if kkt is None and supports_kkt(problem):
+            kkt = kkt_report(problem, x, u, admm_options(config).kkt)
+        if status == "converged" and kkt is not None and not kkt.passed:
+            # One judge for every solver: its own test is not enough.
+            status = "not_certified"
+            message += ("; the KKT judge refused the iterate: "
+                        + "; ".join(kkt.failures()))
+        window = sliding_window(config, problem.reference)
+        if window.empty and status != "converged":
+            message += f"; {window.message()}"
         metrics = problem.metrics(x, u)
         model_x, model_u = x, u
         if hasattr(problem, "to_paper_layout"):
             # Every consumer of a plan reads the paper's layout.
             x, u = problem.to_paper_layout(x, u)
         return PlanResult(
-            config, solver, result.status, result.message, x, u,
+            config, solver, status, message, x, u,
             problem.reference.times, result.iterations,
             getattr(result, "ddp_iterations", 0), result.solve_time,
             quality.cost, result.primal_residual, result.dual_residual,
@@ -194,7 +220,7 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
             getattr(result, "stopping_rule", "") or result.status,
             getattr(result, "ddp_statuses", {}),
             problem.sets.active_counts(x, u), problem.sets.limits(),
-            model_x, model_u, getattr(result, "duals", None))
+            model_x, model_u, getattr(result, "duals", None), kkt)
     finally:
         if own:
             problem.close()

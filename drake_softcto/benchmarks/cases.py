@@ -48,6 +48,17 @@ BINDING_CASES = {
                              "centripetal_friction"),
 }
 
+#: Cases that bind several sets at once: name -> (task keys, extra
+#: config, the sets that bind).
+COMBINED_CASES = {
+    # The sine capped at 5.5 N under the 3.5 N wrench limit.
+    "wrench_and_max_normal_force": (
+        ", duration: 2.0, force_profile: sine, force_amplitude: 1.0, "
+        "force_period: 1.0, max_normal_force: 5.5",
+        "constraints: {wrench_force_limit: 3.5}\n",
+        ("wrench_force", "max_normal_force")),
+}
+
 #: The constrained suite (the benchmark issue's four variants).
 CONSTRAINED = ("wrench_force", "max_normal_force", "joint_positions",
                "centripetal_friction")
@@ -59,10 +70,11 @@ def binding_case_config(name: str, horizon: int = 30,
                         solver_keys: str = "") -> str:
     """The config text of binding case ``name`` at ``horizon`` (with
     further ``solver_keys``, e.g. ``", time_limit: 600"``)."""
-    if name not in BINDING_CASES:
+    cases = {**BINDING_CASES, **COMBINED_CASES}
+    if name not in cases:
         raise ValueError(f"unknown binding case {name!r} (one of "
-                         f"{', '.join(sorted(BINDING_CASES))})")
-    task, extra, _ = BINDING_CASES[name]
+                         f"{', '.join(sorted(cases))})")
+    task, extra, _ = cases[name]
     return (f"task: {{path: circle, size: 0.025{task}}}\n"
             f"solver: {{horizon: {int(horizon)}{solver_keys}}}\n{extra}")
 

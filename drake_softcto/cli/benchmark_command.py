@@ -11,18 +11,26 @@ from drake_softcto.benchmarks.cases import SUITES
 from drake_softcto.cli.main import EXIT_OK, UsageError, command
 from drake_softcto.planning import SOLVERS
 
-SECTIONS = ("derivatives", "solvers")
+SECTIONS = ("derivatives", "solvers", "campaign", "binding")
+#: What runs without --only (the campaign is asked for by name).
+DEFAULT_SECTIONS = ("derivatives", "solvers")
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--only", choices=SECTIONS, default=None,
-                        help="run one section only")
+                        help="run one section only (campaign and binding "
+                             "run only when named)")
     parser.add_argument("--out", type=Path, required=True,
                         help="output directory")
     parser.add_argument("--knots", type=int, default=200,
                         help="knots of the derivative benchmark trajectory")
     parser.add_argument("--workers", type=int, default=2,
-                        help="processes for the arm derivatives")
+                        help="processes for the arm derivatives and the "
+                             "campaign's cases")
+    parser.add_argument("--count", type=int, default=100,
+                        help="cases of the randomized campaign")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the campaign's draw")
     parser.add_argument("--suite", choices=tuple(SUITES), default="tasks",
                         help="solver cases: the paper's tasks, or the "
                              "binding-constraint variants")
@@ -74,7 +82,11 @@ def run(args: argparse.Namespace) -> int:
                          f"{args.suite} ({', '.join(SUITES[args.suite])})")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "benchmark.json"
-    sections = [args.only] if args.only else list(SECTIONS)
+    if args.count < 1:
+        raise UsageError(f"--count must be >= 1 (got {args.count})")
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1 (got {args.workers})")
+    sections = [args.only] if args.only else list(DEFAULT_SECTIONS)
     if "derivatives" in sections:
         from drake_softcto.benchmarks import derivatives
 
@@ -99,5 +111,29 @@ def run(args: argparse.Namespace) -> int:
         figures += solvers.plot_convergence(section, args.out)
         print(f"wrote {args.out / 'benchmark.md'} and "
               f"{', '.join(str(f) for f in figures)}")
+    if "binding" in sections:
+        from drake_softcto.benchmarks import binding
+
+        section = binding.run(
+            args.horizons,
+            progress=lambda m: print(m, file=sys.stderr, flush=True))
+        _merge(args.out / "binding.json", "binding", section)
+        table = binding.markdown(section)
+        (args.out / "binding.md").write_text(table)
+        print(table)
+        return EXIT_OK
+    if "campaign" in sections:
+        from drake_softcto.benchmarks import campaign
+
+        section = campaign.run(
+            args.count, args.seed, args.out, workers=args.workers,
+            progress=lambda m: print(m, file=sys.stderr, flush=True))
+        _merge(args.out / "campaign.json", "campaign", section)
+        table = campaign.markdown(section)
+        (args.out / "campaign.md").write_text(table)
+        print(table.split("\n\n| case")[0])
+        print(f"wrote {args.out / 'campaign.json'} and "
+              f"{args.out / 'campaign.md'}")
+        return EXIT_OK
     print(f"wrote {path}")
     return EXIT_OK

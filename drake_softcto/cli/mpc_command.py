@@ -26,8 +26,8 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", choices=PATHS, default=None,
                         help="the task (default: task.path)")
     parser.add_argument("--config", type=Path, default=None,
-                        help="the planner's config (its belief); needs "
-                             "model.kind: welded")
+                        help="the planner's config (its belief; the "
+                             "welded model, the default)")
     parser.add_argument("--station-config", type=Path, default=None,
                         help="partial config merged over --config for the "
                              "simulated world only (e.g. pad.*)")

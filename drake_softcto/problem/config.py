@@ -51,6 +51,9 @@ FORCE_PROFILES = ("constant", "ramp", "sine")
 #: The planner's model: the paper's 29 states or the welded 17.
 MODEL_KINDS = ("paper", "welded")
 MODEL_DERIVATIVES = ("drake_autodiff", "pinocchio")
+#: ``model.derivatives`` when unset: the fastest correct backend of each
+#: model (the paper's has only Drake's).
+DEFAULT_DERIVATIVES = {"welded": "pinocchio", "paper": "drake_autodiff"}
 CONTACT_STEPS = ("implicit", "linearly_implicit")
 #: Task durations [s] when neither task.duration nor two of the time keys
 #: are given (peak tip speeds ~0.07-0.12 m/s at the default sizes).
@@ -212,6 +215,13 @@ class SolverConfig:
     #: Largest constraint violation (natural units) of a ``converged``
     #: ADMM plan, besides its residual tests; none by default.
     violation_tolerance: typing.Optional[float] = None  # noqa: UP045
+    #: The KKT judge (:mod:`drake_softcto.solvers.kkt`): a plan is
+    #: ``converged`` only when its Newton decrement of the Lagrangian
+    #: (relative to max(|J|, 1)), its largest violation (in each row's
+    #: unit) and its complementarity (relative) are within these.
+    kkt_stationarity_tolerance: float = 1e-6
+    kkt_feasibility_tolerance: float = 1e-4
+    kkt_complementarity_tolerance: float = 1e-6
     rho: float = 0.1
     coupling_penalty: float = 0.01
     residual_balancing: bool = True
@@ -249,15 +259,22 @@ class ControllerConfig:
 
 @dataclass
 class ModelConfig:
-    """The planner's dynamics model. ``kind``: ``paper`` (default; the
-    paper's 29 states: arm, free tool held by a coupling constraint,
-    contact force; inputs the flange wrench and the joint torques) or
-    ``welded`` (17 states: the tool welded to the arm, contact force;
-    inputs the joint torques; the wrench is recovered from the plan; see
-    ``drake_softcto.problem.welded_ocp``). ``derivatives``: the welded
-    arm's backend, ``drake_autodiff`` (default, the reference) or
-    ``pinocchio`` (analytic derivatives of the same URDF, cross-checked
-    against Drake; needs the ``pin`` package). ``contact_step``: the
+    """The planner's dynamics model. ``kind``: ``welded`` (default; 17
+    states: the tool welded to the arm, contact force; inputs the joint
+    torques; the wrench is recovered from the plan; see
+    ``drake_softcto.problem.welded_ocp``) or ``paper`` (the paper's 29
+    states: arm, free tool held by a coupling constraint, contact force;
+    inputs the flange wrench and the joint torques; kept to reproduce the
+    paper). The welded model is the default by measurement: it solves
+    what the paper's model cannot (the 8 cm circle at N = 50, 10 N at N =
+    50, which the paper's dt bound refuses; its optimal inputs replayed
+    open loop stay in the model's domain, where the free tool's tilt mode
+    diverges from round-off) in a fraction of the time.
+    ``derivatives``: the welded arm's backend, ``pinocchio`` (the
+    default for the welded model: analytic derivatives of the same URDF,
+    cross-checked against Drake in the tests) or ``drake_autodiff`` (the
+    reference; the paper's model always uses it); left unset, the
+    model's default is filled in. ``contact_step``: the
     paper model's tool-contact step, ``implicit`` (the step equation
     solved by Newton with a robust fallback) or ``linearly_implicit``
     (one Newton step, one 3x3 solve; the welded model always uses it).
@@ -268,8 +285,8 @@ class ModelConfig:
     diverges): the free tool's light, stiffly coupled contact needs the
     solved step there, so it stays the default."""
 
-    kind: str = "paper"
-    derivatives: str = "drake_autodiff"
+    kind: str = "welded"
+    derivatives: typing.Optional[str] = None  # noqa: UP045
     contact_step: str = "implicit"
 
 
@@ -447,6 +464,11 @@ def resolve(config: Config) -> Config:
     default_duration = DEFAULT_DURATIONS.get(k.path)
     if k.path == "waypoints":
         default_duration = _check_waypoints(config)
+    if config.model.derivatives is None and config.model.kind in (
+            MODEL_KINDS):
+        config = dataclasses.replace(config, model=dataclasses.replace(
+            config.model, derivatives=DEFAULT_DERIVATIVES[
+                config.model.kind]))
     for key, value, valid in (
             ("model.kind", config.model.kind, MODEL_KINDS),
             ("model.derivatives", config.model.derivatives,

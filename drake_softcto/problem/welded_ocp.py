@@ -76,7 +76,9 @@ class WeldedSoftContactProblem:
         self.reference: Reference = task_reference(config, self.robot,
                                                    self.contact, self.pad)
         arm = None
-        if config.model.derivatives == "pinocchio":
+        backend = (config.model.derivatives
+                   or cfg.DEFAULT_DERIVATIVES["welded"])
+        if backend == "pinocchio":
             from drake_softcto.robot.welded_arm_pinocchio import (
                 PinocchioWeldedArm,
             )
@@ -282,6 +284,16 @@ class WeldedSoftContactProblem:
         return self.sets.active_counts(*self._constrained_layout(x, u))
 
     # -- the transcription protocol (solvers.mathematical_program) --------
+    #: Units of the path rows of :meth:`evaluate_block` (natural units:
+    #: N, N, then the wrench's N m and N).
+    path_scale = PATH_SCALE
+
+    def variable_scale(self) -> tuple[np.ndarray, np.ndarray]:
+        """Units of the states (1 rad, 1 rad/s, 1 N: the projection
+        block's) and of the inputs (10 N m), for a solver's variable
+        scaling and the KKT judge's measures."""
+        return np.ones(W.NX), np.full(W.NU, 10.0)
+
     def variable_bounds(self) -> tuple:
         """Boxes ``(x_lower, x_upper, u_lower, u_upper)``; ``x[0] =
         x0``."""

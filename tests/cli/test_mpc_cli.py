@@ -6,7 +6,10 @@ from drake_softcto.cli.main import main
 
 
 def test_mpc_refuses_the_paper_model(tmp_path, capsys):
-    assert main(["mpc", "--task", "line", "--out", str(tmp_path)]) == 2
+    paper = tmp_path / "paper.yaml"
+    paper.write_text("model: {kind: paper}\n")
+    assert main(["mpc", "--task", "line", "--config", str(paper), "--out",
+                 str(tmp_path)]) == 2
     assert "model.kind: welded" in capsys.readouterr().err
     world = tmp_path / "world.yaml"
     world.write_text("pad: {surface_heigth: 0.1}\n")

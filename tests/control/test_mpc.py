@@ -58,7 +58,8 @@ def test_mpc_in_the_station_tracks_force_through_a_mismatch(config):
 
 def test_mpc_needs_the_welded_model():
     with pytest.raises(ValueError, match="model.kind: welded"):
-        RecedingHorizonPlanner(load_config(text="task: {path: line}\n"))
+        RecedingHorizonPlanner(load_config(
+            text="task: {path: line}\nmodel: {kind: paper}\n"))
     config = load_config(text=LINE)
     assert isinstance(MpcController(RecedingHorizonPlanner(config), 0.5,
                                     1.0).first_plan.status, str)

@@ -32,7 +32,7 @@ def test_binding_set_is_found_met_and_reported(name):
     # same judge) finds no cost lower by 0.1 % at equal or smaller
     # violation.
     _certify(result, plan(result.config, "snopt",
-                          warm_start=(result.x_trj, result.u_trj)))
+                          warm_start=(result.model_x, result.model_u)))
 
 
 def test_joint_limit_at_n100_ends_with_an_active_set_step():
@@ -54,8 +54,12 @@ def _certify(admm, nlp) -> None:
     # point it cannot improve; the cost test below still applies (seen on
     # the friction case: 1 major iteration, cost -1e-7 relative; IPOPT
     # certifies the same plan in 191 iterations, +5e-9).
-    assert nlp.status == "converged" or "SNOPT info 3" in nlp.message, (
-        nlp.message)
+    # IPOPT started at an optimum may wander and end at its iteration cap
+    # (docs: warm starts): its end point must then pass the KKT judge.
+    # The ADMM's plan itself passed the judge (status converged).
+    assert admm.kkt is not None and admm.kkt.passed
+    assert (nlp.status == "converged" or "SNOPT info 3" in nlp.message
+            or (nlp.kkt is not None and nlp.kkt.passed)), nlp.message
     lower = nlp.cost < admm.cost * (1 - 1e-3)
     as_feasible = (nlp.max_constraint_violation
                    <= admm.max_constraint_violation + 1e-6)
@@ -87,6 +91,6 @@ def test_nlp_started_at_the_admm_answer_finds_nothing_better(name):
     assert admm.status == "converged", admm.message
     assert admm.active_constraints[name] > 0
     assert admm.max_constraint_violation <= 1e-4
-    nlp = plan(config, "ipopt", warm_start=(admm.x_trj, admm.u_trj))
+    nlp = plan(config, "ipopt", warm_start=(admm.model_x, admm.model_u))
     _certify(admm, nlp)
     assert nlp.active_constraints[name] > 0

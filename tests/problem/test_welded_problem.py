@@ -91,7 +91,11 @@ def test_pinocchio_backend_plans_the_same_circle(circle):
     assert other.status == "converged", other.message
     assert np.max(np.abs(other.x_trj - result.x_trj)) < 1e-6
     with pytest.raises(ConfigError, match="model.kind: welded"):
-        load_config(text="model: {derivatives: pinocchio}\n")
+        load_config(text="model: {kind: paper, derivatives: pinocchio}\n")
+    # Left unset, each model's own default is filled in.
+    assert load_config().model.derivatives == "pinocchio"
+    assert load_config(text="model: {kind: paper}\n").model.derivatives \
+        == "drake_autodiff"
 
 
 SMALL = ("task: {path: line, duration: 0.32, size: 0.005}\n"
