@@ -398,7 +398,16 @@ def _block_max(values: np.ndarray, ids: np.ndarray, n_blocks: int
 
 
 class ADMMSolver:
-    """DDP-ADMM (module docstring for the algorithm and stopping rules)."""
+    """DDP-ADMM (module docstring for the algorithm and stopping rules).
+
+    One iteration of :meth:`solve` is, in order: :meth:`_ddp_block` (the
+    primal update), :meth:`_project_and_update_duals` (projection block
+    and scaled duals), :meth:`_residuals`, :meth:`_record` (trace and
+    warm-start splitting), :meth:`_stopping` (the residual rules, the
+    early polish :meth:`_polish`, and the KKT judge :mod:`.kkt`),
+    :meth:`_infeasible`, :meth:`_balance` (penalty updates). The state
+    they share is a :class:`_Splitting`.
+    """
 
     def __init__(self, problem, options: ADMMOptions | None = None):
         self.problem = problem
@@ -426,265 +435,348 @@ class ADMMSolver:
         (with ``step_growth``; :attr:`ADMMResult.next_step` of a previous
         solve, e.g. the last receding-horizon update's).
         """
-        o, p = self.options, self.problem
+        o = self.options
         start = time.perf_counter()
-        aug = _AugmentedProblem(p)
+        if not 0.0 < first_step <= 1.0:
+            raise ValueError(f"first_step must be in (0, 1] (got "
+                             f"{first_step!r})")
+        aug = _AugmentedProblem(self.problem)
         ddp = DDPSolver(aug, DDPOptions(
             measure_stationarity=o.stationarity_test,
             max_iterations=o.ddp_iterations, tolerance=o.ddp_tolerance,
             second_order=o.second_order, step_growth=o.step_growth,
             expand_steps=o.expand_steps))
-        if not 0.0 < first_step <= 1.0:
-            raise ValueError(f"first_step must be in (0, 1] (got "
-                             f"{first_step!r})")
         ddp.next_step = float(first_step)
         run = _Run(trace=ADMMTrace(), on_iterate=on_iterate)
-        bx = np.asarray(getattr(p, "state_blocks", np.zeros(aug.sx.size)),
-                        dtype=int)
-        bu = np.asarray(getattr(p, "input_blocks", np.zeros(aug.su.size)),
-                        dtype=int)
-        n_blocks = int(max(bx.max(initial=-1), bu.max(initial=-1))) + 1
-        rho = np.full(n_blocks, float(o.rho))
-        last_change = np.zeros(n_blocks)  # +1 grew, -1 shrank, per block
-        last_changed = np.full(n_blocks, -(10**9))
-        dx, du = aug.dx, aug.du
-        u = np.array(u_init, dtype=float)
-        x = x_init
-        first_is_rollout = initial_is_rollout
-        if x is None:
-            rolled = ddp.rollout(p.x0, u)
-            if rolled is None:
-                return self._finish(None, u, "numerical_failure",
-                                    "the initial rollout failed", run,
-                                    start, rho)
-            x = rolled[0]
-        x = np.array(x, dtype=float)
-        zx_hat, zu_hat = p.project(x[:, aug.sx], u[:, aug.su])
-        wx, wu = np.zeros_like(zx_hat), np.zeros_like(zu_hat)
-        _, c = p.calc(x, u)
-        has_c = c is not None
-        if has_c:
-            c_lower, c_upper = path_bounds(p)
-            c_hat, y = np.clip(c, c_lower, c_upper), np.zeros_like(c)
-        rho_c = o.coupling_penalty
-        if duals is not None:
-            _check_duals(duals, wx, wu, c if has_c else None, rho)
-            wx, wu = duals.w_x.copy(), duals.w_u.copy()
-            zx_hat, zu_hat = duals.z_x.copy(), duals.z_u.copy()
-            rho, rho_c = duals.rho.copy(), float(duals.rho_c)
-            if has_c:
-                c_hat, y = duals.c_hat.copy(), duals.y.copy()
-        # Bounded (inequality) path constraints are balanced like boxes.
-        path_balancing = hasattr(p, "path_lower")
-        path_change, path_changed = 0.0, -(10**9)
-        best_primal, stalled = math.inf, 0
-        next_polish = o.early_polish_interval  # the first try
-        r_c_prev = math.inf
+        st = self._initial_splitting(aug, ddp, u_init, x_init,
+                                     initial_is_rollout, duals)
+        if st is None:
+            return self._finish(None, np.array(u_init, dtype=float),
+                                "numerical_failure",
+                                "the initial rollout failed", run, start,
+                                np.full(1, float(o.rho)))
         status, message = "max_iterations", "ADMM iteration limit reached"
         rule = "max_iterations"
-        a = o.over_relaxation
         for iteration in range(1, o.max_iterations + 1):
             if time.perf_counter() - start > o.time_limit:
                 status, message = "time_limit", "time limit reached"
                 rule = "time_limit"
                 break
             run.iterations = iteration
-            aug.target_x, aug.target_u = zx_hat - wx, zu_hat - wu
-            aug.wx, aug.wu = rho[bx] * dx**2, rho[bu] * du**2
-            if has_c:
-                aug.target_c, aug.rho_c = c_hat - y, rho_c
-            ddp.options.time_limit = o.time_limit - (time.perf_counter()
-                                                     - start)
-            result = ddp.solve(u, x, initial_is_rollout=first_is_rollout)
-            first_is_rollout = True
-            run.count(result)
+            result = self._ddp_block(st, aug, ddp, start, run)
             if result.status in ("diverged", "numerical_failure"):
                 status = result.status
                 message = f"DDP block: {result.message}"
                 rule = f"ddp_{result.status}"
                 break
-            x, u = result.x_trj, result.u_trj
             if on_iterate is not None:
-                on_iterate(time.perf_counter() - start, x, u)
-            zx, zu = x[:, aug.sx], u[:, aug.su]
-            zx_prev, zu_prev = zx_hat, zu_hat
-            rx = a * zx + (1.0 - a) * zx_prev
-            ru = a * zu + (1.0 - a) * zu_prev
-            zx_hat, zu_hat = p.project(rx + wx, ru + wu)
-            wx = wx + rx - zx_hat
-            wu = wu + ru - zu_hat
-            cost, c = p.calc(x, u)
-            # Per-block residuals (scaled, infinity norm, knots 1..N).
-            r_b = np.maximum(
-                _block_max((zx[1:] - zx_hat[1:]) * dx, bx, n_blocks),
-                _block_max((zu - zu_hat) * du, bu, n_blocks))
-            s_b = rho * np.maximum(
-                _block_max((zx_hat[1:] - zx_prev[1:]) * dx, bx, n_blocks),
-                _block_max((zu_hat - zu_prev) * du, bu, n_blocks))
-            level = max(_amax(zx[1:] * dx), _amax(zu * du),
-                        _amax(zx_hat[1:] * dx), _amax(zu_hat * du))
-            dual_level = float(np.max(np.concatenate([
-                np.max(np.abs(wx[1:] * dx), axis=0, initial=0.0) * rho[bx],
-                np.max(np.abs(wu * du), axis=0, initial=0.0) * rho[bu]]),
-                initial=0.0))
-            r_c = s_c = c_max = 0.0
-            if has_c:
-                c_prev = c_hat
-                rc = a * c + (1.0 - a) * c_prev
-                c_hat = np.clip(rc + y, c_lower, c_upper)
-                y = y + rc - c_hat
-                # All knots: a constraint on the first input is free.
-                r_c = _amax(c - c_hat)
-                s_c = rho_c * _amax(c_hat - c_prev)
-                c_max = float(p.path_constraint_violation(x, c))
-                level = max(level, _amax(c))
-                dual_level = max(dual_level, rho_c * _amax(y))
-            g = float(result.expected_reduction)
-            stationary = bool(result.stationary)
-            r_box, s_box = float(np.max(r_b)), float(np.max(s_b))
-            r_pri, s_dual = max(r_box, r_c), max(s_box, s_c)
-            eps_pri = o.absolute_tolerance + o.relative_tolerance * level
-            eps_dual = o.absolute_tolerance + o.relative_tolerance * (
-                dual_level)
-            run.set(r_pri, s_dual, g, stationary, eps_pri, eps_dual)
-            elapsed = time.perf_counter() - start
-            for name, value in (("cost", cost), ("primal_residual", r_pri),
-                                ("dual_residual", s_dual),
-                                ("coupling_residual", c_max),
-                                ("box_primal", r_box), ("path_primal", r_c),
-                                ("box_dual", s_box), ("path_dual", s_c),
-                                ("stationarity", g),
-                                ("primal_tolerance", eps_pri),
-                                ("dual_tolerance", eps_dual),
-                                ("rho", float(np.max(rho))),
-                                ("coupling_penalty", rho_c),
-                                ("ddp_iterations", result.iterations),
-                                ("time", elapsed)):
-                getattr(run.trace, name).append(value)
-            if callback is not None:
-                callback(iteration, cost, r_pri, s_dual, c_max,
-                         float(np.max(rho)), result.iterations, elapsed)
-            run.duals = ADMMDuals(wx, wu, y if has_c else None, rho.copy(),
-                                  float(rho_c), zx_hat, zu_hat,
-                                  c_hat if has_c else None)
-            near = (r_pri <= o.early_polish_factor * eps_pri
-                    and s_dual <= o.early_polish_factor * eps_dual
-                    and c_max <= o.early_polish_factor
-                    * o.coupling_tolerance)
-            active = self._anything_active(aug, wx, wu,
-                                           y if has_c else None)
-            residuals = (r_pri <= eps_pri and s_dual <= eps_dual
-                         and stationary and c_max <= o.coupling_tolerance
-                         and self._meets_violation(
-                             p.constraint_violation(x, u)))
-            ending = None
-            if residuals or (near and stationary and not active):
-                # The residual rules, or nothing active (over-relaxation
-                # leaves r decaying as (1 - a)^k there): the judge decides.
-                ending = self._certify_plain(
-                    aug, ddp, x, u, zx_hat, zu_hat, wx, wu, rho, bx, bu,
-                    start, run, y if has_c else None,
-                    polish=o.polish and iteration >= next_polish,
-                    active=active,
-                    rule="residuals" if residuals else "kkt")
-                if o.polish and iteration >= next_polish:
-                    next_polish = iteration + o.early_polish_interval
-                if ending is None and run.resume is not None:
-                    x, u = run.resume
-                    run.resume = None
-                    zx_hat, zu_hat = p.project(x[:, aug.sx], u[:, aug.su])
-                    if has_c:
-                        c_hat = np.clip(p.calc(x, u)[1] + y, c_lower,
-                                        c_upper)
-            elif (o.polish and o.early_polish_factor > 0.0
-                    and iteration >= next_polish and near and active):
-                next_polish = iteration + o.early_polish_interval
-                polished = self._polish(aug, ddp, x, u, zx_hat, zu_hat, wx,
-                                        wu, rho, bx, bu, start, run,
-                                        y if has_c else None)
-                if polished.accepted:
-                    kkt = self._judge(polished.x, polished.u)
-                    if kkt is None or kkt.passed:
-                        run.set(polished.primal_residual, run.s_dual,
-                                polished.stationarity, True, run.eps_pri,
-                                run.eps_dual)
-                        ending = (polished.x, polished.u, "early_polish", (
-                            "the polished iterate (active set held as "
-                            "equalities) is a KKT point "
-                            f"({polished.iterations} DDP iterations)"), kkt)
-                    else:
-                        run.last_refusal = ("early polish refused by the "
-                                            "KKT judge: " + "; ".join(
-                                                kkt.failures()))
+                on_iterate(time.perf_counter() - start, st.x, st.u)
+            previous = self._project_and_update_duals(st, aug)
+            res = self._residuals(st, aug, previous, result)
+            self._record(st, res, result, run, start, iteration, callback)
+            ending = self._stopping(st, aug, ddp, res, iteration, start,
+                                    run)
             if ending is not None:
-                x, u, rule, message, run.kkt = ending
+                st.x, st.u, rule, message, run.kkt = ending
                 status = "converged"
                 break
-            if r_pri < 0.999 * best_primal:
-                best_primal, stalled = r_pri, 0
-            else:
-                stalled += 1
-            if (np.max(rho) >= o.rho_max and stalled >= o.stall_iterations
-                    and r_pri > 1e3 * o.absolute_tolerance):
+            if self._infeasible(st, res):
                 status, rule = "infeasible", "infeasible"
                 message = ("the primal residual stalled at the largest "
                            "penalty: the constraints cannot be met")
                 break
-            if o.residual_balancing:
-                factor = o.balancing_factor
-                grow = (r_b > o.balancing_ratio * s_b) & (rho < o.rho_max)
-                shrink = (s_b > o.balancing_ratio * r_b) & (rho > o.rho_min)
-                # A block's rho that just moved one way does not move back
-                # for balancing_hold iterations (without this it can
-                # flip-flop between two values every iteration).
-                direction = np.where(grow, 1.0, np.where(shrink, -1.0, 0.0))
-                hold = (direction * last_change < 0.0) & (
-                    iteration - last_changed < o.balancing_hold)
-                grow, shrink = grow & ~hold, shrink & ~hold
-                change = np.where(grow, factor, np.where(shrink,
-                                                         1.0 / factor, 1.0))
-                moved = change != 1.0
-                last_change = np.where(moved, direction, last_change)
-                last_changed = np.where(moved, iteration, last_changed)
-                rho = rho * change
-                wx, wu = wx / change[bx], wu / change[bu]
-            if has_c and path_balancing and o.residual_balancing:
-                # Inequality path constraints: balanced like the boxes
-                # (their dual residual does not vanish; the multiplier
-                # rule below only ever grows rho_c and the dual residual
-                # with it).
-                factor = o.balancing_factor
-                direction = (1.0 if r_c > o.balancing_ratio * s_c else
-                             -1.0 if s_c > o.balancing_ratio * r_c else 0.0)
-                if (direction * path_change < 0.0 and iteration
-                        - path_changed < o.balancing_hold):
-                    direction = 0.0
-                if direction > 0.0 and rho_c < o.coupling_penalty_max:
-                    rho_c, y = rho_c * factor, y / factor
-                elif direction < 0.0 and rho_c > o.rho_min:
-                    rho_c, y = rho_c / factor, y * factor
-                else:
-                    direction = 0.0
-                if direction != 0.0:
-                    path_change, path_changed = direction, iteration
-            elif has_c and r_c > 0.0:
-                # Method-of-multipliers rule for the coupling (its dual
-                # residual vanishes with a zero band, so balancing would
-                # only ever grow rho_c): grow when |c| did not shrink
-                # enough since the last iteration.
-                if (r_c > eps_pri and r_c > o.coupling_decrease * r_c_prev
-                        and rho_c < o.coupling_penalty_max):
-                    factor = min(o.balancing_factor,
-                                 o.coupling_penalty_max / rho_c)
-                    rho_c *= factor
-                    y = y / factor
-                r_c_prev = r_c
-        result = self._finish(x, u, status, message, run, start, rho)
+            self._balance(st, res, iteration)
+        result = self._finish(st.x, st.u, status, message, run, start,
+                              st.rho)
         result.stopping_rule = rule
         result.next_step = ddp.next_step
         if status == "converged":
             self._check_converged(result, run)
         return result
+
+    # -- the steps of one iteration (paper Alg. 1; module docstring) -------
+    def _initial_splitting(self, aug, ddp, u_init, x_init,
+                           initial_is_rollout: bool,
+                           duals: ADMMDuals | None) -> _Splitting | None:
+        """The starting iterate and splitting: projections of the guess,
+        zero duals and the default penalties, or a previous solve's
+        ``duals``; None when the initial rollout fails."""
+        o, p = self.options, self.problem
+        bx = np.asarray(getattr(p, "state_blocks", np.zeros(aug.sx.size)),
+                        dtype=int)
+        bu = np.asarray(getattr(p, "input_blocks", np.zeros(aug.su.size)),
+                        dtype=int)
+        n_blocks = int(max(bx.max(initial=-1), bu.max(initial=-1))) + 1
+        u = np.array(u_init, dtype=float)
+        x = x_init
+        if x is None:
+            rolled = ddp.rollout(p.x0, u)
+            if rolled is None:
+                return None
+            x = rolled[0]
+        x = np.array(x, dtype=float)
+        zx_hat, zu_hat = p.project(x[:, aug.sx], u[:, aug.su])
+        st = _Splitting(
+            x=x, u=u, zx_hat=zx_hat, zu_hat=zu_hat,
+            wx=np.zeros_like(zx_hat), wu=np.zeros_like(zu_hat), bx=bx, bu=bu,
+            rho=np.full(n_blocks, float(o.rho)), rho_c=o.coupling_penalty,
+            last_change=np.zeros(n_blocks),
+            last_changed=np.full(n_blocks, -(10**9)),
+            first_is_rollout=initial_is_rollout,
+            next_polish=o.early_polish_interval,
+            path_balancing=hasattr(p, "path_lower"))
+        _, c = p.calc(x, u)
+        if c is not None:
+            st.c_lower, st.c_upper = path_bounds(p)
+            st.c_hat = np.clip(c, st.c_lower, st.c_upper)
+            st.y = np.zeros_like(c)
+        if duals is not None:
+            _check_duals(duals, st.wx, st.wu, c, st.rho)
+            st.wx, st.wu = duals.w_x.copy(), duals.w_u.copy()
+            st.zx_hat, st.zu_hat = duals.z_x.copy(), duals.z_u.copy()
+            st.rho, st.rho_c = duals.rho.copy(), float(duals.rho_c)
+            if c is not None:
+                st.c_hat, st.y = duals.c_hat.copy(), duals.y.copy()
+        return st
+
+    def _ddp_block(self, st: _Splitting, aug, ddp, start, run: _Run):
+        """The primal update: DDP on the cost plus the proximal terms
+        ``rho/2 |D (z - z_hat + w)|^2`` and the path constraints'
+        ``rho_c/2 |c - c_hat + y|^2``, warm-started at the iterate."""
+        o = self.options
+        aug.target_x, aug.target_u = st.zx_hat - st.wx, st.zu_hat - st.wu
+        aug.wx = st.rho[st.bx] * aug.dx**2
+        aug.wu = st.rho[st.bu] * aug.du**2
+        if st.y is not None:
+            aug.target_c, aug.rho_c = st.c_hat - st.y, st.rho_c
+        ddp.options.time_limit = o.time_limit - (time.perf_counter()
+                                                 - start)
+        result = ddp.solve(st.u, st.x, initial_is_rollout=st.first_is_rollout)
+        st.first_is_rollout = True
+        run.count(result)
+        if result.status not in ("diverged", "numerical_failure"):
+            st.x, st.u = result.x_trj, result.u_trj
+        return result
+
+    def _project_and_update_duals(self, st: _Splitting, aug) -> tuple:
+        """The projection block and the scaled dual update, over-relaxed
+        (``a z + (1 - a) z_hat_prev`` in place of ``z``): ``z_hat <-
+        Proj(z + w)``, ``w <- w + z - z_hat``; likewise ``c_hat`` clipped
+        to the path bounds and ``y``. Returns the previous projections
+        ``(zx_hat, zu_hat, c_hat)`` for the dual residual."""
+        a = self.options.over_relaxation
+        zx, zu = st.x[:, aug.sx], st.u[:, aug.su]
+        previous = (st.zx_hat, st.zu_hat, st.c_hat)
+        rx = a * zx + (1.0 - a) * st.zx_hat
+        ru = a * zu + (1.0 - a) * st.zu_hat
+        st.zx_hat, st.zu_hat = self.problem.project(rx + st.wx, ru + st.wu)
+        st.wx = st.wx + rx - st.zx_hat
+        st.wu = st.wu + ru - st.zu_hat
+        st.cost, st.c = self.problem.calc(st.x, st.u)
+        if st.y is not None:
+            rc = a * st.c + (1.0 - a) * st.c_hat
+            st.c_hat = np.clip(rc + st.y, st.c_lower, st.c_upper)
+            st.y = st.y + rc - st.c_hat
+        return previous
+
+    def _residuals(self, st: _Splitting, aug, previous: tuple, result
+                   ) -> _Residuals:
+        """Primal and dual residuals per block and overall (scaled,
+        infinity norm, knots 1..N) with their tolerances, the path
+        constraints' violation and the DDP block's stationarity."""
+        o, p = self.options, self.problem
+        dx, du, bx, bu = aug.dx, aug.du, st.bx, st.bu
+        n_blocks = st.rho.size
+        zx_prev, zu_prev, c_prev = previous
+        zx, zu = st.x[:, aug.sx], st.u[:, aug.su]
+        r_b = np.maximum(
+            _block_max((zx[1:] - st.zx_hat[1:]) * dx, bx, n_blocks),
+            _block_max((zu - st.zu_hat) * du, bu, n_blocks))
+        s_b = st.rho * np.maximum(
+            _block_max((st.zx_hat[1:] - zx_prev[1:]) * dx, bx, n_blocks),
+            _block_max((st.zu_hat - zu_prev) * du, bu, n_blocks))
+        level = max(_amax(zx[1:] * dx), _amax(zu * du),
+                    _amax(st.zx_hat[1:] * dx), _amax(st.zu_hat * du))
+        dual_level = float(np.max(np.concatenate([
+            np.max(np.abs(st.wx[1:] * dx), axis=0, initial=0.0)
+            * st.rho[bx],
+            np.max(np.abs(st.wu * du), axis=0, initial=0.0) * st.rho[bu]]),
+            initial=0.0))
+        r_c = s_c = c_max = 0.0
+        if st.y is not None:
+            # All knots: a constraint on the first input is free.
+            r_c = _amax(st.c - st.c_hat)
+            s_c = st.rho_c * _amax(st.c_hat - c_prev)
+            c_max = float(p.path_constraint_violation(st.x, st.c))
+            level = max(level, _amax(st.c))
+            dual_level = max(dual_level, st.rho_c * _amax(st.y))
+        r_box, s_box = float(np.max(r_b)), float(np.max(s_b))
+        return _Residuals(
+            r_b=r_b, s_b=s_b, r_box=r_box, s_box=s_box, r_c=r_c, s_c=s_c,
+            c_max=c_max, r_pri=max(r_box, r_c), s_dual=max(s_box, s_c),
+            eps_pri=o.absolute_tolerance + o.relative_tolerance * level,
+            eps_dual=o.absolute_tolerance + o.relative_tolerance
+            * dual_level,
+            stationarity=float(result.expected_reduction),
+            stationary=bool(result.stationary))
+
+    def _record(self, st: _Splitting, res: _Residuals, result, run: _Run,
+                start, iteration: int, callback) -> None:
+        """The iteration's row of the trace, the callback, and the
+        splitting kept for a warm start."""
+        run.set(res.r_pri, res.s_dual, res.stationarity, res.stationary,
+                res.eps_pri, res.eps_dual)
+        elapsed = time.perf_counter() - start
+        for name, value in (("cost", st.cost), ("primal_residual", res.r_pri),
+                            ("dual_residual", res.s_dual),
+                            ("coupling_residual", res.c_max),
+                            ("box_primal", res.r_box),
+                            ("path_primal", res.r_c),
+                            ("box_dual", res.s_box), ("path_dual", res.s_c),
+                            ("stationarity", res.stationarity),
+                            ("primal_tolerance", res.eps_pri),
+                            ("dual_tolerance", res.eps_dual),
+                            ("rho", float(np.max(st.rho))),
+                            ("coupling_penalty", st.rho_c),
+                            ("ddp_iterations", result.iterations),
+                            ("time", elapsed)):
+            getattr(run.trace, name).append(value)
+        if callback is not None:
+            callback(iteration, st.cost, res.r_pri, res.s_dual, res.c_max,
+                     float(np.max(st.rho)), result.iterations, elapsed)
+        run.duals = ADMMDuals(st.wx, st.wu, st.y, st.rho.copy(),
+                              float(st.rho_c), st.zx_hat, st.zu_hat,
+                              st.c_hat)
+
+    def _stopping(self, st: _Splitting, aug, ddp, res: _Residuals,
+                  iteration: int, start, run: _Run) -> tuple | None:
+        """``(x, u, rule, message, kkt)`` when a stopping rule fires and
+        the KKT judge passes the iterate it would return (module
+        docstring: rules ``residuals``, ``kkt``, ``early_polish``); None
+        to go on (the ADMM then may go on from a finishing DDP's
+        iterate)."""
+        o, p = self.options, self.problem
+        factor = o.early_polish_factor
+        near = (res.r_pri <= factor * res.eps_pri
+                and res.s_dual <= factor * res.eps_dual
+                and res.c_max <= factor * o.coupling_tolerance)
+        active = self._anything_active(aug, st.wx, st.wu, st.y)
+        residuals = (res.r_pri <= res.eps_pri and res.s_dual <= res.eps_dual
+                     and res.stationary
+                     and res.c_max <= o.coupling_tolerance
+                     and self._meets_violation(
+                         p.constraint_violation(st.x, st.u)))
+        polish_due = o.polish and iteration >= st.next_polish
+        if residuals or (near and res.stationary and not active):
+            # The residual rules, or nothing active (over-relaxation
+            # leaves r decaying as (1 - a)^k there): the judge decides.
+            ending = self._certify_plain(
+                aug, ddp, st.x, st.u, st.zx_hat, st.zu_hat, st.wx, st.wu,
+                st.rho, st.bx, st.bu, start, run, st.y, polish=polish_due,
+                active=active, rule="residuals" if residuals else "kkt")
+            if polish_due:
+                st.next_polish = iteration + o.early_polish_interval
+            if ending is None and run.resume is not None:
+                st.x, st.u = run.resume
+                run.resume = None
+                st.zx_hat, st.zu_hat = p.project(st.x[:, aug.sx],
+                                                 st.u[:, aug.su])
+                if st.y is not None:
+                    st.c_hat = np.clip(p.calc(st.x, st.u)[1] + st.y,
+                                       st.c_lower, st.c_upper)
+            return ending
+        if not (polish_due and factor > 0.0 and near and active):
+            return None
+        st.next_polish = iteration + o.early_polish_interval
+        polished = self._polish(aug, ddp, st.x, st.u, st.zx_hat, st.zu_hat,
+                                st.wx, st.wu, st.rho, st.bx, st.bu, start,
+                                run, st.y)
+        if not polished.accepted:
+            return None
+        kkt = self._judge(polished.x, polished.u)
+        if kkt is not None and not kkt.passed:
+            run.last_refusal = ("early polish refused by the KKT judge: "
+                                + "; ".join(kkt.failures()))
+            return None
+        run.set(polished.primal_residual, run.s_dual, polished.stationarity,
+                True, run.eps_pri, run.eps_dual)
+        return (polished.x, polished.u, "early_polish",
+                "the polished iterate (active set held as equalities) is "
+                f"a KKT point ({polished.iterations} DDP iterations)", kkt)
+
+    def _infeasible(self, st: _Splitting, res: _Residuals) -> bool:
+        """Rule ``infeasible``: some block's ``rho`` at its maximum and
+        ``r`` not decreased for ``stall_iterations`` iterations, above
+        ``1000 eps_abs``."""
+        o = self.options
+        if res.r_pri < 0.999 * st.best_primal:
+            st.best_primal, st.stalled = res.r_pri, 0
+        else:
+            st.stalled += 1
+        return bool(np.max(st.rho) >= o.rho_max
+                    and st.stalled >= o.stall_iterations
+                    and res.r_pri > 1e3 * o.absolute_tolerance)
+
+    def _balance(self, st: _Splitting, res: _Residuals, iteration: int
+                 ) -> None:
+        """Penalty updates (module docstring): residual balancing per
+        block with a hold, the scaled duals rescaled; the path
+        constraints balanced likewise when bounded, else the coupling's
+        method-of-multipliers rule."""
+        o = self.options
+        if o.residual_balancing:
+            factor = o.balancing_factor
+            grow = (res.r_b > o.balancing_ratio * res.s_b) & (
+                st.rho < o.rho_max)
+            shrink = (res.s_b > o.balancing_ratio * res.r_b) & (
+                st.rho > o.rho_min)
+            # A block's rho that just moved one way does not move back
+            # for balancing_hold iterations (without this it can
+            # flip-flop between two values every iteration).
+            direction = np.where(grow, 1.0, np.where(shrink, -1.0, 0.0))
+            hold = (direction * st.last_change < 0.0) & (
+                iteration - st.last_changed < o.balancing_hold)
+            grow, shrink = grow & ~hold, shrink & ~hold
+            change = np.where(grow, factor, np.where(shrink, 1.0 / factor,
+                                                     1.0))
+            moved = change != 1.0
+            st.last_change = np.where(moved, direction, st.last_change)
+            st.last_changed = np.where(moved, iteration, st.last_changed)
+            st.rho = st.rho * change
+            st.wx, st.wu = st.wx / change[st.bx], st.wu / change[st.bu]
+        if st.y is None:
+            return
+        r_c, s_c = res.r_c, res.s_c
+        if st.path_balancing and o.residual_balancing:
+            # Inequality path constraints: balanced like the boxes
+            # (their dual residual does not vanish; the multiplier rule
+            # below only ever grows rho_c and the dual residual with it).
+            factor = o.balancing_factor
+            direction = (1.0 if r_c > o.balancing_ratio * s_c else
+                         -1.0 if s_c > o.balancing_ratio * r_c else 0.0)
+            if (direction * st.path_change < 0.0 and iteration
+                    - st.path_changed < o.balancing_hold):
+                direction = 0.0
+            if direction > 0.0 and st.rho_c < o.coupling_penalty_max:
+                st.rho_c, st.y = st.rho_c * factor, st.y / factor
+            elif direction < 0.0 and st.rho_c > o.rho_min:
+                st.rho_c, st.y = st.rho_c / factor, st.y * factor
+            else:
+                direction = 0.0
+            if direction != 0.0:
+                st.path_change, st.path_changed = direction, iteration
+        elif r_c > 0.0:
+            # Method-of-multipliers rule for the coupling (its dual
+            # residual vanishes with a zero band, so balancing would only
+            # ever grow rho_c): grow when |c| did not shrink enough since
+            # the last iteration.
+            if (r_c > res.eps_pri and r_c > o.coupling_decrease
+                    * st.r_c_prev and st.rho_c < o.coupling_penalty_max):
+                factor = min(o.balancing_factor,
+                             o.coupling_penalty_max / st.rho_c)
+                st.rho_c *= factor
+                st.y = st.y / factor
+            st.r_c_prev = r_c
 
     def _judge(self, x, u) -> KKTReport | None:
         """The KKT judge's report of ``(x, u)`` (None without one)."""
@@ -719,8 +811,8 @@ class ADMMSolver:
                             polished.stationarity, True, run.eps_pri,
                             run.eps_dual)
                     return (polished.x, polished.u, f"{rule}+polish",
-                            "primal and dual residuals below tolerance; "
-                            f"polished ({polished.iterations} DDP "
+                            self._message(rule, None, run)
+                            + f"; polished ({polished.iterations} DDP "
                             "iterations); KKT judge passed", kkt)
                 run.last_refusal = ("polish refused by the KKT judge: "
                                     + "; ".join(kkt.failures()))
@@ -747,11 +839,13 @@ class ADMMSolver:
 
     @staticmethod
     def _message(rule: str, kkt, run: _Run) -> str:
+        """What fired (``kkt``: the judge's pass is said; the last
+        refused candidate, if any, in brackets)."""
         message = ("primal and dual residuals below tolerance"
                    if rule == "residuals" else
                    "nothing active and the DDP block stationary")
         message += "; KKT judge passed" if kkt is not None else ""
-        if run.last_refusal:
+        if run.last_refusal and kkt is not None:
             message += f" (earlier: {run.last_refusal})"
         return message
 
@@ -1130,6 +1224,60 @@ class _Run:
         self.r_pri, self.s_dual = float(r_pri), float(s_dual)
         self.stationarity, self.stationary = float(stationarity), stationary
         self.eps_pri, self.eps_dual = float(eps_pri), float(eps_dual)
+
+
+@dataclass
+class _Splitting:
+    """The ADMM's state during one solve: the primal iterate ``(x, u)``,
+    the projections ``z_hat`` and ``c_hat``, the scaled duals ``w`` and
+    ``y``, the block penalties ``rho`` (block ids ``bx``, ``bu``) and
+    the path penalty ``rho_c``, and the penalty updates' memory."""
+
+    x: np.ndarray
+    u: np.ndarray
+    zx_hat: np.ndarray
+    zu_hat: np.ndarray
+    wx: np.ndarray
+    wu: np.ndarray
+    bx: np.ndarray
+    bu: np.ndarray
+    rho: np.ndarray
+    rho_c: float
+    last_change: np.ndarray  # +1 grew, -1 shrank, per block
+    last_changed: np.ndarray
+    first_is_rollout: bool
+    next_polish: int
+    path_balancing: bool
+    c_hat: np.ndarray | None = None
+    y: np.ndarray | None = None
+    c_lower: np.ndarray | None = None
+    c_upper: np.ndarray | None = None
+    cost: float = math.inf
+    c: np.ndarray | None = None
+    path_change: float = 0.0
+    path_changed: int = -(10**9)
+    r_c_prev: float = math.inf
+    best_primal: float = math.inf
+    stalled: int = 0
+
+
+@dataclass
+class _Residuals:
+    """One iteration's measures (:meth:`ADMMSolver._residuals`)."""
+
+    r_b: np.ndarray
+    s_b: np.ndarray
+    r_box: float
+    s_box: float
+    r_c: float
+    s_c: float
+    c_max: float
+    r_pri: float
+    s_dual: float
+    eps_pri: float
+    eps_dual: float
+    stationarity: float
+    stationary: bool
 
 
 @dataclass

@@ -106,6 +106,26 @@ class KKTReport:
                 "where": dict(self.where)}
 
 
+class _Rows:
+    """The judge's constraint rows, collected knot by knot: only bounded
+    components, with ``what`` = (kind, knot index, component)."""
+
+    def __init__(self):
+        self.value, self.lower, self.upper, self.unit = [], [], [], []
+        self.what, self.name = [], []
+
+    def add(self, kind: str, k: int, values, lower, upper, units,
+            label: str, knot: int | None = None) -> None:
+        for j in np.flatnonzero(np.isfinite(lower) | np.isfinite(upper)):
+            self.value.append(values[j])
+            self.lower.append(lower[j])
+            self.upper.append(upper[j])
+            self.unit.append(units[j])
+            self.what.append((kind, k, int(j)))
+            self.name.append(f"{label} {j} at knot "
+                             f"{k if knot is None else knot}")
+
+
 def _finite(value: float) -> float | None:
     value = float(value)
     return value if math.isfinite(value) else None
@@ -158,32 +178,14 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
         S[k + 1][:, k * nu:(k + 1) * nu] += F_u[k]
     grad = model.l_u.reshape(-1) + np.einsum("kxc,kx->c", S, model.l_x)
 
-    # Rows: (value, lower, upper, unit, reduced gradient) per kind.
-    rows_g, rows_value, rows_lower, rows_upper, rows_unit = [], [], [], [],\
-        []
-    rows_name = []
+    # Rows: value, bounds, unit, what they constrain and a name.
+    rows = _Rows()
     x_lower, x_upper, u_lower, u_upper = (np.asarray(b, dtype=float)
                                           for b in problem.variable_bounds())
     for k in range(1, n + 1):
-        bounded = np.flatnonzero(np.isfinite(x_lower[k])
-                                 | np.isfinite(x_upper[k]))
-        for j in bounded:
-            rows_value.append(x[k, j])
-            rows_lower.append(x_lower[k, j])
-            rows_upper.append(x_upper[k, j])
-            rows_unit.append(x_unit[j])
-            rows_g.append(("x", k, j))
-            rows_name.append(f"state {j} at knot {k}")
+        rows.add("x", k, x[k], x_lower[k], x_upper[k], x_unit, "state")
     for k in range(n):
-        bounded = np.flatnonzero(np.isfinite(u_lower[k])
-                                 | np.isfinite(u_upper[k]))
-        for j in bounded:
-            rows_value.append(u[k, j])
-            rows_lower.append(u_lower[k, j])
-            rows_upper.append(u_upper[k, j])
-            rows_unit.append(u_unit[j])
-            rows_g.append(("u", k, j))
-            rows_name.append(f"input {j} at knot {k}")
+        rows.add("u", k, u[k], u_lower[k], u_upper[k], u_unit, "input")
     p_lower, p_upper = (np.asarray(b, dtype=float)
                         for b in problem.path_constraint_bounds())
     p_unit = np.asarray(getattr(problem, "path_scale",
@@ -194,15 +196,11 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
     g_x0 = block.get("g_x_start", np.zeros_like(g_x))
     g_uk = block.get("g_u", np.zeros((n, p_lower.size, nu)))
     for k in range(n):
-        for r in range(p_lower.size):
-            if not (np.isfinite(p_lower[r]) or np.isfinite(p_upper[r])):
-                continue
-            rows_value.append(g[k, r])
-            rows_lower.append(p_lower[r])
-            rows_upper.append(p_upper[r])
-            rows_unit.append(p_unit[r])
-            rows_g.append(("path", k, r))
-            rows_name.append(f"path row {r} at knot {k + 1}")
+        rows.add("path", k, g[k], p_lower, p_upper, p_unit, "path row",
+                 knot=k + 1)
+    rows_g, rows_name = rows.what, rows.name
+    rows_value, rows_lower, rows_upper, rows_unit = (
+        rows.value, rows.lower, rows.upper, rows.unit)
     value = np.asarray(rows_value)
     lower, upper = np.asarray(rows_lower), np.asarray(rows_upper)
     unit = np.asarray(rows_unit)
