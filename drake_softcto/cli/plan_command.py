@@ -79,10 +79,20 @@ def _merge_task(text: str, task: str) -> str:
     return yaml.safe_dump(data)
 
 
+#: Every file a plan folder may hold (``plan``'s own and ``export``'s):
+#: an earlier run's are removed before a new plan is written, so that no
+#: recording or controller export of another plan stays beside it.
+PLAN_FILES = ("summary.json", "trajectory.npz", "path.png", "forces.png",
+              "convergence.png", "joints.png", "plan.html", "export.csv",
+              "export.npz")
+
+
 def write_outputs(result, out: Path, html: bool) -> None:
     from drake_softcto.results import write_plan
     from drake_softcto.visualization.figures import plan_figures
 
+    for name in PLAN_FILES:
+        (out / name).unlink(missing_ok=True)
     write_plan(result, out)
     plan_figures(out)
     if html:

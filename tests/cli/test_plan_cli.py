@@ -37,6 +37,10 @@ def test_plan_writes_the_documented_files(planned):
                 "path_rmse_m", "horizon", "dt", "trace"):
         assert key in summary, key
     assert summary["status"] == "converged" and summary["solver"] == "admm"
+    kkt = summary["kkt"]
+    assert kkt["passed"] is True
+    assert kkt["stationarity"] <= kkt["tolerances"]["stationarity"]
+    assert kkt["feasibility"] <= kkt["tolerances"]["feasibility"]
     assert summary["task"] == "line" and summary["horizon"] == 30
     assert summary["config"]["task"]["path"] == "line"
     assert summary["max_constraint_violation"] <= 1e-3
@@ -81,12 +85,20 @@ def test_a_plan_that_does_not_converge_exits_1_and_says_why(planned):
     config.write_text(SMALL.replace("workers: 1",
                                     "workers: 1, max_iterations: 1"))
     out = root / "not_converged"
+    # An earlier run's recording and export must not stay beside the plan.
+    out.mkdir()
+    for stale in ("plan.html", "export.csv", "export.npz"):
+        (out / stale).write_text("an earlier plan's")
     code = main(["plan", "--task", "circle", "--config", str(config),
                  "--out", str(out), "--quiet"])
     assert code == 1
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "max_iterations"
     assert summary["iterations"] == 1
+    assert not any((out / stale).exists()
+                   for stale in ("plan.html", "export.csv", "export.npz"))
+    # The judge's report of the unconverged iterate says why.
+    assert summary["kkt"]["passed"] is False
 
 
 def test_print_config_round_trips_the_defaults():
