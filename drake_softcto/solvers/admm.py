@@ -96,8 +96,11 @@ tests below only say *when* to ask the judge:
   passes it;
 * ``converged``, rule ``kkt`` / ``kkt+polish``: nothing active (no
   active projection, every path constraint strictly inside its bounds),
-  the DDP block stationary and the residuals within
-  ``early_polish_factor`` of their tolerances (over-relaxation leaves
+  the residuals within ``early_polish_factor`` of their tolerances and
+  the DDP block stationary or the polish due (every
+  ``early_polish_interval`` iterations: a plain eight at N = 100 never
+  made its DDP block stationary in 200 iterations, the proximal terms
+  slowing it) (over-relaxation leaves
   ``r`` decaying as ``(1 - a)^k`` there): the ADMM iterate if the judge
   passes it, else a finishing DDP on the cost alone (the polish with an
   empty held set, to ``polish_tolerance``) if the judge passes that;
@@ -667,9 +670,12 @@ class ADMMSolver:
                      and self._meets_violation(
                          p.constraint_violation(st.x, st.u)))
         polish_due = o.polish and iteration >= st.next_polish
-        if residuals or (near and res.stationary and not active):
+        if residuals or (near and not active
+                         and (res.stationary or polish_due)):
             # The residual rules, or nothing active (over-relaxation
-            # leaves r decaying as (1 - a)^k there): the judge decides.
+            # leaves r decaying as (1 - a)^k there, and the proximal terms
+            # keep the DDP block from stationarity): the judge decides,
+            # after a finishing DDP when the polish is due.
             ending = self._certify_plain(
                 aug, ddp, st.x, st.u, st.zx_hat, st.zu_hat, st.wx, st.wu,
                 st.rho, st.bx, st.bu, start, run, st.y, polish=polish_due,
@@ -859,9 +865,10 @@ class ADMMSolver:
         """The promise of ``converged``, re-tested on the returned iterate
         (raises: a failure here is a bug in the solver, not a status)."""
         o = self.options
-        tests = {"stationarity": (0.0 if run.stationary else 1.0, 0.0),
-                 "coupling": (result.coupling_violation,
+        tests = {"coupling": (result.coupling_violation,
                               o.coupling_tolerance)}
+        if result.kkt is None:  # without a judge, the DDP block's test
+            tests["stationarity"] = (0.0 if run.stationary else 1.0, 0.0)
         if result.stopping_rule == "residuals":
             tests["primal residual"] = (result.primal_residual,
                                         run.eps_pri)

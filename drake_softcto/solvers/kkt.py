@@ -170,14 +170,6 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
     defect0 = np.abs(x[0] - problem.x0) / x_unit
     worst = {"dynamics": float(max(np.max(defect), np.max(defect0)))}
 
-    # Sensitivities S[k] = dx[k]/du (nx, N nu) along the rollout.
-    F_x, F_u = model.F_x, model.F_u
-    S = np.zeros((n + 1, nx, n * nu))
-    for k in range(n):
-        S[k + 1] = F_x[k] @ S[k]
-        S[k + 1][:, k * nu:(k + 1) * nu] += F_u[k]
-    grad = model.l_u.reshape(-1) + np.einsum("kxc,kx->c", S, model.l_x)
-
     # Rows: value, bounds, unit, what they constrain and a name.
     rows = _Rows()
     x_lower, x_upper, u_lower, u_upper = (np.asarray(b, dtype=float)
@@ -215,20 +207,11 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
 
     # Multipliers of the rows near a bound (per unit of the row).
     near = np.flatnonzero(slack <= tol.active_margin)
-    A = np.zeros((near.size, n * nu))
-    for a, i in enumerate(near):
-        kind, k, j = rows_g[i]
-        if kind == "x":
-            A[a] = S[k][j]
-        elif kind == "u":
-            A[a, k * nu + j] = 1.0
-        else:
-            row = g_x[k][j] @ S[k + 1] + g_x0[k][j] @ S[k]
-            row[k * nu:(k + 1) * nu] += g_uk[k][j]
-            A[a] = row
-    A *= unit[near, None]
-    # Columns [g, A'] as per-knot terms, each mapped through H^-1 by one
-    # Riccati factorization: W = -H^-1 [g, A'] (N nu, 1 + m).
+    # Columns G = [g, A'] as per-knot terms (never as reduced vectors:
+    # the open-loop sensitivities dx/du of a stiff contact grow to 1e24
+    # over 100 knots and leave round-off), M = G' H^-1 G from one Riccati
+    # factorization and the closed-loop perturbations of its forward
+    # pass, which the feedback keeps bounded.
     m1 = 1 + near.size
     c_x = np.zeros((n + 1, nx, m1))
     c_u = np.zeros((n, nu, m1))
@@ -245,18 +228,16 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
             c_u[k, :, 1 + a] += unit[i] * g_uk[k][j]
     metric = np.diag(1.0 / u_unit**2)
     mu = tol.regularization
-    W = None
-    while W is None:
-        W = _riccati_solve(model, c_x, c_u, mu * metric)
-        if W is None:
+    M = None
+    while M is None:
+        M = _riccati_solve(model, c_x, c_u, mu * metric)
+        if M is None:
             mu *= 10.0
             if mu > 1e10:
                 return KKTReport(math.inf, feasibility, math.inf, tol,
                                  False, cost, int(near.size), math.inf,
                                  {**where, "stationarity": "Hessian not "
                                   "positive definite"})
-    G = np.concatenate([grad[:, None], A.T], axis=1)
-    M = -G.T @ W  # [g, A']' H^-1 [g, A']
     M = 0.5 * (M + M.T)
     lam = np.zeros(near.size)
     if near.size:
@@ -277,6 +258,13 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
     # (the step the linearized problem, the near-active rows held as
     # inequalities, would still take).
     decrement = 0.5 * float(weights @ M @ weights)
+    if decrement < -1e-9 * max(abs(float(M[0, 0])), 1e-300):
+        # G' H^-1 G is positive semidefinite: a negative value is
+        # round-off beyond use, and never a pass.
+        return KKTReport(math.inf, feasibility, math.inf, tol, False, cost,
+                         int(near.size), float(mu),
+                         {**where, "stationarity": "the decrement lost to "
+                          "round-off"})
     # Complementarity: multiplier (per unit) times slack (units).
     comp = np.abs(lam) * np.maximum(slack[near] - tol.feasibility,
                                     0.0) / scale_J
@@ -309,12 +297,13 @@ def _factor(M_ll: np.ndarray, m_g: np.ndarray
 
 def _riccati_solve(model, c_x: np.ndarray, c_u: np.ndarray,
                    reg: np.ndarray) -> np.ndarray | None:
-    """``-H^-1 G`` for the reduced Gauss-Newton Hessian ``H`` of
-    ``model`` (regularized by ``reg`` in the inputs) and columns ``G``
-    given as per-knot terms ``c_x`` (N+1, nx, m), ``c_u`` (N, nu, m):
-    the minimizers of ``1/2 d' H d + G_j' d`` over the inputs, by one
-    backward Riccati factorization and a forward pass per column
-    (N nu, m); None when ``Q_uu`` is not positive definite."""
+    """``M = G' H^-1 G`` (m, m) for the reduced Gauss-Newton Hessian
+    ``H`` of ``model`` (regularized by ``reg`` in the inputs) and columns
+    ``G`` given as per-knot terms ``c_x`` (N+1, nx, m), ``c_u`` (N, nu,
+    m): with ``(dx_j, du_j)`` the minimizer of ``1/2 d' H d + G_j' d``
+    (one backward Riccati factorization, a closed-loop forward pass per
+    column), ``M_ij = -G_i' d_j = -sum_k c_x[k, :, i] . dx_j[k] + c_u[k,
+    :, i] . du_j[k]``. None when ``Q_uu`` is not positive definite."""
     from scipy.linalg import cho_factor, cho_solve
 
     F_x, F_u = model.F_x, model.F_u
@@ -340,12 +329,14 @@ def _riccati_solve(model, c_x: np.ndarray, c_u: np.ndarray,
         V_x = Q_x + Q_ux.T @ k[i]
         V_xx = Q_xx + Q_ux.T @ K[i]
         V_xx = 0.5 * (V_xx + V_xx.T)
-    d = np.empty((n, nu, c_x.shape[2]))
+    M = np.zeros((c_x.shape[2], c_x.shape[2]))
     dx = np.zeros((nx, c_x.shape[2]))
     for i in range(n):
-        d[i] = k[i] + K[i] @ dx
-        dx = F_x[i] @ dx + F_u[i] @ d[i]
-    return d.reshape(n * nu, -1)
+        du = k[i] + K[i] @ dx
+        M -= c_x[i].T @ dx + c_u[i].T @ du
+        dx = F_x[i] @ dx + F_u[i] @ du
+    M -= c_x[n].T @ dx
+    return M
 
 
 def _units(problem, nx: int, nu: int) -> tuple[np.ndarray, np.ndarray]:
