@@ -52,7 +52,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="horizons of the Crocoddyl peer check "
                              "(none to skip)")
     parser.add_argument("--time-limit", type=float, default=600.0,
-                        help="seconds per solve (default 600)")
+                        help="seconds per solve")
 
 
 def _merge(path: Path, name: str, section: dict) -> None:

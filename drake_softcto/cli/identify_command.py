@@ -32,7 +32,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", type=Path, default=None,
                         help="YAML config (tool radius, Poisson ratio, pad)")
     parser.add_argument("--loss", choices=LOSSES, default="cauchy",
-                        help="robust loss of the fits (default cauchy)")
+                        help="robust loss of the fits")
     parser.add_argument("--out", type=Path,
                         default=Path("results/identification"),
                         help="output directory")

@@ -58,10 +58,21 @@ def build_parser() -> argparse.ArgumentParser:
     for name, help_text, add_arguments, run in _COMMANDS:
         p = sub.add_parser(
             name, help=help_text, description=help_text,
-            formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+            formatter_class=_DefaultsFormatter)
         add_arguments(p)
         p.set_defaults(run=run)
     return parser
+
+
+class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Each option's default once, and only when it has one (not the
+    ``None`` of "see the config" nor the ``False`` of a switch)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        if action.default in (None, False) or "default" in (action.help
+                                                           or ""):
+            return action.help or ""
+        return super()._get_help_string(action)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

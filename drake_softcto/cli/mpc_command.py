@@ -32,7 +32,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="partial config merged over --config for the "
                              "simulated world only (e.g. pad.*)")
     parser.add_argument("--out", type=Path, default=Path("results/mpc"),
-                        help="output directory (default results/mpc)")
+                        help="output directory")
     parser.add_argument("--html", action="store_true",
                         help="write the Meshcat recordings as HTML")
     parser.add_argument("--sweep", action="store_true",

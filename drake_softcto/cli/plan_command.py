@@ -24,9 +24,9 @@ def _add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", type=Path, default=None,
                         help="YAML config merged over the defaults")
     parser.add_argument("--out", type=Path, default=Path("results/plan"),
-                        help="output directory (default results/plan)")
+                        help="output directory")
     parser.add_argument("--solver", choices=SOLVER_CHOICES, default="admm",
-                        help="admm (default), ipopt or snopt")
+                        help="the solver")
     parser.add_argument("--html", action="store_true",
                         help="also write plan.html (Meshcat recording)")
     parser.add_argument("--quiet", action="store_true",

@@ -42,7 +42,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                              "instead of planning; one task only")
     parser.add_argument("--out", type=Path,
                         default=Path("results/validation"),
-                        help="output directory (default results/validation)")
+                        help="output directory")
     parser.add_argument("--html", action="store_true",
                         help="write the Meshcat recordings as HTML")
     parser.add_argument("--no-sweep", action="store_true",
