@@ -154,7 +154,7 @@ def transcription_options(config: cfg.Config):
 def plan(config: cfg.Config, solver: str = "admm", callback=None,
          problem: SoftContactProblem | None = None,
          warm_start: tuple[np.ndarray, np.ndarray] | None = None,
-         on_iterate=None, duals=None) -> PlanResult:
+         on_iterate=None, duals=None, warn=None) -> PlanResult:
     """Solve the task of ``config`` (module docstring).
 
     ``warm_start = (x_trj, u_trj)`` (e.g. a saved plan's, same task and
@@ -163,13 +163,19 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
     cost). ``on_iterate(elapsed, x, u)``: every iterate the solver
     reports, and the returned one (the benchmark's traces). ``duals``
     (ADMM only): a previous plan's :attr:`PlanResult.duals`, shifted to
-    this problem, as the dual side of a warm start.
+    this problem, as the dual side of a warm start. ``warn(message)``,
+    if given, hears before the solve when the limits leave no sliding
+    normal force at the path's speed (:mod:`drake_softcto.problem.
+    feasibility`).
     """
     if solver not in SOLVERS:
         raise ValueError(f"--solver must be one of {', '.join(SOLVERS)} "
                          f"(got {solver!r})")
     own = problem is None
     problem = problem or make_problem(config)
+    window = sliding_window(config, problem.reference)
+    if window.empty and warn is not None:
+        warn(window.message())
     try:
         if warm_start is not None:
             x_init, u_init = check_warm_start(problem, *warm_start)
@@ -202,7 +208,6 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
             status = "not_certified"
             message += ("; the KKT judge refused the iterate: "
                         + "; ".join(kkt.failures()))
-        window = sliding_window(config, problem.reference)
         if window.empty and status != "converged":
             message += f"; {window.message()}"
         metrics = problem.metrics(x, u)

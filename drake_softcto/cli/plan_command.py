@@ -130,7 +130,8 @@ def run_plan(args: argparse.Namespace) -> int:
     callback = None if args.quiet or args.solver != "admm" else ADMMLog(
         sys.stderr)
     result = plan(config, args.solver, callback=callback,
-                  warm_start=warm_start)
+                  warm_start=warm_start,
+                  warn=lambda m: print(f"warning: {m}", file=sys.stderr))
     write_outputs(result, args.out, args.html)
     summary = result.summary()
     active = {k: v for k, v in summary["active_constraints"].items() if v}

@@ -265,3 +265,23 @@ def test_export_samples_the_plan_at_the_controller_rate(planned, tmp_path):
     with np.load(tmp_path / "plan.npz") as data:
         assert data["q"].shape == (int(round(t[-1] * 250)) + 1, 7)
     assert main(["export", str(out), "--rate", "0"]) == 2
+
+
+def test_plan_says_before_solving_when_no_sliding_force_remains(tmp_path,
+                                                                 capsys):
+    """A wrench force limit of 0.5 N: the tool's weight alone (2.9 N)
+    needs F_n >= 2.4 N while sliding needs F_n <= (0.5 N - k_d v) / mu <
+    0: said before the solve, and in the failed plan's message."""
+    config = tmp_path / "tight.yaml"
+    config.write_text("task: {duration: 0.32, size: 0.005}\n"
+                      "solver: {horizon: 4, max_iterations: 2}\n"
+                      "constraints: {wrench_force_limit: 0.5}\n")
+    out = tmp_path / "out"
+    code = main(["plan", "--task", "line", "--config", str(config),
+                 "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert "warning: constraints.wrench_force_limit 0.5 N leaves no " \
+           "sliding normal force" in err
+    assert code == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert "leaves no sliding normal force" in summary["message"]
