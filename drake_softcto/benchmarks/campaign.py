@@ -220,8 +220,11 @@ def _worker_init() -> None:
 
 
 def run(count: int, seed: int, out: Path, workers: int = 2,
-        progress: Callable[[str], None] | None = None) -> dict:
-    """Draw, solve and summarize a campaign (``campaign`` section)."""
+        progress: Callable[[str], None] | None = None,
+        on_partial: Callable[[dict], None] | None = None) -> dict:
+    """Draw, solve and summarize a campaign (``campaign`` section);
+    ``on_partial(section)`` gets the summary of the cases done so far
+    after each case (``complete: false``), e.g. to keep a file current."""
     cases = draw_cases(count, seed)
     replay_dir = Path(out) / "cases"
     replay_dir.mkdir(parents=True, exist_ok=True)
@@ -236,6 +239,11 @@ def run(count: int, seed: int, out: Path, workers: int = 2,
         for done in futures.as_completed(pending):
             row = done.result()
             rows.append(row)
+            if on_partial is not None:
+                on_partial(summarize(sorted(rows, key=lambda r: r["name"]),
+                                     count, seed, workers,
+                                     time.perf_counter() - start, cases,
+                                     complete=False))
             if progress is not None:
                 progress(f"[{len(rows)}/{count}] {row['name']} "
                          f"{row['family']}: {row['status']}"
@@ -248,9 +256,11 @@ def run(count: int, seed: int, out: Path, workers: int = 2,
 
 
 def summarize(rows: list[dict], count: int, seed: int, workers: int,
-              wall_time: float, cases: list[CampaignCase]) -> dict:
+              wall_time: float, cases: list[CampaignCase],
+              complete: bool = True) -> dict:
     """The ``campaign`` section: fractions overall and per family, the
-    rows, and the failures with their replay files."""
+    rows, and the failures with their replay files (``complete``: every
+    drawn case is in ``cases``; fractions are of the cases done)."""
     def fraction(selected):
         return (float(np.mean([r["converged"] for r in selected]))
                 if selected else None)
@@ -265,7 +275,8 @@ def summarize(rows: list[dict], count: int, seed: int, workers: int,
     false_positives = [r["name"] for r in rows if r["converged"] and not (
         r.get("kkt") or {}).get("passed", False)]
     return {
-        "count": count, "seed": seed, "workers": workers,
+        "count": count, "done": len(rows), "complete": complete,
+        "seed": seed, "workers": workers,
         "wall_time_s": wall_time,
         "converged_fraction": fraction(rows),
         "wrench_and_capped_converged_fraction": fraction(binding),
@@ -285,8 +296,11 @@ def summarize(rows: list[dict], count: int, seed: int, workers: int,
 def markdown(section: dict) -> str:
     """The campaign as a Markdown table, failures listed with their
     replay commands."""
+    done = section.get("done", section["count"])
     lines = [f"# Campaign: {section['count']} cases, seed "
-             f"{section['seed']}", "",
+             f"{section['seed']}"
+             + ("" if section.get("complete", True) else
+                f" ({done} done, incomplete)"), "",
              f"Converged (KKT judge passed): "
              f"{_percent(section['converged_fraction'])}; wrench-limited "
              f"and capped profiles: "

@@ -127,7 +127,9 @@ def run(args: argparse.Namespace) -> int:
 
         section = campaign.run(
             args.count, args.seed, args.out, workers=args.workers,
-            progress=lambda m: print(m, file=sys.stderr, flush=True))
+            progress=lambda m: print(m, file=sys.stderr, flush=True),
+            on_partial=lambda partial: _merge(
+                args.out / "campaign.json", "campaign", partial))
         _merge(args.out / "campaign.json", "campaign", section)
         table = campaign.markdown(section)
         (args.out / "campaign.md").write_text(table)

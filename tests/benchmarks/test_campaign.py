@@ -79,6 +79,10 @@ def test_summary_flags_failures_and_false_positives():
          "replay": "c.yaml", "parameters": drawn},
     ]
     section = campaign.summarize(rows, 3, 0, 1, 1.0, [])
+    assert section["complete"] and section["done"] == 3
+    partial = campaign.summarize(rows[:2], 3, 0, 1, 1.0, [],
+                                 complete=False)
+    assert not partial["complete"] and partial["done"] == 2
     assert section["converged_fraction"] == pytest.approx(2 / 3)
     assert section["wrench_and_capped_converged_fraction"] == 0.0
     assert section["converged_without_kkt_pass"] == ["c"]
