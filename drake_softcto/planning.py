@@ -130,11 +130,15 @@ def admm_options(config: cfg.Config) -> ADMMOptions:
         balancing_ratio=s.balancing_ratio,
         balancing_hold=s.balancing_hold, time_limit=s.time_limit,
         second_order=s.second_order, polish=s.polish,
-        polish_iterations=s.polish_iterations,
-        kkt=KKTTolerances(
-            stationarity=s.kkt_stationarity_tolerance,
-            feasibility=s.kkt_feasibility_tolerance,
-            complementarity=s.kkt_complementarity_tolerance))
+        polish_iterations=s.polish_iterations, kkt=kkt_tolerances(config))
+
+
+def kkt_tolerances(config: cfg.Config) -> KKTTolerances:
+    """The KKT judge's tolerances of ``config`` (``solver.kkt_*``)."""
+    s = config.solver
+    return KKTTolerances(stationarity=s.kkt_stationarity_tolerance,
+                         feasibility=s.kkt_feasibility_tolerance,
+                         complementarity=s.kkt_complementarity_tolerance)
 
 
 def transcription_options(config: cfg.Config):
@@ -202,7 +206,7 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
         status, message = result.status, result.message
         kkt = getattr(result, "kkt", None)
         if kkt is None and supports_kkt(problem):
-            kkt = kkt_report(problem, x, u, admm_options(config).kkt)
+            kkt = kkt_report(problem, x, u, kkt_tolerances(config))
         if status == "converged" and kkt is not None and not kkt.passed:
             # One judge for every solver: its own test is not enough.
             status = "not_certified"

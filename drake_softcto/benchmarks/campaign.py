@@ -49,11 +49,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from drake_softcto.problem.feasibility import GRAVITY
+
 FAMILIES = ("plain", "wrench_limit", "capped_profile", "joint_margin",
             "rate_fraction")
 #: Share of each family in a draw.
 FAMILY_WEIGHTS = (0.4, 0.2, 0.2, 0.1, 0.1)
-GRAVITY = 9.81
 
 
 @dataclass

@@ -832,7 +832,7 @@ class ADMMSolver:
                 if (cost_after < self.problem.calc(x, u)[0]
                         and violation_after <= max(
                             self.problem.constraint_violation(x, u),
-                            o_violation(self.options))):
+                            _finishing_violation(self.options))):
                     run.resume = (xp, up)
         if not active:
             return None
@@ -1150,7 +1150,7 @@ class ADMMSolver:
             duals=run.duals, kkt=kkt)
 
 
-def o_violation(options: ADMMOptions) -> float:
+def _finishing_violation(options: ADMMOptions) -> float:
     """The violation a finishing DDP may leave (``violation_tolerance``,
     else the KKT judge's feasibility bound, else 0)."""
     if options.violation_tolerance is not None:

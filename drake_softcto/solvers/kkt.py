@@ -190,18 +190,15 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
     for k in range(n):
         rows.add("path", k, g[k], p_lower, p_upper, p_unit, "path row",
                  knot=k + 1)
-    rows_g, rows_name = rows.what, rows.name
-    rows_value, rows_lower, rows_upper, rows_unit = (
-        rows.value, rows.lower, rows.upper, rows.unit)
-    value = np.asarray(rows_value)
-    lower, upper = np.asarray(rows_lower), np.asarray(rows_upper)
-    unit = np.asarray(rows_unit)
+    value = np.asarray(rows.value)
+    lower, upper = np.asarray(rows.lower), np.asarray(rows.upper)
+    unit = np.asarray(rows.unit)
     to_lower, to_upper = (value - lower) / unit, (upper - value) / unit
     slack = np.minimum(to_lower, to_upper)
     if slack.size:
         i = int(np.argmin(slack))
         if -slack[i] > worst["dynamics"]:
-            worst = {rows_name[i]: float(-slack[i])}
+            worst = {rows.name[i]: float(-slack[i])}
     feasibility = max(max(worst.values()), 0.0)
     where = {"feasibility": next(iter(worst))}
 
@@ -217,7 +214,7 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
     c_u = np.zeros((n, nu, m1))
     c_x[:, :, 0], c_u[:, :, 0] = model.l_x, model.l_u
     for a, i in enumerate(near):
-        kind, k, j = rows_g[i]
+        kind, k, j = rows.what[i]
         if kind == "x":
             c_x[k, j, 1 + a] = unit[i]
         elif kind == "u":
@@ -270,7 +267,7 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
                                     0.0) / scale_J
     complementarity = float(np.max(comp, initial=0.0))
     if comp.size and complementarity > 0.0:
-        where["complementarity"] = rows_name[near[int(np.argmax(comp))]]
+        where["complementarity"] = rows.name[near[int(np.argmax(comp))]]
     stationarity = max(decrement, 0.0) / scale_J
     passed = (stationarity <= tol.stationarity
               and feasibility <= tol.feasibility
