@@ -2,10 +2,15 @@
 
 Measures, in one run on one trajectory:
 
-* ``models.{paper,welded}``: per-knot linearization and float step of
-  the paper's 29-state model and of the welded 17-state model
-  (:mod:`drake_softcto.robot.welded_dynamics`, single process, Drake
-  AutoDiffXd), on the same arm states, forces and torques;
+* ``models.{paper, welded, welded_pinocchio, welded_compiled}``: per
+  knot, ``linearize_us_per_knot``, ``step_us_per_knot`` (float steps
+  from the trajectory's states) and ``backward_us_per_knot`` (one DDP
+  backward pass on the model's sizes, compiled or Python as ``backend``
+  says) of the paper's 29-state model and of the welded 17-state model
+  (:mod:`drake_softcto.robot.welded_dynamics`) with each backend: Drake
+  AutoDiffXd, Pinocchio with numpy, Pinocchio with the compiled core
+  (:mod:`drake_softcto.robot.welded_compiled`, also
+  ``rollout_us_per_knot``), on the same arm states, forces and torques;
 * ``solve.{paper,welded}``: the circle (N = 100, default config and
   guess) planned with each model in the same run: time, iterations,
   tracking errors, and the welded plan's distance from the paper's
@@ -46,6 +51,7 @@ from drake_softcto.robot.models import (
 )
 from drake_softcto.robot.tool import ToolParameters
 from drake_softcto.robot.welded_dynamics import WeldedDynamics
+from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
 
 
 def circle_trajectory(dynamics: DiscreteDynamics, knots: int,
@@ -132,16 +138,33 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
             from drake_softcto.robot.welded_arm_pinocchio import (
                 PinocchioWeldedArm,
             )
+            from drake_softcto.robot.welded_compiled import (
+                CompiledWeldedDynamics,
+            )
 
-            fast_welded = WeldedDynamics(
-                welded.robot, contact, dt, knots, kappa=np.full(knots, 20.0),
-                arm=PinocchioWeldedArm(welded.robot))
-            fast_welded.linearize(xw, uw)
-            backends["pinocchio"] = (
-                _median_time(lambda: fast_welded.linearize(xw, uw),
-                             repeats),
-                _median_time(lambda: [fast_welded.step(xw[i], uw[i], i)
-                                      for i in range(knots)], repeats))
+            variants = {
+                "pinocchio": WeldedDynamics(
+                    welded.robot, contact, dt, knots,
+                    kappa=np.full(knots, 20.0),
+                    arm=PinocchioWeldedArm(welded.robot)),
+                "compiled": CompiledWeldedDynamics(
+                    welded.robot, contact, dt, knots,
+                    kappa=np.full(knots, 20.0))}
+            for name, model in variants.items():
+                model.linearize(xw, uw)  # compile, warm caches
+                backends[name] = (
+                    _median_time(lambda m=model: m.linearize(xw, uw),
+                                 repeats),
+                    _median_time(lambda m=model: [
+                        m.step(xw[i], uw[i], i) for i in range(knots)],
+                        repeats))
+            compiled = variants["compiled"]
+            rollout = _median_time(lambda: compiled.rollout(xw[0], uw),
+                                   repeats)
+        welded_model = _quadratic_model(welded.linearize(xw, uw))
+        backward = {kind: _backward_times(model, repeats) for kind, model in
+                    (("welded", welded_model),
+                     ("paper", _paper_sized_model(knots)))}
     finally:
         dynamics.close()
         inline.close()
@@ -150,16 +173,29 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
         "paper": {"linearize_us_per_knot": fast * per,
                   "linearize_single_process_us_per_knot": single * per,
                   "step_us_per_knot": steps * per,
-                  "backend": f"drake_autodiff, {workers} processes"},
+                  "backward_us_per_knot": backward["paper"][1] * per,
+                  "backward_python_us_per_knot": backward["paper"][0] * per,
+                  "backend": f"drake_autodiff, {workers} processes; "
+                             "compiled backward pass"},
         "welded": {"linearize_us_per_knot": welded_lin * per,
                    "step_us_per_knot": welded_steps * per,
-                   "backend": "drake_autodiff, 1 process"},
+                   "backward_us_per_knot": backward["welded"][0] * per,
+                   "backend": "drake_autodiff, 1 process; Python backward "
+                              "pass"},
     }
+    labels = {"pinocchio": "pinocchio + numpy, 1 process; Python backward "
+                           "pass",
+              "compiled": "pinocchio + numba, 1 process; compiled backward "
+                          "pass"}
     for name, (lin_time, step_time) in backends.items():
         models[f"welded_{name}"] = {
             "linearize_us_per_knot": lin_time * per,
             "step_us_per_knot": step_time * per,
-            "backend": f"{name}, 1 process"}
+            "backward_us_per_knot": backward["welded"][
+                int(name == "compiled")] * per,
+            "backend": labels[name]}
+    if "compiled" in backends:
+        models["welded_compiled"]["rollout_us_per_knot"] = rollout * per
     for kind in [k for k in models if k != "paper"]:
         models[f"{kind}_vs_paper_linearize_speedup"] = (
             models["paper"]["linearize_us_per_knot"]
@@ -187,6 +223,46 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
     }
 
 
+def _quadratic_model(lin) -> QuadraticModel:
+    """A DDP local model with the welded linearization's dynamics and a
+    positive definite cost (the backward pass's work does not depend on
+    the cost's values)."""
+    n, nx, nu = lin.F_u.shape
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((n + 1, nx, nx))
+    B = rng.standard_normal((n, nu, nu))
+    return QuadraticModel(
+        lin.F_x, lin.F_u, rng.standard_normal((n + 1, nx)),
+        rng.standard_normal((n, nu)),
+        A @ np.transpose(A, (0, 2, 1)) + np.eye(nx),
+        B @ np.transpose(B, (0, 2, 1)) + np.eye(nu),
+        0.01 * rng.standard_normal((n, nu, nx)))
+
+
+def _paper_sized_model(knots: int) -> QuadraticModel:
+    """A stable random model of the paper's sizes (29 states, 13
+    inputs)."""
+    rng = np.random.default_rng(1)
+    F_x = np.eye(L.NX) + 0.01 * rng.standard_normal((knots, L.NX, L.NX))
+    F_u = 0.1 * rng.standard_normal((knots, L.NX, L.NU))
+    lin = type("Lin", (), {"F_x": F_x, "F_u": F_u})
+    return _quadratic_model(lin)
+
+
+def _backward_times(model: QuadraticModel, repeats: int
+                    ) -> tuple[float, float]:
+    """``(python, compiled)`` median times of one DDP backward pass."""
+    out = []
+    nx, nu = model.F_u.shape[1:]
+    problem = type("P", (), {"nx": nx, "nu": nu})()
+    for compiled in (False, True):
+        solver = DDPSolver(problem, DDPOptions(compiled_backward=compiled))
+        solver.backward_pass(model)  # compile
+        out.append(_median_time(lambda s=solver: s.backward_pass(model),
+                                max(repeats, 5)))
+    return out[0], out[1]
+
+
 def pinocchio_available() -> bool:
     try:
         import pinocchio  # noqa: F401
@@ -198,7 +274,8 @@ def pinocchio_available() -> bool:
 #: The model variants of :func:`solve_both_models`: (kind, derivatives).
 MODEL_VARIANTS = {"paper": ("paper", "drake_autodiff"),
                   "welded": ("welded", "drake_autodiff"),
-                  "welded_pinocchio": ("welded", "pinocchio")}
+                  "welded_pinocchio": ("welded", "pinocchio"),
+                  "welded_compiled": ("welded", "compiled")}
 
 
 def solve_both_models(task: str = "circle", horizon: int = 100,
@@ -210,7 +287,7 @@ def solve_both_models(task: str = "circle", horizon: int = 100,
 
     out, plans = {}, {}
     variants = [v for v in MODEL_VARIANTS
-                if v != "welded_pinocchio" or pinocchio_available()]
+                if not v.startswith("welded_") or pinocchio_available()]
     for variant in variants:
         kind, backend = MODEL_VARIANTS[variant]
         if progress:
@@ -264,7 +341,8 @@ def format_table(section: dict) -> str:
         lines.append("  models (same trajectory, per knot):")
         per_model.append((models, "    {kind:16s} linearize "
                           "{linearize_us_per_knot:8.1f} us, step "
-                          "{step_us_per_knot:7.1f} us ({backend})"))
+                          "{step_us_per_knot:7.1f} us, backward "
+                          "{backward_us_per_knot:6.1f} us ({backend})"))
     if solve:
         per_model.append((solve, "  solve {kind:16s}: {status}, "
                           "{iterations} iterations, {time_s:.2f} s, F RMSE "

@@ -50,10 +50,10 @@ OBJECTIVES = ("task_space", "trajectory")
 FORCE_PROFILES = ("constant", "ramp", "sine")
 #: The planner's model: the paper's 29 states or the welded 17.
 MODEL_KINDS = ("paper", "welded")
-MODEL_DERIVATIVES = ("drake_autodiff", "pinocchio")
+MODEL_DERIVATIVES = ("drake_autodiff", "pinocchio", "compiled")
 #: ``model.derivatives`` when unset: the fastest correct backend of each
 #: model (the paper's has only Drake's).
-DEFAULT_DERIVATIVES = {"welded": "pinocchio", "paper": "drake_autodiff"}
+DEFAULT_DERIVATIVES = {"welded": "compiled", "paper": "drake_autodiff"}
 CONTACT_STEPS = ("implicit", "linearly_implicit")
 #: Task durations [s] when neither task.duration nor two of the time keys
 #: are given (peak tip speeds ~0.07-0.12 m/s at the default sizes).
@@ -270,10 +270,13 @@ class ModelConfig:
     50, which the paper's dt bound refuses; its optimal inputs replayed
     open loop stay in the model's domain, where the free tool's tilt mode
     diverges from round-off) in a fraction of the time.
-    ``derivatives``: the welded arm's backend, ``pinocchio`` (the
-    default for the welded model: analytic derivatives of the same URDF,
-    cross-checked against Drake in the tests) or ``drake_autodiff`` (the
-    reference; the paper's model always uses it); left unset, the
+    ``derivatives``: the welded model's backend, ``compiled`` (the
+    default for the welded model: Pinocchio's C++ with the per-knot
+    arithmetic compiled by numba, :mod:`~drake_softcto.robot.
+    welded_compiled`), ``pinocchio`` (Pinocchio's analytic derivatives
+    of the same URDF with the contact and chain rule in numpy) or
+    ``drake_autodiff`` (the reference; the paper's model always uses
+    it); all three are tested equal to round-off; left unset, the
     model's default is filled in. ``contact_step``: the
     paper model's tool-contact step, ``implicit`` (the step equation
     solved by Newton with a robust fallback) or ``linearly_implicit``
@@ -488,7 +491,8 @@ def resolve(config: Config) -> Config:
                               f"{value})")
     if (config.model.derivatives != "drake_autodiff"
             and config.model.kind != "welded"):
-        raise ConfigError("model.derivatives: pinocchio needs model.kind: "
+        raise ConfigError(f"model.derivatives: "
+                          f"{config.model.derivatives} needs model.kind: "
                           "welded (the paper's model uses Drake AutoDiffXd)")
     if config.model.kind == "welded" and (
             config.cost.objective != "task_space"):

@@ -75,19 +75,10 @@ class WeldedSoftContactProblem:
         self.dt = float(solver.dt)
         self.reference: Reference = task_reference(config, self.robot,
                                                    self.contact, self.pad)
-        arm = None
-        backend = (config.model.derivatives
-                   or cfg.DEFAULT_DERIVATIVES["welded"])
-        if backend == "pinocchio":
-            from drake_softcto.robot.welded_arm_pinocchio import (
-                PinocchioWeldedArm,
-            )
-
-            arm = PinocchioWeldedArm(self.robot)
+        self.backend = (config.model.derivatives
+                        or cfg.DEFAULT_DERIVATIVES["welded"])
         self.kappa = self.reference.kappa
-        self.dynamics = WeldedDynamics(
-            self.robot, self.contact, self.dt, self.horizon,
-            kappa=self.kappa, arm=arm)
+        self.dynamics = self._make_dynamics(self.horizon, self.kappa)
         x_ref = self.reference.x[0]
         self.x0 = np.concatenate([x_ref[L.Q], x_ref[L.V], x_ref[L.F]])
         self.dynamics.check_time_step(self.x0[W.Q])
@@ -127,6 +118,27 @@ class WeldedSoftContactProblem:
         self.path_upper = np.concatenate([f_upper, w_limit]) / PATH_SCALE
         self._linearized = self._calculated = self._converted = None
 
+    def _make_dynamics(self, horizon: int, kappa) -> WeldedDynamics:
+        """The model of ``model.derivatives`` (``compiled``: Pinocchio
+        and the compiled core; ``pinocchio``: Pinocchio's arm terms;
+        ``drake_autodiff``: the reference) on ``horizon`` knots."""
+        if self.backend == "compiled":
+            from drake_softcto.robot.welded_compiled import (
+                CompiledWeldedDynamics,
+            )
+
+            return CompiledWeldedDynamics(self.robot, self.contact,
+                                          self.dt, horizon, kappa=kappa)
+        arm = None
+        if self.backend == "pinocchio":
+            from drake_softcto.robot.welded_arm_pinocchio import (
+                PinocchioWeldedArm,
+            )
+
+            arm = PinocchioWeldedArm(self.robot, horizon + 1)
+        return WeldedDynamics(self.robot, self.contact, self.dt, horizon,
+                              kappa=kappa, arm=arm)
+
     def close(self) -> None:
         pass
 
@@ -141,9 +153,7 @@ class WeldedSoftContactProblem:
         w = copy.copy(self)
         w.horizon = horizon
         w.kappa = np.zeros(horizon + 1)
-        w.dynamics = WeldedDynamics(
-            self.robot, self.contact, self.dt, horizon, kappa=w.kappa,
-            arm=type(self.dynamics.arm)(self.robot, horizon + 1))
+        w.dynamics = self._make_dynamics(horizon, w.kappa)
         w.cost = WeldedTrackingCost(self.config.cost,
                                     SimpleNamespace(horizon=horizon),
                                     self.cost.ref)
@@ -171,10 +181,31 @@ class WeldedSoftContactProblem:
             np.tile(full.u[0], (n, 1)))
         self.sets = dataclasses.replace(self._full.sets, kappa=self.kappa)
         self._linearized = self._calculated = self._converted = None
+        self.dynamics.forget_steps()  # their curvature changed
 
     # -- the solver protocol ------------------------------------------------
     def step(self, x: np.ndarray, u: np.ndarray, i: int) -> np.ndarray:
         return self.dynamics.step(x, u, i)
+
+    def rollout_closed_loop(self, x0, u_ff, x_bar=None, K=None,
+                            bounds=None):
+        """DDP's forward pass in one call (:mod:`~drake_softcto.solvers.
+        ddp`), compiled with ``model.derivatives: compiled``."""
+        compiled = getattr(self.dynamics, "rollout_closed_loop", None)
+        if compiled is not None:
+            return compiled(x0, u_ff, x_bar, K, bounds)
+        n = u_ff.shape[0]
+        x, u = np.empty((n + 1, W.NX)), np.empty((n, W.NU))
+        x[0] = x0
+        for i in range(n):
+            u[i] = u_ff[i] if K is None else u_ff[i] + K[i] @ (x[i]
+                                                               - x_bar[i])
+            if bounds is not None:
+                u[i] = np.clip(u[i], *bounds)
+            x[i + 1] = self.dynamics.step(x[i], u[i], i)
+            if not np.isfinite(x[i + 1]).all():
+                return None
+        return x, u
 
     def linearize(self, x: np.ndarray, u: np.ndarray):
         """The dynamics' linearization, cached on the last ``(x, u)``."""
@@ -331,7 +362,8 @@ class WeldedSoftContactProblem:
         evaluate_block`; here the wrench rows depend on the interval's
         start and input)."""
         n = u.shape[0]
-        lin = self.dynamics.linearize(x, u, first_knot=first_knot)
+        lin = (self.linearize(x, u) if first_knot == 0 and n == self.horizon
+               else self.dynamics.linearize(x, u, first_knot=first_knot))
         kin = lin.kinematics
         knots = first_knot + np.arange(n + 1)
         rows = (np.arange(n + 1) if first_knot + n == self.horizon

@@ -203,6 +203,10 @@ class WeldedDynamics:
         self._step_rows = rows
         self._step_F_next, self._step_qddot_next = F_next, qddot_next
 
+    def forget_steps(self) -> None:
+        """Drop the cached steps (after ``kappa`` changed in place)."""
+        self._stepped_keys.clear()
+
     def _hits(self, knots, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Mask of the knots whose last step was from ``(x[i], u[i])``."""
         keys = self._stepped_keys

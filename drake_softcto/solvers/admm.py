@@ -327,6 +327,10 @@ class _AugmentedProblem:
             problem, "regularization_scale", np.ones(self.nu)), dtype=float)
         #: Input boxes the DDP block enforces itself (control-limited DDP).
         self.input_bounds = getattr(problem, "input_bounds", None)
+        closed_loop = getattr(problem, "rollout_closed_loop", None)
+        if closed_loop is not None:
+            #: The problem's one-call forward pass (:mod:`.ddp`).
+            self.rollout_closed_loop = closed_loop
 
     def step(self, x, u, i):
         return self.base.step(x, u, i)

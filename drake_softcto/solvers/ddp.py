@@ -5,6 +5,10 @@ split of model and data):
 
 * ``x0``, ``horizon``, ``nx``, ``nu``;
 * ``step(x, u, i) -> x_next`` (may raise to reject a trial);
+* optionally ``rollout_closed_loop(x0, u_ff, x_bar, K, bounds) -> (x,
+  u)`` or None: the forward pass ``u[i] = clip(u_ff[i] + K[i] (x[i] -
+  x_bar[i]))`` (no feedback when ``K`` is None) in one call, for a
+  problem whose steps are compiled (else ``step`` is called per knot);
 * ``calc(x_trj, u_trj) -> cost`` of a trajectory (states 0..N, inputs
   0..N-1);
 * ``calc_diff(x_trj, u_trj) -> QuadraticModel``: dynamics Jacobians and
@@ -84,6 +88,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import lapack
 
+from drake_softcto.solvers import riccati
+
 
 @dataclass
 class QuadraticModel:
@@ -129,6 +135,10 @@ class DDPOptions:
     second_order: bool = False
     time_limit: float = math.inf
     verbose: bool = False
+    #: The backward pass compiled (:mod:`~drake_softcto.solvers.riccati`,
+    #: equal to the Python pass to round-off); full DDP's tensor terms
+    #: always take the Python pass.
+    compiled_backward: bool = True
     #: Measure stationarity at the returned iterate when the iteration
     #: limit stops the solve (one more local model; without it such a
     #: result is never ``stationary``).
@@ -192,10 +202,17 @@ class DDPSolver:
         """Closed-loop rollout; returns ``(x, u)`` or ``None`` on failure."""
         p = self.problem
         n = u_bar.shape[0]
+        u_ff = u_bar if k is None else u_bar + alpha * k
+        closed_loop = getattr(p, "rollout_closed_loop", None)
+        if closed_loop is not None:
+            try:
+                return closed_loop(x0, u_ff, x_bar if k is not None else None,
+                                   K if k is not None else None, self.bounds)
+            except (ArithmeticError, RuntimeError, ValueError):
+                return None
         x = np.empty((n + 1, p.nx))
         u = np.empty_like(u_bar)
         x[0] = x0
-        u_ff = u_bar if k is None else u_bar + alpha * k
         try:
             for i in range(n):
                 if k is None:
@@ -227,6 +244,8 @@ class DDPSolver:
         contracted with the next value gradient (full DDP). ``u_bar``, the
         inputs the model is taken at, is needed with ``input_bounds``.
         """
+        if hessians is None and self.options.compiled_backward:
+            return self._backward_pass_compiled(model, u_bar)
         n, nx = model.F_x.shape[0], model.F_x.shape[1]
         nu = model.F_u.shape[2]
         mu = self.regularization
@@ -290,6 +309,31 @@ class DDPSolver:
             V_xx = 0.5 * (V_xx + V_xx.T)
             dV1 += G[:, 0] @ Q_u
             dV2 += 0.5 * G[:, 0] @ QG[:, 0]
+        self.expected_reduction = -(dV1 + dV2)
+        return k, K, dV1, dV2
+
+    def _backward_pass_compiled(self, model: QuadraticModel, u_bar):
+        """:meth:`backward_pass` by :func:`~drake_softcto.solvers.
+        riccati.backward_pass`."""
+        n, nx = model.F_x.shape[0], model.F_x.shape[1]
+        nu = model.F_u.shape[2]
+        k = np.zeros((n, nu))
+        K = np.zeros((n, nu, nx))
+        bounded = self.bounds is not None and u_bar is not None
+        lower, upper = (self.bounds if self.bounds is not None
+                        else (np.zeros(nu), np.zeros(nu)))
+        c = np.ascontiguousarray
+        self.expected_reduction = math.inf
+        ok, dV1, dV2 = riccati.backward_pass(
+            c(model.F_x, dtype=float), c(model.F_u, dtype=float),
+            c(model.l_x, dtype=float), c(model.l_u, dtype=float),
+            c(model.l_xx, dtype=float), c(model.l_uu, dtype=float),
+            c(model.l_ux, dtype=float), float(self.regularization),
+            c(self.regularization_metric), bounded, c(lower), c(upper),
+            c(u_bar if u_bar is not None else np.zeros((n, nu)),
+              dtype=float), k, K)
+        if not ok:
+            return None
         self.expected_reduction = -(dV1 + dV2)
         return k, K, dV1, dV2
 

@@ -52,6 +52,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from drake_softcto.solvers import riccati
+
 
 @dataclass
 class KKTTolerances:
@@ -107,23 +109,51 @@ class KKTReport:
 
 
 class _Rows:
-    """The judge's constraint rows, collected knot by knot: only bounded
-    components, with ``what`` = (kind, knot index, component)."""
+    """The judge's constraint rows, collected block by block: only
+    bounded components, with ``what(i)`` = (kind, knot index, component)
+    and ``name(i)`` for row i."""
 
     def __init__(self):
-        self.value, self.lower, self.upper, self.unit = [], [], [], []
-        self.what, self.name = [], []
+        self._blocks = []  # (kind, knots, components, label, knot shift)
+        self._value, self._lower, self._upper, self._unit = [], [], [], []
 
-    def add(self, kind: str, k: int, values, lower, upper, units,
-            label: str, knot: int | None = None) -> None:
-        for j in np.flatnonzero(np.isfinite(lower) | np.isfinite(upper)):
-            self.value.append(values[j])
-            self.lower.append(lower[j])
-            self.upper.append(upper[j])
-            self.unit.append(units[j])
-            self.what.append((kind, k, int(j)))
-            self.name.append(f"{label} {j} at knot "
-                             f"{k if knot is None else knot}")
+    def add(self, kind: str, knots: np.ndarray, values, lower, upper,
+            units, label: str, shift: int = 0) -> None:
+        """Rows of ``values`` (len(knots), m) at ``knots`` with bounds
+        ``lower``/``upper`` (same shape, or (m,) for every knot) and
+        ``units`` (m,); named at knot ``k + shift``."""
+        values = np.asarray(values, dtype=float)
+        lower = np.broadcast_to(np.asarray(lower, dtype=float),
+                                values.shape)
+        upper = np.broadcast_to(np.asarray(upper, dtype=float),
+                                values.shape)
+        k, j = np.nonzero(np.isfinite(lower) | np.isfinite(upper))
+        self._blocks.append((kind, np.asarray(knots)[k], j, label, shift))
+        self._value.append(values[k, j])
+        self._lower.append(lower[k, j])
+        self._upper.append(upper[k, j])
+        self._unit.append(np.asarray(units, dtype=float)[j])
+
+    def arrays(self) -> tuple:
+        """``(value, lower, upper, unit)`` of every row."""
+        return tuple(np.concatenate(parts) if parts else np.zeros(0)
+                     for parts in (self._value, self._lower, self._upper,
+                                   self._unit))
+
+    def _locate(self, i: int) -> tuple:
+        for kind, knots, comps, label, shift in self._blocks:
+            if i < knots.size:
+                return kind, int(knots[i]), int(comps[i]), label, shift
+            i -= knots.size
+        raise IndexError(i)
+
+    def what(self, i: int) -> tuple:
+        kind, k, j, _, _ = self._locate(i)
+        return kind, k, j
+
+    def name(self, i: int) -> str:
+        _, k, j, label, shift = self._locate(i)
+        return f"{label} {j} at knot {k + shift}"
 
 
 def _finite(value: float) -> float | None:
@@ -174,10 +204,9 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
     rows = _Rows()
     x_lower, x_upper, u_lower, u_upper = (np.asarray(b, dtype=float)
                                           for b in problem.variable_bounds())
-    for k in range(1, n + 1):
-        rows.add("x", k, x[k], x_lower[k], x_upper[k], x_unit, "state")
-    for k in range(n):
-        rows.add("u", k, u[k], u_lower[k], u_upper[k], u_unit, "input")
+    rows.add("x", np.arange(1, n + 1), x[1:], x_lower[1:], x_upper[1:],
+             x_unit, "state")
+    rows.add("u", np.arange(n), u, u_lower, u_upper, u_unit, "input")
     p_lower, p_upper = (np.asarray(b, dtype=float)
                         for b in problem.path_constraint_bounds())
     p_unit = np.asarray(getattr(problem, "path_scale",
@@ -187,18 +216,15 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
     g_x = block["g_x"]
     g_x0 = block.get("g_x_start", np.zeros_like(g_x))
     g_uk = block.get("g_u", np.zeros((n, p_lower.size, nu)))
-    for k in range(n):
-        rows.add("path", k, g[k], p_lower, p_upper, p_unit, "path row",
-                 knot=k + 1)
-    value = np.asarray(rows.value)
-    lower, upper = np.asarray(rows.lower), np.asarray(rows.upper)
-    unit = np.asarray(rows.unit)
+    rows.add("path", np.arange(n), g[:n], p_lower, p_upper, p_unit,
+             "path row", shift=1)
+    value, lower, upper, unit = rows.arrays()
     to_lower, to_upper = (value - lower) / unit, (upper - value) / unit
     slack = np.minimum(to_lower, to_upper)
     if slack.size:
         i = int(np.argmin(slack))
         if -slack[i] > worst["dynamics"]:
-            worst = {rows.name[i]: float(-slack[i])}
+            worst = {rows.name(i): float(-slack[i])}
     feasibility = max(max(worst.values()), 0.0)
     where = {"feasibility": next(iter(worst))}
 
@@ -214,7 +240,7 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
     c_u = np.zeros((n, nu, m1))
     c_x[:, :, 0], c_u[:, :, 0] = model.l_x, model.l_u
     for a, i in enumerate(near):
-        kind, k, j = rows.what[i]
+        kind, k, j = rows.what(i)
         if kind == "x":
             c_x[k, j, 1 + a] = unit[i]
         elif kind == "u":
@@ -227,7 +253,7 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
     mu = tol.regularization
     M = None
     while M is None:
-        M = _riccati_solve(model, c_x, c_u, mu * metric)
+        M = _gram(model, c_x, c_u, mu * metric)
         if M is None:
             mu *= 10.0
             if mu > 1e10:
@@ -267,7 +293,8 @@ def kkt_report(problem, x_trj: np.ndarray, u_trj: np.ndarray,
                                     0.0) / scale_J
     complementarity = float(np.max(comp, initial=0.0))
     if comp.size and complementarity > 0.0:
-        where["complementarity"] = rows.name[near[int(np.argmax(comp))]]
+        where["complementarity"] = rows.name(int(near[int(np.argmax(
+            comp))]))
     stationarity = max(decrement, 0.0) / scale_J
     passed = (stationarity <= tol.stationarity
               and feasibility <= tol.feasibility
@@ -290,6 +317,18 @@ def _factor(M_ll: np.ndarray, m_g: np.ndarray
         w = np.maximum(w, 1e-12 * max(float(np.max(w)), 1e-300))
         R = np.sqrt(w)[:, None] * V.T
         return R, -(V.T @ m_g) / np.sqrt(w)
+
+
+def _gram(model, c_x: np.ndarray, c_u: np.ndarray, reg: np.ndarray
+          ) -> np.ndarray | None:
+    """:func:`_riccati_solve` compiled (:func:`~drake_softcto.solvers.
+    riccati.reduced_gram`; equal to it to round-off, tested)."""
+    c = np.ascontiguousarray
+    ok, M = riccati.reduced_gram(
+        c(model.F_x, dtype=float), c(model.F_u, dtype=float),
+        c(model.l_xx, dtype=float), c(model.l_uu, dtype=float),
+        c(model.l_ux, dtype=float), c(c_x), c(c_u), c(reg, dtype=float))
+    return M if ok else None
 
 
 def _riccati_solve(model, c_x: np.ndarray, c_u: np.ndarray,

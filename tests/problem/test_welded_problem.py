@@ -84,7 +84,9 @@ def test_bad_model_keys_are_named():
 
 
 def test_pinocchio_backend_plans_the_same_circle(circle):
+    """The default (compiled) model and Pinocchio with numpy: one plan."""
     config, result = circle
+    assert config.model.derivatives == "compiled"
     other = plan(load_config(text="task: {path: circle}\n"
                              "solver: {horizon: 50}\nmodel: {kind: welded, "
                              "derivatives: pinocchio}\n"))
@@ -93,7 +95,7 @@ def test_pinocchio_backend_plans_the_same_circle(circle):
     with pytest.raises(ConfigError, match="model.kind: welded"):
         load_config(text="model: {kind: paper, derivatives: pinocchio}\n")
     # Left unset, each model's own default is filled in.
-    assert load_config().model.derivatives == "pinocchio"
+    assert load_config().model.derivatives == "compiled"
     assert load_config(text="model: {kind: paper}\n").model.derivatives \
         == "drake_autodiff"
 

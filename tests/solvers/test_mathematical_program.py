@@ -101,7 +101,11 @@ def test_admm_optimum_is_a_kkt_point_of_the_nlp_for_ipopt(small):
     # Neither lower (a certificate) nor far above (IPOPT stops at its
     # own tolerance, 1e-6 of the cost seen).
     assert ipopt.cost == pytest.approx(admm.cost, rel=1e-5)
-    assert ipopt.iterations < 100
+    # IPOPT's adaptive barrier leaves an exact optimum and comes back:
+    # 91 iterations from one ADMM answer, 121 from the same answer 4e-15
+    # (relative) away in cost (the compiled backward pass's round-off).
+    # The count is no measure of agreement; the cost and the states are.
+    assert ipopt.iterations < 200
     dx = np.abs(ipopt.x_trj - admm.x_trj)
     assert dx[:, L.P_E].max() < 1e-6
     assert dx[:, L.F].max() < 1e-3

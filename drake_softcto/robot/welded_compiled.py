@@ -1,0 +1,281 @@
+"""The welded model with Pinocchio's C++ and a compiled per-knot core.
+
+``model.derivatives: compiled`` (the welded default): the equations of
+:mod:`~drake_softcto.robot.welded_dynamics` with the fewest library calls
+per knot and the rest compiled by numba
+(:mod:`~drake_softcto.robot.welded_kernels`):
+
+* step (the rollouts' hot path): ``crba`` (``M`` with the rotor
+  inertias, the joint placements and Jacobians), the tip's frame
+  Jacobian and placement, ``nonLinearEffects``; one compiled call for
+  the Cholesky solves, the contact step, the update and the bias
+  ``Jdot qdot`` the cost's wrench needs;
+* linearization: ``computeABADerivatives`` at the torques ``tau - D
+  qdot + J_v^T F`` (``d qddot0 / d(q, qdot)``, ``M^-1`` and ``qddot0`` in
+  one call), ``computeRNEADerivatives`` at ``qddot+`` (``d qddot+``);
+  ``dJ/dq``, ``db/d(q, qdot)``, the contact's partials and the chain
+  rule compiled. The tip Jacobian and placement come from the step's
+  cache when the rollout just visited the knot.
+
+Equal to the Drake AutoDiff reference to round-off (values and
+derivatives, every normal law; ``tests/robot/test_welded_compiled.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_softcto.contact.compiled import law_parameters
+from drake_softcto.robot import state_layout as L
+from drake_softcto.robot import welded_kernels as kernels
+from drake_softcto.robot import welded_layout as W
+from drake_softcto.robot.welded_arm import WeldedArmTerms
+from drake_softcto.robot.welded_arm_pinocchio import PinocchioWeldedArm
+from drake_softcto.robot.welded_dynamics import (
+    _TERM_FIELDS,
+    WeldedDynamics,
+    WeldedLinearization,
+)
+
+_NO_BOUND = np.zeros(W.NU)
+_NO_GAIN = np.zeros((1, W.NU, W.NX))
+
+
+class CompiledWeldedDynamics(WeldedDynamics):
+    """:class:`~drake_softcto.robot.welded_dynamics.WeldedDynamics` with
+    the compiled step and linearization (module docstring); the other
+    methods are the parent's, on the Pinocchio arm backend."""
+
+    def __init__(self, robot, contact, dt: float, horizon: int,
+                 kappa=None, surface_normal=(0.0, 0.0, 1.0), arm=None):
+        arm = arm or PinocchioWeldedArm(robot, horizon + 1)
+        if not isinstance(arm, PinocchioWeldedArm):
+            raise ValueError("the compiled welded model needs the "
+                             "Pinocchio arm (model.derivatives: compiled)")
+        super().__init__(robot, contact, dt, horizon, kappa,
+                         surface_normal, arm)
+        self._prm = law_parameters(contact)
+        self._normal = np.array(self.N)
+        pin = arm.pin
+        self._pin, self._model, self._data = pin, arm.model, arm.data
+        self._tip = arm._tip
+        self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self._WORLD = pin.Convention.WORLD
+        self._arm_damping = np.ascontiguousarray(arm.damping)
+
+    # -- the step buffer ------------------------------------------------------
+    def _allocate_steps(self, n: int) -> None:
+        """One buffer row per knot (:func:`~drake_softcto.robot.
+        welded_kernels.step`) with the parent's step rows as views of
+        it (kept when grown)."""
+        K = kernels
+        buf = np.zeros((n, K.BUF_WIDTH))
+        old = getattr(self, "_buf", None)
+        if old is not None:
+            buf[:old.shape[0]] = old
+        self._buf = buf
+
+        def view(start, shape):
+            size = int(np.prod(shape))
+            out = buf[:, start:start + size].reshape((n,) + shape)
+            assert np.shares_memory(out, buf)
+            return out
+
+        self._step_rows = WeldedArmTerms(
+            view(K.BUF_M_INV, (7, 7)), view(K.BUF_J, (6, 7)),
+            view(K.BUF_BIAS, (6,)), view(K.BUF_QDDOT, (7,)),
+            view(K.BUF_P, (3,)), view(K.BUF_R, (3, 3)))
+        self._step_F_next = view(K.BUF_F_NEXT, (3,))
+        self._step_qddot_next = view(K.BUF_QDDOT_NEXT, (7,))
+
+    def _tool_constants(self) -> np.ndarray:
+        """``[m, p_CE_T, p_CB_T, I_T, g]`` (:func:`~drake_softcto.robot.
+        welded_kernels.tool_wrench`)."""
+        if getattr(self, "_tool_consts", None) is None:
+            t = self.tool
+            self._tool_consts = np.array((t.mass,) + t.p_CE_T + t.p_CB_T
+                                         + t.inertia_T + t.gravity)
+        return self._tool_consts
+
+    def _constants(self) -> np.ndarray:
+        if getattr(self, "_consts", None) is None:
+            self._consts = np.concatenate([[self.dt], self.N,
+                                           self.arm.damping])
+        return self._consts
+
+    # -- values -------------------------------------------------------------
+    def _step_into(self, i: int, knot: int, x_trj, u_trj, u_ff, x_bar, K,
+                   bounds) -> bool:
+        """Step ``i`` of a rollout at ``knot``, in place (:func:`~drake_softcto.
+        robot.welded_kernels.step`): four Pinocchio calls, one compiled
+        call."""
+        pin, model, data = self._pin, self._model, self._data
+        q = x_trj[i, :7]
+        M = pin.crba(model, data, q, self._WORLD)
+        J_pin = pin.getFrameJacobian(model, data, self._tip, self._LWA)
+        X = pin.updateFramePlacement(model, data, self._tip).homogeneous
+        nle = pin.nonLinearEffects(model, data, q, x_trj[i, 7:14])
+        lower, upper = bounds if bounds is not None else (_NO_BOUND,
+                                                          _NO_BOUND)
+        ok = kernels.step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff,
+                          x_bar, _NO_GAIN if K is None else K,
+                          K is not None, lower, upper, bounds is not None,
+                          self._constants(), self.kappa, self._prm,
+                          self._buf)
+        self._stepped_keys[knot] = (x_trj[i].tobytes(),
+                                    u_trj[i].tobytes())
+        return ok
+
+    def step(self, x: np.ndarray, u: np.ndarray, knot: int = 0
+             ) -> np.ndarray:
+        if knot >= self._buf.shape[0]:
+            self._allocate_steps(2 * (knot + 1))
+        if not 0 <= knot < self.kappa.shape[0]:
+            raise ValueError(f"knot {knot} is outside the horizon "
+                             f"(0..{self.kappa.shape[0] - 1})")
+        x_trj = np.empty((2, W.NX))
+        x_trj[0] = x
+        u_trj = np.array(u, dtype=float).reshape(1, W.NU)
+        if not self._step_into(0, int(knot), x_trj, u_trj, u_trj, x_trj,
+                               None, None):
+            raise ArithmeticError("the step is not finite (or the mass "
+                                  "matrix not positive definite)")
+        return x_trj[1]
+
+    def rollout(self, x0: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
+        x0 = L.check(x0, W.NX, "x0")
+        u_trj = np.ascontiguousarray(L.check(u_trj, W.NU, "u_trj"))
+        out = self.rollout_closed_loop(x0, u_trj)
+        if out is None:
+            raise ArithmeticError("the rollout is not finite")
+        return out[0]
+
+    def rollout_closed_loop(self, x0, u_ff, x_bar=None, K=None,
+                            bounds=None):
+        """``(x, u)`` of ``u[i] = clip(u_ff[i] + K[i] (x[i] - x_bar[i]))``
+        from ``x0`` (DDP's forward pass, :meth:`~drake_softcto.solvers.
+        ddp.DDPSolver.rollout`), or None when a step is not finite."""
+        n = u_ff.shape[0]
+        if n > self.kappa.shape[0]:
+            raise ValueError(f"{n} steps exceed the horizon's "
+                             f"{self.kappa.shape[0]} knots")
+        if n > self._buf.shape[0]:
+            self._allocate_steps(n)
+        x = np.empty((n + 1, W.NX))
+        x[0] = x0
+        u = np.empty((n, W.NU))
+        c = np.ascontiguousarray
+        u_ff = c(u_ff, dtype=float)
+        if K is not None:
+            x_bar, K = c(x_bar, dtype=float), c(K, dtype=float)
+        else:
+            x_bar = x
+        if bounds is not None:
+            bounds = tuple(c(b, dtype=float) for b in bounds)
+        for i in range(n):
+            if not self._step_into(i, i, x, u, u_ff, x_bar, K, bounds):
+                return None
+        return x, u
+
+    def kinematics_and_wrench(self, x_trj: np.ndarray, u_trj: np.ndarray
+                              ) -> tuple:
+        """As the parent's, from the step buffer (knots the last steps
+        did not visit with these states and inputs are stepped first)."""
+        n = u_trj.shape[0]
+        knots = np.arange(n)
+        miss = np.flatnonzero(~self._hits(knots, x_trj[:n], u_trj))
+        for i in miss:
+            self.step(x_trj[i], u_trj[i], int(i))
+        rows = self._step_rows
+        terms = WeldedArmTerms(*(getattr(rows, name)[:n]
+                                 for name in _TERM_FIELDS))
+        last = self.arm.terms([n], x_trj[n:, W.Q], x_trj[n:, W.V])
+        kin = self._kinematics(self._stack(terms, last), x_trj[:n + 1])
+        wrench = np.empty((n, 6))
+        kernels.wrench_values(terms.R_WT, terms.J,
+                              np.ascontiguousarray(x_trj[:n]),
+                              self._step_qddot_next[:n], terms.bias,
+                              self._step_F_next[:n], self._tool_constants(),
+                              wrench)
+        return kin, wrench
+
+    # -- derivatives ---------------------------------------------------------
+    def linearize(self, x_trj: np.ndarray, u_trj: np.ndarray,
+                  first_knot: int = 0) -> WeldedLinearization:
+        """Jacobians of every step (module docstring; the parent's
+        contract)."""
+        x_trj = np.ascontiguousarray(L.check(x_trj, W.NX, "x_trj"))
+        u_trj = np.ascontiguousarray(L.check(u_trj, W.NU, "u_trj"))
+        n = u_trj.shape[0]
+        if x_trj.shape[0] != n + 1:
+            raise ValueError(f"x_trj needs {n + 1} knots for {n} inputs "
+                             f"(got {x_trj.shape[0]})")
+        pin, model, data = self._pin, self._model, self._data
+        tip, LWA, D = self._tip, self._LWA, self._arm_damping
+        knots = first_knot + np.arange(n)
+        x = x_trj[:n]
+        hit = self._hits(knots, x, u_trj)
+        if knots.size and knots[-1] >= self._step_F_next.shape[0]:
+            self._allocate_steps(2 * (int(knots[-1]) + 1))
+        rows = self._step_rows
+        terms = WeldedArmTerms.empty(n)
+        ddq_dq = np.empty((n, 7, 7))
+        ddq_dv = np.empty((n, 7, 7))
+        if hit.any():
+            cached = knots[hit]
+            terms.J[hit] = rows.J[cached]
+            terms.p_WE[hit] = rows.p_WE[cached]
+            terms.R_WT[hit] = rows.R_WT[cached]
+        for i in np.flatnonzero(~hit):
+            pin.computeJointJacobians(model, data, x[i, :7])
+            kernels.angular_first(
+                pin.getFrameJacobian(model, data, tip, LWA), terms.J[i])
+            X = pin.updateFramePlacement(model, data, tip).homogeneous
+            terms.p_WE[i], terms.R_WT[i] = X[:3, 3], X[:3, :3]
+        # The torques with the start force held fixed.
+        tau0 = u_trj - D * x[:, 7:14] + np.einsum(
+            "nrj,nr->nj", terms.J[:, 3:], x[:, 14:])
+        for i in range(n):
+            ddq_dq[i], ddq_dv[i], terms.M_inv[i] = \
+                pin.computeABADerivatives(model, data, x[i, :7],
+                                          x[i, 7:14], tau0[i])
+            terms.qddot[i] = data.ddq
+        dt = self.dt
+        F_next, qddot_next = np.empty((n, 3)), np.empty((n, 7))
+        B, mob = np.empty((n, 7, 3)), np.empty((n, 3, 3))
+        w_pred = np.empty((n, 7))
+        dF_dy, S_inv_phi = np.empty((n, 3, 9)), np.empty((n, 3, 3))
+        keep = np.empty(n, dtype=np.bool_)
+        kernels.contact_stage(terms.M_inv, terms.qddot, terms.J, x,
+                              np.ascontiguousarray(self.kappa[knots]), dt,
+                              self._normal, self._prm, F_next, qddot_next,
+                              B, mob, w_pred, dF_dy, S_inv_phi, keep)
+        dtau_dq, dtau_dv = np.empty((n, 7, 7)), np.empty((n, 7, 7))
+        for i in range(n):
+            dtau_dq[i], dtau_dv[i], _ = pin.computeRNEADerivatives(
+                model, data, x[i, :7], x[i, 7:14], qddot_next[i])
+        Z = np.empty((n, W.NX, W.NX + W.NU))
+        d_qddot = np.empty((n, 7, W.NX + W.NU))
+        dF_next = np.empty((n, 3, W.NX + W.NU))
+        J_q = np.empty((n + 1, 6, 7, 7))
+        bias_x = np.empty((n, 6, 14))
+        kernels.chain_rule(x, terms.J, terms.M_inv, D, dt, ddq_dq, ddq_dv,
+                           dtau_dq, dtau_dv, F_next, qddot_next, B, mob,
+                           w_pred, dF_dy, S_inv_phi, keep, Z, d_qddot,
+                           dF_next, J_q, terms.bias, bias_x)
+        last = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
+                              x_trj[n:, W.V])
+        kernels.jacobian_derivative(last.J[0], J_q[n])
+        kin = self._kinematics(self._stack(terms, last), x_trj, J_q)
+        x_next = np.empty((n, W.NX))
+        x_next[:, W.V] = x[:, W.V] + dt * qddot_next
+        x_next[:, W.Q] = x[:, W.Q] + dt * x_next[:, W.V]
+        x_next[:, W.F] = F_next
+        wrench, dW = np.empty((n, 6)), np.empty((n, 6, W.NX + W.NU))
+        kernels.wrench_partials(terms.R_WT, kin.R_WT_x[:n], terms.J,
+                                J_q[:n], x, qddot_next, d_qddot, terms.bias,
+                                bias_x, F_next, dF_next,
+                                self._tool_constants(), wrench, dW)
+        return WeldedLinearization(Z[:, :, :W.NX], Z[:, :, W.NX:], x_next,
+                                   kin, wrench, dW[:, :, :W.NX],
+                                   dW[:, :, W.NX:])

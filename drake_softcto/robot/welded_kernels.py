@@ -1,0 +1,569 @@
+"""The welded model's per-knot arithmetic compiled (numba).
+
+What Pinocchio's C++ does not give in the calls
+:class:`~drake_softcto.robot.welded_compiled.CompiledWeldedDynamics`
+makes (``crba``, ``nonLinearEffects``, the frame Jacobian; ABA and RNEA
+derivatives): the step of :mod:`~drake_softcto.robot.welded_dynamics`
+(semi-implicit Euler on the arm, the linearly implicit contact step of
+:mod:`~drake_softcto.contact.compiled`), ``dJ/dq`` and the bias
+acceleration ``b = Jdot qdot`` of a serial chain of revolute joints in
+closed form with their derivatives, and the chain rule of the step's
+Jacobians (the same equations as :meth:`~drake_softcto.robot.
+welded_dynamics.WeldedDynamics.linearize`). Jacobians here are ``[J_w;
+J_v]`` (angular first), from Pinocchio's ``[J_v; J_w]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from drake_softcto.contact.compiled import contact_step
+
+
+@njit(cache=True, inline="always")
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True)
+def angular_first(J_pin, J):
+    """``J = [J_w; J_v]`` from Pinocchio's ``[J_v; J_w]`` (6, 7)."""
+    for r in range(3):
+        for j in range(7):
+            J[r, j] = J_pin[3 + r, j]
+            J[3 + r, j] = J_pin[r, j]
+
+
+@njit(cache=True)
+def jacobian_derivative(J, J_q):
+    """``J_q[r, j, k] = dJ[r, j] / dq_k`` of a revolute chain
+    (:func:`~drake_softcto.robot.welded_arm.revolute_jacobian_derivative`):
+    ``w_k x J_j`` for ``k < j``, ``(0, w_j x J_v,k)`` for ``k >= j``."""
+    for j in range(7):
+        for k in range(7):
+            if k < j:
+                a = _cross(J[0, k], J[1, k], J[2, k], J[0, j], J[1, j],
+                           J[2, j])
+                b = _cross(J[0, k], J[1, k], J[2, k], J[3, j], J[4, j],
+                           J[5, j])
+            else:
+                a = (0.0, 0.0, 0.0)
+                b = _cross(J[0, j], J[1, j], J[2, j], J[3, k], J[4, k],
+                           J[5, k])
+            for r in range(3):
+                J_q[r, j, k] = a[r]
+                J_q[3 + r, j, k] = b[r]
+
+
+@njit(cache=True)
+def bias(J_q, v, b):
+    """``b = Jdot qdot = sum_jk dJ_j/dq_k qdot_k qdot_j`` (6,)."""
+    for r in range(6):
+        acc = 0.0
+        for j in range(7):
+            for k in range(7):
+                acc += J_q[r, j, k] * v[k] * v[j]
+        b[r] = acc
+
+
+@njit(cache=True)
+def bias_partials(J, J_q, v, b_x):
+    """``db/d(q, qdot)`` (6, 14) of :func:`bias`: with ``D(a, m) =
+    dJ_a/dq_m``, ``d^2 J_j / dq_p dq_m`` is ``dw_p/dq_m x J_j + w_p x
+    dJ_j/dq_m`` for ``p < j`` (both rows) and ``(0, dw_j/dq_m x J_v,p +
+    w_j x dJ_v,p/dq_m)`` for ``p >= j``, ``dw_a/dq_m = D(a, m)_w``."""
+    b_x[:] = 0.0
+    for m in range(7):
+        for j in range(7):
+            for p in range(7):
+                c = v[p] * v[j]
+                if c == 0.0:
+                    continue
+                if p < j:
+                    a = _cross(J_q[0, p, m], J_q[1, p, m], J_q[2, p, m],
+                               J[0, j], J[1, j], J[2, j])
+                    a2 = _cross(J[0, p], J[1, p], J[2, p], J_q[0, j, m],
+                                J_q[1, j, m], J_q[2, j, m])
+                    e = _cross(J_q[0, p, m], J_q[1, p, m], J_q[2, p, m],
+                               J[3, j], J[4, j], J[5, j])
+                    e2 = _cross(J[0, p], J[1, p], J[2, p], J_q[3, j, m],
+                                J_q[4, j, m], J_q[5, j, m])
+                    for r in range(3):
+                        b_x[r, m] += c * (a[r] + a2[r])
+                        b_x[3 + r, m] += c * (e[r] + e2[r])
+                else:
+                    e = _cross(J_q[0, j, m], J_q[1, j, m], J_q[2, j, m],
+                               J[3, p], J[4, p], J[5, p])
+                    e2 = _cross(J[0, j], J[1, j], J[2, j], J_q[3, p, m],
+                                J_q[4, p, m], J_q[5, p, m])
+                    for r in range(3):
+                        b_x[3 + r, m] += c * (e[r] + e2[r])
+    for r in range(6):
+        for m in range(7):
+            acc = 0.0
+            for k in range(7):
+                acc += (J_q[r, m, k] + J_q[r, k, m]) * v[k]
+            b_x[r, 7 + m] = acc
+
+
+@njit(cache=True)
+def _cholesky(M, L):
+    """Lower Cholesky factor of the 7x7 mass matrix (False if not PD)."""
+    n = M.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            acc = M[i, j]
+            for k in range(j):
+                acc -= L[i, k] * L[j, k]
+            if i == j:
+                if not acc > 0.0:
+                    return False
+                L[i, i] = np.sqrt(acc)
+            else:
+                L[i, j] = acc / L[j, j]
+        for j in range(i + 1, n):
+            L[i, j] = 0.0
+    return True
+
+
+@njit(cache=True)
+def _cho_solve(L, b):
+    """``M^-1 b`` in place, ``b`` (7, k)."""
+    n, k = b.shape
+    for c in range(k):
+        for i in range(n):
+            acc = b[i, c]
+            for j in range(i):
+                acc -= L[i, j] * b[j, c]
+            b[i, c] = acc / L[i, i]
+        for i in range(n - 1, -1, -1):
+            acc = b[i, c]
+            for j in range(i + 1, n):
+                acc -= L[j, i] * b[j, c]
+            b[i, c] = acc / L[i, i]
+
+
+#: Columns of a knot's row in the step buffer (:func:`step`).
+BUF_J, BUF_M_INV, BUF_QDDOT, BUF_QDDOT_NEXT = 0, 42, 91, 98
+BUF_BIAS, BUF_F_NEXT, BUF_P, BUF_R, BUF_WIDTH = 105, 111, 114, 117, 126
+
+
+@njit(cache=True)
+def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
+         feedback, lower, upper, bounded, consts, kappa, prm, buf):
+    """Step ``i`` of a trajectory at ``knot`` (module doc): ``u_trj[i]``
+    (``u_ff[i] + K[i] (x_trj[i] - x_bar[i])`` with ``feedback``, then
+    clipped to ``[lower, upper]`` when ``bounded``; else ``u_ff[i]``)
+    and ``x_trj[i + 1]``; the knot's terms (tip Jacobian [J_w; J_v],
+    ``M^-1``, ``qddot`` at the start force, ``qddot+``, the bias ``Jdot
+    qdot``, ``F+``, ``p_WE``, ``R_WT``) into row ``knot`` of ``buf``
+    (:data:`BUF_WIDTH` columns). ``consts = [dt, N (3), damping (7)]``.
+    False when ``M`` is not positive definite or the new state is not
+    finite."""
+    x = x_trj[i]
+    u = u_trj[i]
+    nx = x.shape[0]
+    for a in range(7):
+        acc = u_ff[i, a]
+        if feedback:
+            for b in range(nx):
+                acc += K[i, a, b] * (x[b] - x_bar[i, b])
+        if bounded:
+            acc = min(max(acc, lower[a]), upper[a])
+        u[a] = acc
+    row = buf[knot]
+    dt = consts[0]
+    N = consts[1:4]
+    J = np.empty((6, 7))
+    angular_first(J_pin, J)
+    L = np.empty((7, 7))
+    if not _cholesky(M, L):
+        return False
+    M_inv = np.zeros((7, 7))
+    for a in range(7):
+        M_inv[a, a] = 1.0
+    _cho_solve(L, M_inv)
+    rhs = np.empty((7, 4))
+    for a in range(7):
+        acc = u[a] - consts[4 + a] * x[7 + a] - nle[a]
+        for r in range(3):
+            acc += J[3 + r, a] * x[14 + r]
+            rhs[a, 1 + r] = J[3 + r, a]
+        rhs[a, 0] = acc
+    _cho_solve(L, rhs)  # [qddot_F, B]
+    v_E, v_p = np.empty(3), np.empty(3)
+    mob = np.empty((3, 3))
+    for r in range(3):
+        e = 0.0
+        c = 0.0
+        for a in range(7):
+            e += J[3 + r, a] * x[7 + a]
+            c += J[3 + r, a] * (x[7 + a] + dt * rhs[a, 0])
+        v_E[r], v_p[r] = e, c
+        for s in range(3):
+            acc = 0.0
+            for a in range(7):
+                acc += J[3 + r, a] * rhs[a, 1 + s]
+            mob[r, s] = dt * acc
+    dF = np.empty((3, 9))
+    Sp = np.empty((3, 3))
+    F_next, _ = contact_step(prm, x[14:17], v_E, v_p, mob, kappa[knot], dt,
+                             N, dF, Sp, False)
+    x_next = x_trj[i + 1]
+    finite = True
+    for a in range(7):
+        acc = rhs[a, 0]
+        for r in range(3):
+            acc += rhs[a, 1 + r] * (F_next[r] - x[14 + r])
+        row[BUF_QDDOT + a] = rhs[a, 0]
+        row[BUF_QDDOT_NEXT + a] = acc
+        x_next[7 + a] = x[7 + a] + dt * acc
+        x_next[a] = x[a] + dt * x_next[7 + a]
+        finite = finite and np.isfinite(x_next[a]) and np.isfinite(
+            x_next[7 + a])
+    for r in range(3):
+        x_next[14 + r] = F_next[r]
+        row[BUF_F_NEXT + r] = F_next[r]
+        row[BUF_P + r] = X[r, 3]
+        for c in range(3):
+            row[BUF_R + 3 * r + c] = X[r, c]
+    for r in range(6):
+        for c in range(7):
+            row[BUF_J + 7 * r + c] = J[r, c]
+    for a in range(7):
+        for c in range(7):
+            row[BUF_M_INV + 7 * a + c] = M_inv[a, c]
+    J_q = np.empty((6, 7, 7))
+    jacobian_derivative(J, J_q)
+    b = np.empty(6)
+    bias(J_q, x[7:14], b)
+    for r in range(6):
+        row[BUF_BIAS + r] = b[r]
+    return finite
+
+
+@njit(cache=True)
+def contact_stage(M_inv, qddot0, J, x, kappa, dt, N, prm, F_next,
+                  qddot_next, B, mob, w_pred, dF_dy, S_inv_phi, keep):
+    """Per knot, from ``M^-1`` and the start acceleration ``qddot0``
+    (Pinocchio's ABA): ``B = M^-1 J_v^T``, ``dt Lambda``, the predicted
+    velocities, the contact step with its partials and ``qddot+``."""
+    n = x.shape[0]
+    for i in range(n):
+        for a in range(7):
+            for r in range(3):
+                acc = 0.0
+                for c in range(7):
+                    acc += M_inv[i, a, c] * J[i, 3 + r, c]
+                B[i, a, r] = acc
+        v_E, v_p = np.empty(3), np.empty(3)
+        for r in range(3):
+            e = 0.0
+            p = 0.0
+            for c in range(7):
+                w_pred[i, c] = x[i, 7 + c] + dt * qddot0[i, c]
+                e += J[i, 3 + r, c] * x[i, 7 + c]
+                p += J[i, 3 + r, c] * w_pred[i, c]
+            v_E[r], v_p[r] = e, p
+            for s in range(3):
+                acc = 0.0
+                for c in range(7):
+                    acc += J[i, 3 + r, c] * B[i, c, s]
+                mob[i, r, s] = dt * acc
+        F, ok = contact_step(prm, x[i, 14:17], v_E, v_p, mob[i], kappa[i],
+                             dt, N, dF_dy[i], S_inv_phi[i], True)
+        keep[i] = ok
+        F_next[i] = F
+        for a in range(7):
+            acc = qddot0[i, a]
+            for r in range(3):
+                acc += B[i, a, r] * (F[r] - x[i, 14 + r])
+            qddot_next[i, a] = acc
+
+
+@njit(cache=True)
+def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
+               dtau_dv, F_next, qddot_next, B, mob, w_pred, dF_dy,
+               S_inv_phi, keep, Z, d_qddot, dF_next, J_q, b, b_x):
+    """The step's Jacobian ``Z = d x+ / d(x, u)`` (n, 17, 24) and its
+    parts (:meth:`~drake_softcto.robot.welded_dynamics.WeldedDynamics.
+    linearize`): ``d qddot0`` from ABA's derivatives at the torques ``tau
+    - D qdot + J_v^T F`` held fixed (plus ``M^-1 dJ_v^T F`` and ``-M^-1
+    D``), ``d qddot+`` from RNEA's at ``qddot+`` (``-M^-1 (dRNEA -
+    dJ_v^T F+, dRNEA/dqdot + D)``), the contact's partials, the
+    mobility's derivative contracted with ``F+ - F``; also ``dJ/dq`` and
+    the bias with its partials."""
+    n = x.shape[0]
+    d_a0 = np.empty((7, 14))
+    d_qn = np.empty((7, 14))
+    G0 = np.empty((7, 7))
+    Gn = np.empty((7, 7))
+    dy = np.empty((9, 24))
+    for i in range(n):
+        Ji, Mi = J[i], M_inv[i]
+        Jq = J_q[i]
+        jacobian_derivative(Ji, Jq)
+        bias(Jq, x[i, 7:14], b[i])
+        bias_partials(Ji, Jq, x[i, 7:14], b_x[i])
+        # dJ_v^T F / dq (7, 7) at F and F+.
+        for j in range(7):
+            for k in range(7):
+                s0 = 0.0
+                sn = 0.0
+                for r in range(3):
+                    s0 += Jq[3 + r, j, k] * x[i, 14 + r]
+                    sn += Jq[3 + r, j, k] * F_next[i, r]
+                G0[j, k] = s0
+                Gn[j, k] = dtau_dq[i, j, k] - sn
+        for a in range(7):
+            for k in range(7):
+                s0 = 0.0
+                sn = 0.0
+                sv = 0.0
+                for c in range(7):
+                    s0 += Mi[a, c] * G0[c, k]
+                    sn += Mi[a, c] * Gn[c, k]
+                    sv += Mi[a, c] * (dtau_dv[i, c, k]
+                                      + (damping[c] if c == k else 0.0))
+                d_a0[a, k] = ddq_dq0[i, a, k] + s0
+                d_a0[a, 7 + k] = ddq_dv0[i, a, k] - Mi[a, k] * damping[k]
+                d_qn[a, k] = -sn
+                d_qn[a, 7 + k] = -sv
+        # The contact step's inputs y = (v_E, F, v_p) w.r.t. z.
+        dy[:] = 0.0
+        for r in range(3):
+            for k in range(7):
+                sE = 0.0
+                sP = 0.0
+                sA = 0.0
+                sAv = 0.0
+                sU = 0.0
+                for c in range(7):
+                    sE += Jq[3 + r, c, k] * x[i, 7 + c]
+                    sP += Jq[3 + r, c, k] * w_pred[i, c]
+                    sA += Ji[3 + r, c] * d_a0[c, k]
+                    sAv += Ji[3 + r, c] * d_a0[c, 7 + k]
+                    sU += Ji[3 + r, c] * Mi[c, k]
+                dy[r, k] = sE
+                dy[r, 7 + k] = Ji[3 + r, k]
+                dy[6 + r, k] = sP + dt * sA
+                dy[6 + r, 7 + k] = Ji[3 + r, k] + dt * sAv
+                dy[6 + r, 17 + k] = dt * sU
+            dy[3 + r, 14 + r] = 1.0
+            for s in range(3):
+                dy[6 + r, 14 + s] = mob[i, r, s]
+        dFn = dF_next[i]
+        for r in range(3):
+            for k in range(24):
+                acc = 0.0
+                for m in range(9):
+                    acc += dF_dy[i, r, m] * dy[m, k]
+                dFn[r, k] = acc
+        if keep[i]:
+            # d(dt Lambda) (F+ - F) at fixed F+ - F (q columns).
+            Bd = np.empty(7)
+            for c in range(7):
+                acc = 0.0
+                for r in range(3):
+                    acc += B[i, c, r] * (F_next[i, r] - x[i, 14 + r])
+                Bd[c] = acc
+            dL = np.empty((3, 7))
+            for r in range(3):
+                for k in range(7):
+                    acc = 0.0
+                    for c in range(7):
+                        acc += (Jq[3 + r, c, k] * Bd[c]
+                                + Ji[3 + r, c] * (d_qn[c, k] - d_a0[c, k]))
+                    dL[r, k] = dt * acc
+            for r in range(3):
+                for k in range(7):
+                    acc = 0.0
+                    for s in range(3):
+                        acc += S_inv_phi[i, r, s] * dL[s, k]
+                    dFn[r, k] += acc
+        dq = d_qddot[i]
+        for a in range(7):
+            for k in range(24):
+                acc = 0.0
+                if k < 14:
+                    acc = d_qn[a, k]
+                elif k >= 17:
+                    acc = Mi[a, k - 17]
+                for r in range(3):
+                    acc += B[i, a, r] * dFn[r, k]
+                dq[a, k] = acc
+        Zi = Z[i]
+        for a in range(7):
+            for k in range(24):
+                dv = dt * dq[a, k] + (1.0 if k == 7 + a else 0.0)
+                Zi[7 + a, k] = dv
+                Zi[a, k] = dt * dv + (1.0 if k == a else 0.0)
+        for r in range(3):
+            for k in range(24):
+                Zi[14 + r, k] = dFn[r, k]
+
+
+@njit(cache=True)
+def _cross_d(a, da, b, db, out, d_out):
+    """``a x b`` and its derivative (columns of ``da``, ``db``)."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    for k in range(da.shape[1]):
+        d_out[0, k] = (da[1, k] * b[2] + a[1] * db[2, k] - da[2, k] * b[1]
+                       - a[2] * db[1, k])
+        d_out[1, k] = (da[2, k] * b[0] + a[2] * db[0, k] - da[0, k] * b[2]
+                       - a[0] * db[2, k])
+        d_out[2, k] = (da[0, k] * b[1] + a[0] * db[1, k] - da[1, k] * b[0]
+                       - a[1] * db[0, k])
+
+
+@njit(cache=True)
+def _rotate_d(R, dR, p, out, d_out):
+    """``R p`` (p constant) and its derivative; ``dR`` (9, k) row-major
+    entries of ``R``."""
+    for r in range(3):
+        out[r] = R[r, 0] * p[0] + R[r, 1] * p[1] + R[r, 2] * p[2]
+        for k in range(dR.shape[1]):
+            d_out[r, k] = (dR[3 * r, k] * p[0] + dR[3 * r + 1, k] * p[1]
+                           + dR[3 * r + 2, k] * p[2])
+
+
+@njit(cache=True)
+def _inertia_d(R, dR, I_T, x, dx, out, d_out):
+    """``I_W x = R diag(I_T) R' x`` and its derivative."""
+    nk = dx.shape[1]
+    y = np.empty(3)
+    dy = np.empty((3, nk))
+    for a in range(3):  # y = I_T (R' x)
+        acc = 0.0
+        for r in range(3):
+            acc += R[r, a] * x[r]
+        y[a] = I_T[a] * acc
+        for k in range(nk):
+            acc = 0.0
+            for r in range(3):
+                acc += dR[3 * r + a, k] * x[r] + R[r, a] * dx[r, k]
+            dy[a, k] = I_T[a] * acc
+    for r in range(3):
+        out[r] = R[r, 0] * y[0] + R[r, 1] * y[1] + R[r, 2] * y[2]
+        for k in range(nk):
+            acc = 0.0
+            for a in range(3):
+                acc += dR[3 * r + a, k] * y[a] + R[r, a] * dy[a, k]
+            d_out[r, k] = acc
+
+
+@njit(cache=True)
+def tool_wrench(R, dR, w, dw, A, dA, F, dF, tool, W, dW):
+    """The flange wrench ``W = [tau_B; f_B]`` (:func:`~drake_softcto.
+    robot.welded_dynamics.tool_wrench`: the tool's Newton-Euler equation
+    solved for it) and ``dW`` (6, k) by forward mode, from ``R_WT``, the
+    angular velocity ``w``, ``A = [w_dot; a_E]`` and the tip force ``F``
+    with their derivatives (k columns). ``tool = [m, p_CE_T (3), p_CB_T
+    (3), I_T (3), g (3)]``."""
+    nk = dR.shape[1]
+    m = tool[0]
+    r_CE, d_r_CE = np.empty(3), np.empty((3, nk))
+    r_CB, d_r_CB = np.empty(3), np.empty((3, nk))
+    _rotate_d(R, dR, tool[1:4], r_CE, d_r_CE)
+    _rotate_d(R, dR, tool[4:7], r_CB, d_r_CB)
+    r_EC, d_r_EC = -r_CE, -d_r_CE
+    w_dot, d_w_dot = A[:3], dA[:3]
+    a_E, d_a_E = A[3:], dA[3:]
+    t1, d_t1 = np.empty(3), np.empty((3, nk))
+    t2, d_t2 = np.empty(3), np.empty((3, nk))
+    t3, d_t3 = np.empty(3), np.empty((3, nk))
+    _cross_d(w_dot, d_w_dot, r_EC, d_r_EC, t1, d_t1)
+    _cross_d(w, dw, r_EC, d_r_EC, t2, d_t2)
+    _cross_d(w, dw, t2, d_t2, t3, d_t3)
+    f_B = np.empty(3)
+    d_f_B = np.empty((3, nk))
+    for r in range(3):
+        f_B[r] = m * (a_E[r] + t1[r] + t3[r] - tool[10 + r]) - F[r]
+        for k in range(nk):
+            d_f_B[r, k] = m * (d_a_E[r, k] + d_t1[r, k] + d_t3[r, k]) - dF[
+                r, k]
+    Iw_dot, d_Iw_dot = np.empty(3), np.empty((3, nk))
+    Iw, d_Iw = np.empty(3), np.empty((3, nk))
+    _inertia_d(R, dR, tool[7:10], w_dot, d_w_dot, Iw_dot, d_Iw_dot)
+    _inertia_d(R, dR, tool[7:10], w, dw, Iw, d_Iw)
+    _cross_d(w, dw, Iw, d_Iw, t1, d_t1)
+    _cross_d(r_CB, d_r_CB, f_B, d_f_B, t2, d_t2)
+    _cross_d(r_CE, d_r_CE, F, dF, t3, d_t3)
+    for r in range(3):
+        W[r] = Iw_dot[r] + t1[r] - t2[r] - t3[r]
+        W[3 + r] = f_B[r]
+        for k in range(nk):
+            dW[r, k] = d_Iw_dot[r, k] + d_t1[r, k] - d_t2[r, k] - d_t3[r, k]
+            dW[3 + r, k] = d_f_B[r, k]
+
+
+@njit(cache=True)
+def wrench_partials(R_WT, R_WT_x, J, J_q, x, qddot_next, d_qddot, b, b_x,
+                    F_next, dF_next, tool, W, dW):
+    """The wrench of n steps and ``dW/d(x, u)`` (n, 6, 24): ``A = J
+    qddot+ + b``, ``dA = J d qddot+ + (dJ/dq qddot+, 0) + db``."""
+    n = x.shape[0]
+    nz = d_qddot.shape[2]
+    dR = np.zeros((9, nz))
+    dw = np.zeros((3, nz))
+    A = np.empty(6)
+    dA = np.empty((6, nz))
+    w = np.empty(3)
+    for i in range(n):
+        for r in range(9):
+            for k in range(14):
+                dR[r, k] = R_WT_x[i, r, k]
+        for r in range(3):
+            acc = 0.0
+            for c in range(7):
+                acc += J[i, r, c] * x[i, 7 + c]
+            w[r] = acc
+            for k in range(7):
+                acc = 0.0
+                for c in range(7):
+                    acc += J_q[i, r, c, k] * x[i, 7 + c]
+                dw[r, k] = acc
+                dw[r, 7 + k] = J[i, r, k]
+        for r in range(6):
+            acc = b[i, r]
+            for c in range(7):
+                acc += J[i, r, c] * qddot_next[i, c]
+            A[r] = acc
+            for k in range(nz):
+                acc = 0.0
+                for c in range(7):
+                    acc += J[i, r, c] * d_qddot[i, c, k]
+                if k < 7:
+                    for c in range(7):
+                        acc += J_q[i, r, c, k] * qddot_next[i, c]
+                if k < 14:
+                    acc += b_x[i, r, k]
+                dA[r, k] = acc
+        tool_wrench(R_WT[i], dR, w, dw, A, dA, F_next[i], dF_next[i], tool,
+                    W[i], dW[i])
+
+
+@njit(cache=True)
+def wrench_values(R_WT, J, x, qddot_next, b, F_next, tool, W):
+    """The wrench of n steps (:func:`tool_wrench` without derivatives)."""
+    none3, none6, none9 = np.empty((3, 0)), np.empty((6, 0)), np.empty(
+        (9, 0))
+    dW = np.empty((6, 0))
+    w = np.empty(3)
+    A = np.empty(6)
+    for i in range(x.shape[0]):
+        for r in range(3):
+            acc = 0.0
+            for c in range(7):
+                acc += J[i, r, c] * x[i, 7 + c]
+            w[r] = acc
+        for r in range(6):
+            acc = b[i, r]
+            for c in range(7):
+                acc += J[i, r, c] * qddot_next[i, c]
+            A[r] = acc
+        tool_wrench(R_WT[i], none9, w, none3, A, none6, F_next[i], none3,
+                    tool, W[i], dW)

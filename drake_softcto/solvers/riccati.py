@@ -1,0 +1,251 @@
+"""The DDP backward (Riccati) pass compiled (numba), box QP included.
+
+The recursion of :meth:`~drake_softcto.solvers.ddp.DDPSolver.
+backward_pass` (Tassa, Erez, Todorov 2012; with input bounds the box QP
+of Tassa, Mansard, Todorov 2014) over all knots in one call::
+
+    Q_x  = l_x + F_x' V_x          Q_u  = l_u + F_u' V_x
+    Q_xx = l_xx + F_x' V_xx F_x    Q_ux = l_ux + F_u' V_xx F_x
+    Q_uu = l_uu + F_u' V_xx F_u    H    = Q_uu + mu S^-2
+    [k, K] = -H^-1 [Q_u, Q_ux]     (the box QP's k and free-row K)
+    V_x  = Q_x + K' Q_uu k + K' Q_u + Q_ux' k
+    V_xx = Q_xx + K' Q_uu K + K' Q_ux + Q_ux' K   (symmetrized)
+    dV1 += k' Q_u,   dV2 += 1/2 k' Q_uu k.
+
+Returns ``ok = False`` where the Python pass returns None (``H`` not
+positive definite, a non-finite gain). Tested equal to the Python pass
+(which stays for full DDP's tensor terms).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _cholesky(H, Lf):
+    n = H.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            acc = H[i, j]
+            for k in range(j):
+                acc -= Lf[i, k] * Lf[j, k]
+            if i == j:
+                if not acc > 0.0:
+                    return False
+                Lf[i, i] = np.sqrt(acc)
+            else:
+                Lf[i, j] = acc / Lf[j, j]
+        for j in range(i + 1, n):
+            Lf[i, j] = 0.0
+    return True
+
+
+@njit(cache=True)
+def _cho_solve(Lf, B):
+    """``H^-1 B`` in place (B (n, m))."""
+    n, m = B.shape
+    for c in range(m):
+        for i in range(n):
+            acc = B[i, c]
+            for j in range(i):
+                acc -= Lf[i, j] * B[j, c]
+            B[i, c] = acc / Lf[i, i]
+        for i in range(n - 1, -1, -1):
+            acc = B[i, c]
+            for j in range(i + 1, n):
+                acc -= Lf[j, i] * B[j, c]
+            B[i, c] = acc / Lf[i, i]
+
+
+@njit(cache=True)
+def _qp_value(H, g, z):
+    return 0.5 * z @ (H @ z) + g @ z
+
+
+@njit(cache=True)
+def box_qp(H, g, lower, upper, k0, max_iterations=50):
+    """:func:`~drake_softcto.solvers.ddp.box_qp` (projected Newton,
+    Bertsekas 1982): ``(k, free)``."""
+    n = g.shape[0]
+    k = np.minimum(np.maximum(k0, lower), upper)
+    g_scale = 1.0 + np.max(np.abs(g))
+    free = np.ones(n, dtype=np.bool_)
+    for _ in range(max_iterations):
+        grad = g + H @ k
+        for i in range(n):
+            free[i] = not ((k[i] <= lower[i] and grad[i] > 0.0)
+                           or (k[i] >= upper[i] and grad[i] < 0.0))
+        m = 0
+        worst = 0.0
+        for i in range(n):
+            if free[i]:
+                m += 1
+                worst = max(worst, abs(grad[i]))
+        if m == 0 or worst <= 1e-13 * g_scale:
+            break
+        idx = np.flatnonzero(free)
+        H_ff = np.empty((m, m))
+        rhs = np.empty((m, 1))
+        for a in range(m):
+            rhs[a, 0] = -grad[idx[a]]
+            for b in range(m):
+                H_ff[a, b] = H[idx[a], idx[b]]
+        Lf = np.empty((m, m))
+        _cholesky(H_ff, Lf)
+        _cho_solve(Lf, rhs)
+        step = np.zeros(n)
+        for a in range(m):
+            step[idx[a]] = rhs[a, 0]
+        f0 = _qp_value(H, g, k)
+        alpha = 1.0
+        while True:
+            cand = np.minimum(np.maximum(k + alpha * step, lower), upper)
+            if _qp_value(H, g, cand) <= f0 + 1e-4 * (grad @ (cand - k)) or (
+                    alpha < 1e-12):
+                break
+            alpha *= 0.5
+        moved = np.max(np.abs(cand - k)) > 1e-15 * (1.0 + np.max(
+            np.abs(k)))
+        k = cand
+        if not moved:
+            break
+    grad = g + H @ k
+    for i in range(n):
+        free[i] = not ((k[i] <= lower[i] and grad[i] > 0.0)
+                       or (k[i] >= upper[i] and grad[i] < 0.0))
+    return k, free
+
+
+@njit(cache=True)
+def backward_pass(F_x, F_u, l_x, l_u, l_xx, l_uu, l_ux, mu, metric,
+                  bounded, lower, upper, u_bar, k, K):
+    """The pass (module doc) into ``k`` (N, nu) and ``K`` (N, nu, nx);
+    returns ``(ok, dV1, dV2)``. ``bounded``: apply the box ``lower <=
+    u_bar + k <= upper``."""
+    n, nx, nu = F_u.shape[0], F_u.shape[1], F_u.shape[2]
+    V_x = l_x[n].copy()
+    V_xx = l_xx[n].copy()
+    dV1 = 0.0
+    dV2 = 0.0
+    H = np.empty((nu, nu))
+    Lf = np.empty((nu, nu))
+    G = np.empty((nu, 1 + nx))
+    for i in range(n - 1, -1, -1):
+        Fx = np.ascontiguousarray(F_x[i])
+        Fu = np.ascontiguousarray(F_u[i])
+        VFx = V_xx @ Fx
+        VFu = V_xx @ Fu
+        Q_x = l_x[i] + Fx.T @ V_x
+        Q_u = l_u[i] + Fu.T @ V_x
+        Q_xx = l_xx[i] + Fx.T @ VFx
+        Q_ux = l_ux[i] + Fu.T @ VFx
+        Q_uu = l_uu[i] + Fu.T @ VFu
+        for a in range(nu):
+            for b in range(nu):
+                H[a, b] = Q_uu[a, b] + mu * metric[a, b]
+        if not _cholesky(H, Lf):
+            return False, 0.0, 0.0
+        for a in range(nu):
+            G[a, 0] = -Q_u[a]
+            for b in range(nx):
+                G[a, 1 + b] = -Q_ux[a, b]
+        _cho_solve(Lf, G)
+        if not np.isfinite(G.sum()):
+            return False, 0.0, 0.0
+        if bounded:
+            lo = lower - u_bar[i]
+            hi = upper - u_bar[i]
+            clamp = False
+            for a in range(nu):
+                if (G[a, 0] < lo[a] or G[a, 0] > hi[a] or lo[a] >= 0.0
+                        or hi[a] <= 0.0):
+                    clamp = True
+            if clamp:
+                kk, free = box_qp(H, Q_u, lo, hi, G[:, 0].copy())
+                G[:, :] = 0.0
+                G[:, 0] = kk
+                m = 0
+                for a in range(nu):
+                    m += free[a]
+                if m > 0:
+                    idx = np.flatnonzero(free)
+                    H_ff = np.empty((m, m))
+                    R = np.empty((m, nx))
+                    for a in range(m):
+                        for b in range(m):
+                            H_ff[a, b] = H[idx[a], idx[b]]
+                        for b in range(nx):
+                            R[a, b] = -Q_ux[idx[a], b]
+                    Lff = np.empty((m, m))
+                    _cholesky(H_ff, Lff)
+                    _cho_solve(Lff, R)
+                    for a in range(m):
+                        for b in range(nx):
+                            G[idx[a], 1 + b] = R[a, b]
+        kv = G[:, 0].copy()
+        Kv = np.ascontiguousarray(G[:, 1:])
+        k[i] = kv
+        K[i] = Kv
+        Quu_k = Q_uu @ kv
+        Quu_K = Q_uu @ Kv
+        V_x = Q_x + Kv.T @ Quu_k + Kv.T @ Q_u + Q_ux.T @ kv
+        V_xx = Q_xx + Kv.T @ Quu_K + Kv.T @ Q_ux + Q_ux.T @ Kv
+        V_xx = 0.5 * (V_xx + V_xx.T)
+        dV1 += kv @ Q_u
+        dV2 += 0.5 * kv @ Quu_k
+    return True, dV1, dV2
+
+
+@njit(cache=True)
+def reduced_gram(F_x, F_u, l_xx, l_uu, l_ux, c_x, c_u, reg):
+    """``(ok, M)``, ``M = G' H^-1 G`` (m, m) for the reduced
+    Gauss-Newton Hessian ``H`` of the local model (``reg`` added to each
+    ``Q_uu``) and columns ``G`` as per-knot terms ``c_x`` (N+1, nx, m),
+    ``c_u`` (N, nu, m): one backward factorization, then the closed-loop
+    forward pass of every column (:func:`~drake_softcto.solvers.kkt.
+    _riccati_solve`, the judge's). ``ok`` False when a ``Q_uu`` is not
+    positive definite."""
+    n, nx, nu = F_u.shape[0], F_u.shape[1], F_u.shape[2]
+    m = c_x.shape[2]
+    V_xx = l_xx[n].copy()
+    V_x = np.ascontiguousarray(c_x[n]).copy()
+    k = np.empty((n, nu, m))
+    K = np.empty((n, nu, nx))
+    Lf = np.empty((nu, nu))
+    H = np.empty((nu, nu))
+    M = np.zeros((m, m))
+    for i in range(n - 1, -1, -1):
+        A = np.ascontiguousarray(F_x[i])
+        B = np.ascontiguousarray(F_u[i])
+        VB = V_xx @ B
+        Q_uu = l_uu[i] + B.T @ VB + reg
+        Q_ux = l_ux[i] + VB.T @ A
+        Q_xx = l_xx[i] + A.T @ (V_xx @ A)
+        Q_x = np.ascontiguousarray(c_x[i]) + A.T @ V_x
+        Q_u = np.ascontiguousarray(c_u[i]) + B.T @ V_x
+        for a in range(nu):
+            for b in range(nu):
+                H[a, b] = Q_uu[a, b]
+        if not _cholesky(H, Lf):
+            return False, M
+        Ki = -Q_ux
+        ki = -Q_u
+        _cho_solve(Lf, Ki)
+        _cho_solve(Lf, ki)
+        K[i] = Ki
+        k[i] = ki
+        V_x = Q_x + Q_ux.T @ ki
+        V_xx = Q_xx + Q_ux.T @ Ki
+        V_xx = 0.5 * (V_xx + V_xx.T)
+    dx = np.zeros((nx, m))
+    for i in range(n):
+        Ki = np.ascontiguousarray(K[i])
+        du = np.ascontiguousarray(k[i]) + Ki @ dx
+        M -= np.ascontiguousarray(c_x[i]).T @ dx + np.ascontiguousarray(
+            c_u[i]).T @ du
+        dx = np.ascontiguousarray(F_x[i]) @ dx + np.ascontiguousarray(
+            F_u[i]) @ du
+    M -= np.ascontiguousarray(c_x[n]).T @ dx
+    return True, M

@@ -1,0 +1,158 @@
+"""The compiled welded core against the Drake AutoDiff reference."""
+
+import numpy as np
+import pytest
+
+from drake_softcto.autodiff import BatchDual
+from drake_softcto.contact.compiled import contact_step, law_parameters
+from drake_softcto.contact.force_model import ContactParameters
+from drake_softcto.contact.material import MaterialParameters
+from drake_softcto.contact.normal_models import (
+    HuntCrossleyModel,
+    KelvinVoigtModel,
+)
+from drake_softcto.robot import welded_kernels as kernels
+from drake_softcto.robot.linearly_implicit_contact import (
+    linearly_implicit_force,
+)
+from drake_softcto.robot.models import make_welded_plant
+from drake_softcto.robot.tool import ToolParameters
+from drake_softcto.robot.welded_compiled import CompiledWeldedDynamics
+from drake_softcto.robot.welded_dynamics import WeldedDynamics
+
+Q0 = np.array([0.0, 0.6, 0.0, -1.3, 0.0, 1.2, 0.0])
+HERTZ = MaterialParameters().contact_parameters(0.04, 0.3)
+LAWS = {"hertz": HERTZ,
+        "kelvin_voigt": ContactParameters(KelvinVoigtModel(2e3, 30.0), 0.45,
+                                          13.0, 0.49, 0.04, 0.3),
+        "hunt_crossley": ContactParameters(HuntCrossleyModel(4e4, 1.5, 50.0),
+                                           0.45, 13.0, 0.3, 0.04, 0.3)}
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return make_welded_plant(ToolParameters())
+
+
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_compiled_contact_step_equals_the_generic_step(law):
+    """Values, ``dF+/d(v_E, F, v_p)`` and ``S^-1 Phi'`` against the
+    scalar-generic step under BatchDual, random forces (some lost at the
+    start or at the end), velocities, mobilities, tilted normals and
+    curvatures; both branches exercised."""
+    contact = LAWS[law]
+    prm = law_parameters(contact)
+    rng = np.random.default_rng(4)
+    dF, S_phi = np.zeros((3, 9)), np.zeros((3, 3))
+    pressed = 0
+    for trial in range(200):
+        N = rng.standard_normal(3) if trial % 2 else np.array([0., 0., 1.])
+        N /= np.linalg.norm(N)
+        F = rng.uniform(-1.0, 8.0) * N + rng.standard_normal(3)
+        v_E, v_p = 0.05 * rng.standard_normal((2, 3))
+        A = rng.standard_normal((3, 3))
+        mob = 0.04 * (0.1 * A @ A.T + 0.05 * np.eye(3))
+        kappa = float(rng.uniform(-20.0, 20.0))
+        F_next, keep = contact_step(prm, F, v_E, v_p, mob, kappa, 0.04, N,
+                                    dF, S_phi, True)
+        y = BatchDual.seed(np.hstack([v_E, F, v_p])[None])
+        out = linearly_implicit_force(
+            tuple(y[3:6]), tuple(y[0:3]), tuple(y[6:9]),
+            tuple(map(tuple, mob[:, :, None])), np.array([kappa]), 0.04,
+            contact, tuple(N))
+        assert keep == bool(np.asarray(out[3]).reshape(-1)[0])
+        exact = BatchDual.values(list(out[0]))[0]
+        assert np.max(np.abs(F_next - exact)) <= 1e-12 * (1 + np.max(
+            np.abs(exact)))
+        if not keep:
+            assert not F_next.any() and not dF.any()
+            continue
+        pressed += 1
+        jac = BatchDual.jacobian(list(out[0]))[0]
+        assert np.max(np.abs(dF - jac)) <= 1e-11 * (1 + np.max(np.abs(jac)))
+        S = np.array(out[1])[:, :, 0]
+        phi_v = np.array(out[2])[:, :, 0]
+        assert np.allclose(S_phi, np.linalg.solve(S, phi_v), rtol=0,
+                           atol=1e-11)
+    assert 40 < pressed < 190
+
+
+def _trajectory(reference, n, seed):
+    """A pressing, sliding trajectory that is not a rollout."""
+    rng = np.random.default_rng(seed)
+    x0 = np.concatenate([Q0, np.zeros(7), [0.0, 0.0, 5.0]])
+    u = reference.quasi_static_input(x0) + rng.normal(0.0, 2.0, (n, 7))
+    x = reference.rollout(x0, u)
+    x[:, :14] += rng.normal(0.0, 1e-3, (n + 1, 14))
+    x[:, 14:] += rng.normal(0.0, 0.05, (n + 1, 3))
+    return x, u
+
+
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_compiled_model_equals_drake_autodiff(robot, law):
+    """Rollout, kinematics, wrench and every Jacobian of the compiled
+    model against the Drake AutoDiffXd model (``model.derivatives:
+    drake_autodiff``), at random states off any rollout, for each normal
+    law, with curvature, from the step cache and from scratch."""
+    n, dt = 6, 0.04
+    kappa = np.linspace(-15.0, 20.0, n)
+    reference = WeldedDynamics(robot, LAWS[law], dt, n, kappa=kappa)
+    compiled = CompiledWeldedDynamics(robot, LAWS[law], dt, n, kappa=kappa)
+    x, u = _trajectory(reference, n, seed=5)
+    assert np.max(np.abs(compiled.rollout(x[0], u)
+                         - reference.rollout(x[0], u))) < 1e-11
+    for cached in (False, True):
+        if cached:  # the linearization reads the steps just taken
+            for i in range(n):
+                compiled.step(x[i], u[i], i)
+        a, b = reference.linearize(x, u), compiled.linearize(x, u)
+        for name in ("F_x", "F_u", "x_next", "wrench", "wrench_x",
+                     "wrench_u"):
+            A, B = getattr(a, name), getattr(b, name)
+            assert np.max(np.abs(A - B)) <= 1e-10 * (1 + np.max(np.abs(A)))
+        for name in ("p_WE", "R_WT", "v_WE", "w_WT", "p_WE_x", "R_WT_x",
+                     "V_WE_x"):
+            A, B = getattr(a.kinematics, name), getattr(b.kinematics, name)
+            assert np.max(np.abs(A - B)) < 1e-11
+    ka, wa = reference.kinematics_and_wrench(x, u)
+    compiled.rollout(x[0], u)
+    kb, wb = compiled.kinematics_and_wrench(x, u)
+    assert np.max(np.abs(wa - wb)) < 1e-11
+
+
+def test_bias_and_its_partials_equal_drake_autodiff(robot):
+    """``Jdot qdot`` and ``d(Jdot qdot)/d(q, qdot)`` in closed form
+    against Drake's bias acceleration and its AutoDiffXd derivatives."""
+    reference = WeldedDynamics(robot, HERTZ, 0.04, 3)
+    rng = np.random.default_rng(6)
+    q = Q0 + rng.normal(0.0, 0.4, (3, 7))
+    v = rng.normal(0.0, 0.8, (3, 7))
+    terms = reference.arm.terms(range(3), q, v, np.zeros((3, 7)),
+                                np.zeros((3, 3)))
+    exact = reference.arm.derivatives(q, v, [(terms.qddot, np.zeros(
+        (3, 3)))], terms.M_inv)
+    for i in range(3):
+        J_q, b, b_x = np.empty((6, 7, 7)), np.empty(6), np.empty((6, 14))
+        kernels.jacobian_derivative(terms.J[i], J_q)
+        kernels.bias(J_q, v[i], b)
+        kernels.bias_partials(terms.J[i], J_q, v[i], b_x)
+        assert np.max(np.abs(J_q - exact.J_q[i])) < 1e-12
+        assert np.max(np.abs(b - terms.bias[i])) < 1e-11
+        assert np.max(np.abs(b_x - exact.bias_x[i])) < 1e-10
+
+
+def test_compiled_linearization_matches_finite_differences(robot):
+    n = 3
+    compiled = CompiledWeldedDynamics(robot, HERTZ, 0.04, n,
+                                      kappa=np.full(n, 10.0))
+    x, u = _trajectory(compiled, n, seed=7)
+    lin = compiled.linearize(x, u)
+    h = 1e-6
+    for i in range(n):
+        z = np.concatenate([x[i], u[i]])
+        jac = np.stack([(compiled.step((z + e)[:17], (z + e)[17:], i)
+                         - compiled.step((z - e)[:17], (z - e)[17:], i))
+                        / (2 * h) for e in h * np.eye(24)], axis=1)
+        scale = np.max(np.abs(jac))
+        assert np.max(np.abs(lin.F_x[i] - jac[:, :17])) < 1e-6 * scale
+        assert np.max(np.abs(lin.F_u[i] - jac[:, 17:])) < 1e-6 * scale
