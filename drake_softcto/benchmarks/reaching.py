@@ -29,6 +29,15 @@ arm through Pinocchio's analytic ABA derivatives
 (:class:`PinocchioArmReachingProblem`, the welded model's optional
 backend), so that the solver itself is compared with the same
 derivatives Crocoddyl uses.
+
+Crocoddyl at its best: Pinocchio's ABA has no joint damping, so the
+damped problem needs the Python actuation above on Crocoddyl's side. The
+``undamped_*`` keys compare the same problem without damping
+(``ReachingTask(joint_damping=False)``), where Crocoddyl runs its C++
+``ActuationModelFull`` with no Python in its loop, against our DDP on
+:class:`CompiledArmReachingProblem` (each the median of three solves in
+one run; both to convergence, Crocoddyl's ``th_stop`` 1e-9, ours the
+relative decrement 1e-9).
 """
 
 from __future__ import annotations
@@ -57,6 +66,11 @@ class ReachingTask:
     terminal_goal_weight: float = 1e3
     state_weight: float = 1e-2
     input_weight: float = 1e-4
+    #: The URDF's joint damping in the dynamics. Off: the problem
+    #: Crocoddyl states with its C++ ``ActuationModelFull`` (Pinocchio's
+    #: ABA applies no damping), for a comparison without Python
+    #: callbacks on its side.
+    joint_damping: bool = True
 
 
 class ArmReachingProblem:
@@ -79,7 +93,8 @@ class ArmReachingProblem:
         self.goal = p0 + np.asarray(task.goal_offset, dtype=float)
         self.X_L7E = self.robot.tip_frame.CalcPose(
             context, plant.GetFrameByName("iiwa_link_7", self.robot.iiwa))
-        self.damping = self.arm.damping.copy()
+        self.damping = (self.arm.damping.copy() if task.joint_damping
+                        else np.zeros(7))
 
     def close(self) -> None:
         self.parallel.close()
@@ -210,6 +225,93 @@ class PinocchioArmReachingProblem(ArmReachingProblem):
         return self._model(x, u, qddot_x, M_inv, p, J)
 
 
+class CompiledArmReachingProblem(PinocchioArmReachingProblem):
+    """The Pinocchio problem with the hot paths of the welded model's
+    compiled core: each forward pass in one call (``crba``,
+    ``nonLinearEffects`` and the tip's placement per knot from Pinocchio,
+    the solve and the feedback compiled: :func:`~drake_softcto.robot.
+    welded_kernels.arm_step`), the cost reading the tips that pass
+    computed, the linearization one ``computeABADerivatives`` and one
+    frame Jacobian per knot. Its Drake twin (``joint_damping`` on) is
+    :class:`ArmReachingProblem`; the Drake-side problem only supplies
+    the start, goal and gravity torques."""
+
+    def __init__(self, task: ReachingTask, horizon: int):
+        super().__init__(task, horizon)
+        self._tips: tuple | None = None  # (x bytes, tips)
+        self._world = self.pin.Convention.WORLD
+        self._no_gain = np.zeros((1, 7, 14))
+
+    def rollout_closed_loop(self, x0, u_ff, x_bar=None, K=None,
+                            bounds=None):
+        from drake_softcto.robot.welded_kernels import arm_step
+
+        if bounds is not None:
+            raise ValueError("the reaching problem has no input bounds")
+        pin, model, data, frame = self.pin, self.model, self.data, \
+            self.frame
+        n = u_ff.shape[0]
+        x = np.empty((n + 1, 14))
+        u = np.empty((n, 7))
+        x[0] = x0
+        tips = np.empty((n + 1, 3))
+        c = np.ascontiguousarray
+        u_ff = c(u_ff, dtype=float)
+        feedback = K is not None
+        if feedback:
+            x_bar, K = c(x_bar, dtype=float), c(K, dtype=float)
+        else:
+            x_bar, K = x, self._no_gain
+        for i in range(n):
+            q = x[i, :7]
+            M = pin.crba(model, data, q, self._world)
+            tips[i] = pin.updateFramePlacement(model, data,
+                                               frame).translation
+            nle = pin.nonLinearEffects(model, data, q, x[i, 7:])
+            if not arm_step(M, nle, i, x, u, u_ff, x_bar, K, feedback,
+                            self.damping, self.task.dt):
+                return None
+        pin.framesForwardKinematics(model, data, x[n, :7])
+        tips[n] = data.oMf[frame].translation
+        self._tips = (x.tobytes(), tips)
+        return x, u
+
+    def step(self, x, u, i):
+        out = self.rollout_closed_loop(x, np.asarray(u)[None])
+        if out is None:
+            raise ArithmeticError("the step is not finite")
+        return out[0][1]
+
+    def _tip(self, x: np.ndarray) -> np.ndarray:
+        if self._tips is not None and self._tips[0] == x.tobytes():
+            return self._tips[1]
+        return super()._tip(x)
+
+    def calc_diff(self, x: np.ndarray, u: np.ndarray) -> QuadraticModel:
+        pin, model, data = self.pin, self.model, self.data
+        n = self.horizon
+        qddot_x = np.empty((n, 7, 14))
+        M_inv = np.empty((n, 7, 7))
+        p = np.empty((n + 1, 3))
+        J = np.zeros((n + 1, 3, 14))
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        tau = u - self.damping * x[:n, 7:]
+        for k in range(n):
+            a_q, a_v, M_inv[k] = pin.computeABADerivatives(
+                model, data, x[k, :7], x[k, 7:], tau[k])
+            qddot_x[k, :, :7] = a_q
+            qddot_x[k, :, 7:] = a_v
+            J[k, :, :7] = pin.getFrameJacobian(model, data, self.frame,
+                                               world)[:3]
+            p[k] = pin.updateFramePlacement(model, data,
+                                            self.frame).translation
+        qddot_x[:, :, 7:] -= M_inv * self.damping[None, None, :]
+        J[n, :, :7] = pin.computeFrameJacobian(model, data, x[n, :7],
+                                               self.frame, world)[:3]
+        p[n] = pin.updateFramePlacement(model, data, self.frame).translation
+        return self._model(x, u, qddot_x, M_inv, p, J)
+
+
 def solve_ours(problem: ArmReachingProblem, tolerance: float = 1e-9,
                max_iterations: int = 200) -> dict:
     """Our DDP on the reaching problem (after one warm-up linearization,
@@ -282,8 +384,11 @@ def solve_crocoddyl(problem: ArmReachingProblem, max_iterations: int = 200,
         def torqueTransform(self, data, x, u):  # noqa: N802
             data.Mtau[:, :] = np.eye(nv)
 
-    actuation = DampedActuation()
     t = problem.task
+    # Without joint damping Crocoddyl's own C++ actuation states the
+    # problem exactly (no Python callback in its loop).
+    actuation = (DampedActuation() if t.joint_damping
+                 else crocoddyl.ActuationModelFull(state))
 
     def costs(goal_weight: float, with_input: bool):
         total = crocoddyl.CostModelSum(state, nv)
@@ -359,8 +464,41 @@ def run(horizons=(100, 200), workers: int = 2) -> dict:
                     "max_state_difference": float(np.max(np.abs(
                         x_c - ours["x_trj"]))),
                 })
+            if crocoddyl_available():
+                row.update(_cpp_comparison(n))
             rows.append(row)
         finally:
             problem.close()
     return {"task": "iiwa14 reaching, arm only, dt 0.01 s",
             "crocoddyl": crocoddyl_available(), "cases": rows}
+
+
+def _cpp_comparison(n: int, repeats: int = 3) -> dict:
+    """The problem without joint damping: our DDP on the compiled
+    problem against Crocoddyl's FDDP with its C++ ``ActuationModelFull``
+    (median of ``repeats`` solves each, in this run)."""
+    task = ReachingTask(joint_damping=False)
+    ours_problem = CompiledArmReachingProblem(task, n)
+    croc_problem = ArmReachingProblem(task, n, workers=1)
+    try:
+        ours = [solve_ours(ours_problem) for _ in range(repeats)]
+        croc = [solve_crocoddyl(croc_problem) for _ in range(repeats)]
+    finally:
+        ours_problem.close()
+        croc_problem.close()
+    t_ours = float(np.median([r["time_s"] for r in ours]))
+    t_croc = float(np.median([r["time_s"] for r in croc]))
+    return {
+        "undamped_ours_compiled_time_s": t_ours,
+        "undamped_ours_compiled_iterations": ours[0]["iterations"],
+        "undamped_ours_compiled_cost": ours[0]["cost"],
+        "undamped_ours_compiled_status": ours[0]["status"],
+        "undamped_crocoddyl_cpp_time_s": t_croc,
+        "undamped_crocoddyl_cpp_iterations": croc[0]["iterations"],
+        "undamped_crocoddyl_cpp_cost": croc[0]["cost"],
+        "undamped_our_cost_of_crocoddyl_solution": ours_problem.calc(
+            croc[0]["x_trj"], croc[0]["u_trj"]),
+        "undamped_ours_compiled_over_crocoddyl_cpp_time": t_ours / t_croc,
+        "undamped_max_state_difference": float(np.max(np.abs(
+            croc[0]["x_trj"] - ours[0]["x_trj"]))),
+    }

@@ -575,6 +575,25 @@ def markdown(section: dict) -> str:
                 f"{r.get('crocoddyl_iterations', '-')} | "
                 f"{_fmt(r.get('crocoddyl_cost'), '.8e')} | "
                 f"{_fmt(r.get('ours_over_crocoddyl_time'), '.1f')} |")
+        cpp = [r for r in reach["cases"]
+               if "undamped_crocoddyl_cpp_time_s" in r]
+        if cpp:
+            lines += ["", "Without joint damping (Crocoddyl's C++ "
+                      "ActuationModelFull; ours compiled):", "",
+                      "| N | ours [s] | ours it | Crocoddyl [s] | "
+                      "Crocoddyl it | cost difference | ours / Crocoddyl |",
+                      "|---|---|---|---|---|---|---|"]
+            for r in cpp:
+                gap = (r["undamped_ours_compiled_cost"]
+                       - r["undamped_crocoddyl_cpp_cost"])
+                ratio = r["undamped_ours_compiled_over_crocoddyl_cpp_time"]
+                lines.append(
+                    f"| {r['horizon']} | "
+                    f"{_fmt(r['undamped_ours_compiled_time_s'], '.4f')} | "
+                    f"{r['undamped_ours_compiled_iterations']} | "
+                    f"{_fmt(r['undamped_crocoddyl_cpp_time_s'], '.4f')} | "
+                    f"{r['undamped_crocoddyl_cpp_iterations']} | "
+                    f"{_fmt(gap, '.1e')} | {_fmt(ratio, '.2f')} |")
         if not reach["crocoddyl"]:
             lines.append("\nCrocoddyl is not installed (pip install "
                          "'drake-softcto[bench]').")

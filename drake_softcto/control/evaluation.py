@@ -77,12 +77,70 @@ def compare_modes(config: cfg.Config, world: cfg.Config, trajectory: dict,
                 "position_only", settle_time=settle)
         m = rollout_metrics(rollouts[mode], trajectory)
         metrics[mode] = {"normal_force_rmse_N": m["normal_force_rmse_N"],
+                         "feasible_normal_force_rmse_N":
+                             feasible_force_rmse(rollouts[mode], trajectory,
+                                                 config),
                          "path_rmse_mm": 1e3 * m["path_rmse_m"],
                          "max_normal_force_N": m["max_normal_force_N"],
                          "min_normal_force_N": m["min_normal_force_N"],
+                         "constraint_violation": closed_loop_violation(
+                             rollouts[mode], controller_sets(config,
+                                                             planner)),
                          "simulation_wall_time_s":
                              m["simulation_wall_time_s"]}
+        if mode == "mpc":
+            metrics[mode].update(controller.record.plan_summary())
     return metrics, rollouts, controller
+
+
+def controller_sets(config: cfg.Config,
+                    planner: RecedingHorizonPlanner | None):
+    """The planner's constraint sets (of ``planner`` if given)."""
+    if planner is not None:
+        return planner.full.sets
+    from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
+
+    return WeldedSoftContactProblem(config).sets
+
+
+def feasible_force_rmse(rollout: ExecutedRollout, trajectory: dict,
+                        config: cfg.Config) -> float:
+    """Normal-force RMSE [N] against the reference profile limited to
+    the task's ``[min_normal_force, max_normal_force]``: the force a
+    feasible plan can follow (a capped profile's uncapped reference
+    rewards exceeding the cap)."""
+    mask = rollout.during_plan()
+    t = rollout.times[mask]
+    knots = np.asarray(trajectory["times"], dtype=float)
+    F_d = np.interp(t, knots, np.asarray(trajectory["reference_force"])[
+        :, 2])
+    task = config.task
+    F_d = np.clip(F_d, task.min_normal_force, task.max_normal_force)
+    e = rollout.F_W[mask, 2] - F_d
+    return float(np.sqrt(np.mean(e * e)))
+
+
+def closed_loop_violation(rollout: ExecutedRollout, sets) -> dict:
+    """The largest violation of each set the closed loop can be judged
+    on, over the task (natural units): joint positions and velocities
+    (rad, rad/s), commanded torques (N m), the normal-force bounds (N);
+    the centripetal-friction row needs the path's curvature and is not
+    measured here."""
+    mask = rollout.during_plan()
+    q, v, tau = rollout.q[mask], rollout.v[mask], rollout.tau[mask]
+    f = rollout.F_W[mask] @ np.asarray(sets.normal, dtype=float)
+
+    def beyond(values, lower, upper):
+        return float(max(np.max(values - upper), np.max(lower - values),
+                         0.0)) if values.size else 0.0
+
+    out = {"joint_positions": beyond(q, sets.q_lower, sets.q_upper),
+           "effort": beyond(tau, -sets.effort_limit, sets.effort_limit),
+           "min_normal_force": beyond(f, sets.min_normal_force, np.inf),
+           "max_normal_force": beyond(f, -np.inf, sets.max_normal_force)}
+    if sets.v_limit is not None:
+        out["joint_velocities"] = beyond(v, -sets.v_limit, sets.v_limit)
+    return out
 
 
 #: The default mismatch grid: pad modulus factors and height offsets [m].

@@ -8,7 +8,11 @@ WeldedSoftContactProblem.window`), warm-started from the previous
 solution shifted by the elapsed time (its inputs rolled out from the
 measurement), with at most ``mpc.iterations`` ADMM iterations of
 ``mpc.ddp_iterations`` DDP iterations (no polish, no stationarity test:
-the budget, not a tolerance, ends the solve). Its line search starts
+the budget, not a tolerance, ends the solve), its splitting (scaled
+duals, projections, penalties) carried from the last update to the new
+knot times (:meth:`~drake_softcto.solvers.admm.ADMMDuals.at_times`):
+fresh zero duals at every update made each bound a weak quadratic pull
+(57 % of the plans over a 5.5 N cap, 6.04 N in the loop). Its line search starts
 from the step the last update left (:attr:`~drake_softcto.solvers.admm.
 ADMMResult.next_step`) and takes the first accepted trial (``DDPOptions.
 expand_steps`` off): on the eight with mismatch 1.56 rollouts per update
@@ -106,10 +110,13 @@ class RecedingHorizonPlanner:
             stationarity_test=False, expand_steps=False)
         self._previous: tuple | None = None
         self._first_step = 1.0
+        #: The last update's splitting and knot times (duals carried).
+        self._duals: tuple | None = None
 
     def reset(self) -> None:
         self._previous = None
         self._first_step = 1.0
+        self._duals = None
 
     def _guess(self, x0: np.ndarray, times: np.ndarray):
         w = self.window
@@ -142,10 +149,15 @@ class RecedingHorizonPlanner:
             # The welded model has no unstable mode: the shifted inputs
             # rolled out from the measurement are the warm start.
             x = w.dynamics.rollout(x0, u)
+        duals = None
+        if self._duals is not None and self.config.mpc.carry_duals:
+            duals = self._duals[1].at_times(self._duals[0], times)
         result = ADMMSolver(w, options).solve(
             u, x, initial_is_rollout=self._previous is not None,
-            first_step=self._first_step)
+            first_step=self._first_step, duals=duals, reproject=True)
         self._first_step = result.next_step
+        if result.duals is not None:
+            self._duals = (times, result.duals)
         if result.x_trj is not None and np.all(np.isfinite(result.x_trj)):
             x, u = result.x_trj, result.u_trj
         self._previous = (times, x, u)
@@ -168,6 +180,34 @@ class MpcRecord:
     statuses: list = field(default_factory=list)
     overruns: int = 0
     skipped: int = 0
+    #: Each plan's largest violation per set (natural units).
+    plan_violations: list = field(default_factory=list)
+    #: The violation a plan may have and still count as feasible: the
+    #: KKT judge's feasibility tolerance in each set's unit.
+    plan_tolerances: dict = field(default_factory=dict)
+
+    def plan_summary(self) -> dict:
+        """``plans_violating_fraction`` (plans with any set beyond its
+        tolerance), per set, and each set's largest plan violation."""
+        if not self.plan_violations:
+            return {"plans_violating_fraction": None}
+        names = list(self.plan_violations[0])
+        tol = self.plan_tolerances
+
+        def over(v, name):
+            return v[name] > tol.get(name, 0.0)
+
+        return {
+            "plans_violating_fraction": float(np.mean([
+                any(over(v, n) for n in names)
+                for v in self.plan_violations])),
+            "plans_violating_fraction_per_set": {
+                n: float(np.mean([over(v, n) for v in self.plan_violations]))
+                for n in names},
+            "plan_violation_max": {
+                n: float(max(v[n] for v in self.plan_violations))
+                for n in names},
+        }
 
     def summary(self, period: float) -> dict:
         c = 1e3 * np.asarray(self.compute_s)
@@ -222,7 +262,12 @@ class MpcController(LeafSystem):
         self.first_plan = first
         self.plans = [(-np.inf, first)]
         self.busy_until = -np.inf
-        self.record = MpcRecord()
+        tol = self.planner.config.solver.kkt_feasibility_tolerance
+        # Units: 1 rad, 1 N; 10 N m for the torques (the judge's).
+        self.record = MpcRecord(plan_tolerances={
+            "joint_limits": tol, "input_limits": 10.0 * tol,
+            "min_normal_force": tol, "max_normal_force": tol,
+            "centripetal_friction": tol})
 
     def _update(self, context) -> None:
         s = context.get_time()
@@ -241,6 +286,8 @@ class MpcController(LeafSystem):
         if c > self.period:
             self.record.overruns += 1
         r = self.record
+        r.plan_violations.append(self.planner.window.violations(
+            plan.model_x, plan.model_u))
         r.times.append(s)
         r.compute_s.append(c)
         r.iterations.append(plan.iterations)

@@ -308,6 +308,9 @@ class MpcConfig:
     horizon: int = 25
     iterations: int = 1
     ddp_iterations: int = 1
+    #: Carry the ADMM splitting (duals, projections, penalties) from
+    #: update to update (``False``: zero duals at every update).
+    carry_duals: bool = True
 
 
 @dataclass

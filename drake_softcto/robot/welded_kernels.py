@@ -567,3 +567,35 @@ def wrench_values(R_WT, J, x, qddot_next, b, F_next, tool, W):
             A[r] = acc
         tool_wrench(R_WT[i], none9, w, none3, A, none6, F_next[i], none3,
                     tool, W[i], dW)
+
+
+@njit(cache=True)
+def arm_step(M, nle, i, x_trj, u_trj, u_ff, x_bar, K, feedback, damping,
+             dt):
+    """Step ``i`` of the arm alone (14 states, semi-implicit Euler with
+    ``qddot = M^-1 (u - D qdot - nle)``), the input as in :func:`step`
+    (``u_ff[i] + K[i] (x[i] - x_bar[i])`` with ``feedback``). False when
+    ``M`` is not positive definite or the new state is not finite."""
+    x = x_trj[i]
+    u = u_trj[i]
+    for a in range(7):
+        acc = u_ff[i, a]
+        if feedback:
+            for b in range(14):
+                acc += K[i, a, b] * (x[b] - x_bar[i, b])
+        u[a] = acc
+    L = np.empty((7, 7))
+    if not _cholesky(M, L):
+        return False
+    rhs = np.empty((7, 1))
+    for a in range(7):
+        rhs[a, 0] = u[a] - damping[a] * x[7 + a] - nle[a]
+    _cho_solve(L, rhs)
+    x_next = x_trj[i + 1]
+    finite = True
+    for a in range(7):
+        x_next[7 + a] = x[7 + a] + dt * rhs[a, 0]
+        x_next[a] = x[a] + dt * x_next[7 + a]
+        finite = finite and np.isfinite(x_next[a]) and np.isfinite(
+            x_next[7 + a])
+    return finite

@@ -266,6 +266,30 @@ class ADMMDuals:
                          shift(self.z_x), shift(self.z_u), shift(self.c_hat))
 
 
+    def at_times(self, times: np.ndarray, new_times: np.ndarray
+                 ) -> ADMMDuals:
+        """The splitting of knots at ``times`` (N+1) carried to knots at
+        ``new_times`` (N+1; a receding horizon moved by any fraction of a
+        knot): every per-knot array interpolated linearly in time, held
+        at its ends; the penalties kept."""
+        times = np.asarray(times, dtype=float)
+        new_times = np.asarray(new_times, dtype=float)
+
+        def at(a):
+            if a is None:
+                return None
+            a = np.asarray(a, dtype=float)
+            t, s = times[:a.shape[0]], new_times[:a.shape[0]]
+            flat = a.reshape(a.shape[0], -1)
+            out = np.stack([np.interp(s, t, flat[:, j])
+                            for j in range(flat.shape[1])], axis=1)
+            return out.reshape((s.size,) + a.shape[1:])
+
+        return ADMMDuals(at(self.w_x), at(self.w_u), at(self.y),
+                         self.rho.copy(), float(self.rho_c), at(self.z_x),
+                         at(self.z_u), at(self.c_hat))
+
+
 def shift_knots(a: np.ndarray, knots: int) -> np.ndarray:
     """Per-knot rows ``a`` (first axis) ``knots`` knots later, the last
     row repeated at the end (a new array; a receding horizon's shift)."""
@@ -425,7 +449,8 @@ class ADMMSolver:
               initial_is_rollout: bool = True,
               on_iterate: Callable | None = None,
               duals: ADMMDuals | None = None,
-              first_step: float = 1.0) -> ADMMResult:
+              first_step: float = 1.0,
+              reproject: bool = False) -> ADMMResult:
         """Solve from ``u_init`` (and ``x_init``, its rollout, or with
         ``initial_is_rollout = False`` any reference; see
         :meth:`DDPSolver.solve`).
@@ -437,7 +462,11 @@ class ADMMSolver:
         ``duals``: a previous solve's splitting (:attr:`ADMMResult.
         duals`, e.g. :meth:`ADMMDuals.shifted`) to start from instead of
         zero duals and the default penalties (a warm start of the dual
-        side; shapes must match the problem's).
+        side; shapes must match the problem's); with ``reproject`` its
+        projections are replaced by the projection step at the new guess
+        (``Proj(z + w)``, ``clip(c + y)``; a receding horizon's guess
+        starts from a new measurement, where the carried projections are
+        stale).
         ``first_step``: the first trial of the DDP's first line search
         (with ``step_growth``; :attr:`ADMMResult.next_step` of a previous
         solve, e.g. the last receding-horizon update's).
@@ -456,7 +485,7 @@ class ADMMSolver:
         ddp.next_step = float(first_step)
         run = _Run(trace=ADMMTrace(), on_iterate=on_iterate)
         st = self._initial_splitting(aug, ddp, u_init, x_init,
-                                     initial_is_rollout, duals)
+                                     initial_is_rollout, duals, reproject)
         if st is None:
             return self._finish(None, np.array(u_init, dtype=float),
                                 "numerical_failure",
@@ -504,7 +533,8 @@ class ADMMSolver:
     # -- the steps of one iteration (paper Alg. 1; module docstring) -------
     def _initial_splitting(self, aug, ddp, u_init, x_init,
                            initial_is_rollout: bool,
-                           duals: ADMMDuals | None) -> _Splitting | None:
+                           duals: ADMMDuals | None,
+                           reproject: bool = False) -> _Splitting | None:
         """The starting iterate and splitting: projections of the guess,
         zero duals and the default penalties, or a previous solve's
         ``duals``; None when the initial rollout fails."""
@@ -544,6 +574,13 @@ class ADMMSolver:
             st.rho, st.rho_c = duals.rho.copy(), float(duals.rho_c)
             if c is not None:
                 st.c_hat, st.y = duals.c_hat.copy(), duals.y.copy()
+            if reproject:
+                # The projection step with the carried duals at the new
+                # guess: z_hat = Proj(z + w), c_hat = clip(c + y).
+                st.zx_hat, st.zu_hat = p.project(x[:, aug.sx] + st.wx,
+                                                 u[:, aug.su] + st.wu)
+                if c is not None:
+                    st.c_hat = np.clip(c + st.y, st.c_lower, st.c_upper)
         return st
 
     def _ddp_block(self, st: _Splitting, aug, ddp, start, run: _Run):

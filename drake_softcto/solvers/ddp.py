@@ -354,6 +354,11 @@ class DDPSolver:
         o, p = self.options, self.problem
         start = time.perf_counter()
         trace = DDPTrace()
+        if not self.regularization <= o.max_regularization:
+            # A solve that stalled left mu past its cap; a later solve of
+            # the same solver (the ADMM's next DDP block) starts afresh
+            # (it once grew by 10x per block to inf and said 'diverged').
+            self.regularization = o.initial_regularization
         u = np.array(u_init, dtype=float)
         if not initial_is_rollout:
             started = self._stabilized_start(np.array(x_init, dtype=float),

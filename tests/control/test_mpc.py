@@ -63,3 +63,70 @@ def test_mpc_needs_the_welded_model():
     config = load_config(text=LINE)
     assert isinstance(MpcController(RecedingHorizonPlanner(config), 0.5,
                                     1.0).first_plan.status, str)
+
+
+def test_duals_carried_to_the_next_update_times():
+    """The splitting moves with the horizon: at the same knot times it is
+    unchanged, one knot later it is :meth:`ADMMDuals.shifted`, half a
+    knot later the average of the two, the penalties kept."""
+    from drake_softcto.solvers.admm import ADMMDuals
+
+    rng = np.random.default_rng(3)
+    n = 6
+    times = 0.04 * np.arange(n + 1)
+    d = ADMMDuals(rng.standard_normal((n + 1, 4)), rng.standard_normal(
+        (n, 2)), rng.standard_normal((n + 1, 3)), np.array([0.1, 0.3]),
+        0.02, rng.standard_normal((n + 1, 4)), rng.standard_normal((n, 2)),
+        rng.standard_normal((n + 1, 3)))
+    same = d.at_times(times, times)
+    one = d.at_times(times, times + 0.04)
+    half = d.at_times(times, times + 0.02)
+    for name in ("w_x", "w_u", "y", "z_x", "z_u", "c_hat"):
+        a = getattr(d, name)
+        np.testing.assert_allclose(getattr(same, name), a, atol=1e-15)
+        np.testing.assert_allclose(getattr(one, name),
+                                   getattr(d.shifted(1), name), atol=1e-15)
+        expected = 0.5 * (a + getattr(d.shifted(1), name))
+        np.testing.assert_allclose(getattr(half, name), expected,
+                                   atol=1e-12)
+    np.testing.assert_array_equal(half.rho, d.rho)
+    assert half.rho_c == d.rho_c
+
+
+def test_planner_carries_its_splitting_unless_told_not_to(config):
+    """Each update starts from the last one's splitting (nonzero duals
+    on a capped profile), or from zero duals with ``mpc.carry_duals:
+    false``."""
+    import dataclasses
+
+    from drake_softcto.solvers import admm
+
+    capped = load_config(text=LINE + "task: {path: line, duration: 1.0, "
+                         "force_profile: sine, force_amplitude: 1.0, "
+                         "max_normal_force: 5.5}\n")
+    seen = []
+    original = admm.ADMMSolver.solve
+
+    def solve(self, *args, duals=None, **kwargs):
+        seen.append(duals)
+        return original(self, *args, duals=duals, **kwargs)
+
+    for carry in (True, False):
+        seen.clear()
+        cfg = dataclasses.replace(capped, mpc=dataclasses.replace(
+            capped.mpc, carry_duals=carry))
+        planner = RecedingHorizonPlanner(cfg)
+        x = planner.full.x0.copy()
+        admm.ADMMSolver.solve = solve
+        try:
+            planner.plan_at(0.0, x[:7], x[7:14], x[14:], converge=True)
+            for k in range(1, 4):
+                planner.plan_at(0.02 * k, x[:7], x[7:14], x[14:])
+        finally:
+            admm.ADMMSolver.solve = original
+        assert seen[0] is None
+        if carry:
+            assert all(d is not None for d in seen[1:])
+            assert np.any(seen[-1].y != 0.0)
+        else:
+            assert all(d is None for d in seen)
