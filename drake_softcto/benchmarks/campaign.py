@@ -22,7 +22,9 @@ model, and one family of binding constraints:
   ``task.max_normal_force``, or a ramp down below
   ``task.min_normal_force``;
 * ``joint_margin``: a joint-limit margin ``0.02-0.08 rad`` past the
-  closest approach of the task's IK path to a joint limit;
+  closest approach of the task's IK path to a joint limit, capped so
+  that the fixed start posture keeps :data:`START_ROOM` to it (else the
+  case is infeasible by draw; ``parameters.margin_capped_by_start``);
 * ``rate_fraction``: joint-rate limits at 70-90 % of the IK path's peak
   rate ratio.
 
@@ -53,6 +55,8 @@ from drake_softcto.problem.feasibility import GRAVITY
 
 FAMILIES = ("plain", "wrench_limit", "capped_profile", "joint_margin",
             "rate_fraction")
+#: Room [rad] the start posture keeps to a drawn joint margin.
+START_ROOM = 0.005
 #: Share of each family in a draw.
 FAMILY_WEIGHTS = (0.4, 0.2, 0.2, 0.1, 0.1)
 
@@ -165,10 +169,19 @@ def _fixed(case: CampaignCase) -> dict:
     elif case.fix == "joint_margin":
         q = ref[:, L.Q]
         margin0 = float(load_config().constraints.joint_limit_margin)
-        closest = float(np.min(np.minimum(q - sets.q_lower,
-                                          sets.q_upper - q)))
-        constraints["joint_limit_margin"] = round(
-            margin0 + closest + case.amount, 4)
+        room = np.min(np.minimum(q - sets.q_lower, sets.q_upper - q),
+                      axis=1)
+        closest = float(np.min(room))
+        # The start posture is fixed: a margin past it makes the case
+        # infeasible by draw (two such draws in the first campaign). The
+        # largest margin the start keeps (with START_ROOM to spare) caps
+        # the draw, and the case says so.
+        cap = float(room[0]) - START_ROOM
+        margin = closest + case.amount
+        if margin > cap:
+            case.parameters["margin_capped_by_start"] = True
+            margin = cap
+        constraints["joint_limit_margin"] = round(margin0 + margin, 4)
     else:
         peak = float(np.max(np.abs(ref[:, L.V]) / sets.v_limit))
         constraints["velocity_limit_fraction"] = round(

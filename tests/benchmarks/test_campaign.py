@@ -52,6 +52,28 @@ def test_wrench_limits_bind_inside_the_sliding_window():
         assert lo <= config.constraints.wrench_force_limit <= max(lo, hi)
 
 
+def test_joint_margins_keep_the_start_posture_feasible():
+    """The infeasible draws of the first campaign (case_020 and case_036
+    of seed 0: the margin excluded the fixed start posture) are capped so
+    the start keeps START_ROOM to the new limits, and the case says so;
+    every margin case of the draw keeps the start feasible."""
+    from drake_softcto.planning import make_problem
+    from drake_softcto.robot import state_layout as L
+
+    cases = {c.name: c for c in campaign.draw_cases(100, seed=0)}
+    margins = [c for c in cases.values() if c.family == "joint_margin"]
+    capped = 0
+    for case in margins:
+        fixed = campaign._fixed(case)
+        problem = make_problem(load_config(text=_yaml(fixed)))
+        q0, sets = problem.reference.x[0, L.Q], problem.sets
+        room = float(np.min(np.minimum(q0 - sets.q_lower,
+                                       sets.q_upper - q0)))
+        assert room >= campaign.START_ROOM - 1e-4, case.name
+        capped += bool(case.parameters.get("margin_capped_by_start"))
+    assert capped >= 2
+
+
 def test_an_empty_window_is_named():
     config = load_config(text="constraints: {wrench_force_limit: 0.5}\n")
 
