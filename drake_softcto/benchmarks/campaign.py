@@ -32,16 +32,15 @@ The last two are fixed against the case's own IK reference when it is
 solved (its replay config holds the numbers). Every case is solved by
 :func:`drake_softcto.planning.plan` and judged by the KKT judge;
 ``converged`` is the plan's status ``converged`` (which the judge has
-passed). Cases run in a process pool (``workers``); each row has the
-config file that replays it with ``softcto plan --config``.
+passed). Cases run in a process pool (``workers``) or as Ray tasks
+(``executor: ray``, :mod:`~drake_softcto.benchmarks.executors`); each
+row has the config file that replays it with ``softcto plan
+--config``.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as futures
 import math
-import multiprocessing
-import os
 import time
 import traceback
 from collections.abc import Callable
@@ -228,50 +227,45 @@ def solve_case(case: CampaignCase, replay_dir: str) -> dict:
     return row
 
 
-def _worker_init() -> None:
-    # One BLAS thread per worker: the pool already fills the cores.
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-
-
 def run(count: int, seed: int, out: Path, workers: int = 2,
         progress: Callable[[str], None] | None = None,
-        on_partial: Callable[[dict], None] | None = None) -> dict:
+        on_partial: Callable[[dict], None] | None = None,
+        executor: str = "local", address: str | None = None) -> dict:
     """Draw, solve and summarize a campaign (``campaign`` section);
     ``on_partial(section)`` gets the summary of the cases done so far
-    after each case (``complete: false``), e.g. to keep a file current."""
+    after each case (``complete: false``), e.g. to keep a file current.
+    ``executor``/``address``: where the cases run
+    (:mod:`~drake_softcto.benchmarks.executors`)."""
+    from drake_softcto.benchmarks.executors import run_unordered
+
     cases = draw_cases(count, seed)
     replay_dir = Path(out) / "cases"
     replay_dir.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
     start = time.perf_counter()
-    context = multiprocessing.get_context("spawn")
-    with futures.ProcessPoolExecutor(max_workers=max(1, workers),
-                                     mp_context=context,
-                                     initializer=_worker_init) as pool:
-        pending = {pool.submit(solve_case, case, str(replay_dir)): case
-                   for case in cases}
-        for done in futures.as_completed(pending):
-            row = done.result()
-            rows.append(row)
-            if on_partial is not None:
-                on_partial(summarize(sorted(rows, key=lambda r: r["name"]),
-                                     count, seed, workers,
-                                     time.perf_counter() - start, cases,
-                                     complete=False))
-            if progress is not None:
-                progress(f"[{len(rows)}/{count}] {row['name']} "
-                         f"{row['family']}: {row['status']}"
-                         + (f", {row.get('iterations')} iterations, "
-                            f"{row.get('solve_time_s', math.nan):.1f} s"
-                            if row["status"] != "error" else ""))
+    for _, row in run_unordered(solve_case, [(case, str(replay_dir))
+                                             for case in cases],
+                                executor, workers, address):
+        rows.append(row)
+        if on_partial is not None:
+            on_partial(summarize(sorted(rows, key=lambda r: r["name"]),
+                                 count, seed, workers,
+                                 time.perf_counter() - start, cases,
+                                 complete=False, executor=executor))
+        if progress is not None:
+            progress(f"[{len(rows)}/{count}] {row['name']} "
+                     f"{row['family']}: {row['status']}"
+                     + (f", {row.get('iterations')} iterations, "
+                        f"{row.get('solve_time_s', math.nan):.1f} s"
+                        if row["status"] != "error" else ""))
     rows.sort(key=lambda r: r["name"])
     return summarize(rows, count, seed, workers,
-                     time.perf_counter() - start, cases)
+                     time.perf_counter() - start, cases, executor=executor)
 
 
 def summarize(rows: list[dict], count: int, seed: int, workers: int,
               wall_time: float, cases: list[CampaignCase],
-              complete: bool = True) -> dict:
+              complete: bool = True, executor: str = "local") -> dict:
     """The ``campaign`` section: fractions overall and per family, the
     rows, and the failures with their replay files (``complete``: every
     drawn case is in ``cases``; fractions are of the cases done)."""
@@ -290,7 +284,7 @@ def summarize(rows: list[dict], count: int, seed: int, workers: int,
         r.get("kkt") or {}).get("passed", False)]
     return {
         "count": count, "done": len(rows), "complete": complete,
-        "seed": seed, "workers": workers,
+        "seed": seed, "workers": workers, "executor": executor,
         "wall_time_s": wall_time,
         "converged_fraction": fraction(rows),
         "wrench_and_capped_converged_fraction": fraction(binding),

@@ -53,6 +53,14 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(none to skip)")
     parser.add_argument("--time-limit", type=float, default=600.0,
                         help="seconds per solve")
+    parser.add_argument("--executor", choices=("local", "ray"),
+                        default="local",
+                        help="where the campaign's cases run: a process "
+                             "pool here, or Ray tasks (a local Ray "
+                             "instance of --workers CPUs, or --address)")
+    parser.add_argument("--address", default=None,
+                        help="an existing Ray cluster for --executor ray "
+                             "(e.g. auto, ray://head:10001)")
 
 
 def _merge(path: Path, name: str, section: dict) -> None:
@@ -87,6 +95,16 @@ def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1 (got {args.workers})")
     sections = [args.only] if args.only else list(DEFAULT_SECTIONS)
+    if args.executor != "local" or args.address is not None:
+        if "campaign" not in sections:
+            raise UsageError("--executor and --address apply to --only "
+                             "campaign")
+        from drake_softcto.benchmarks.executors import check_executor
+
+        try:
+            check_executor(args.executor, args.address)
+        except ValueError as error:
+            raise UsageError(str(error)) from None
     if "derivatives" in sections:
         from drake_softcto.benchmarks import derivatives
 
@@ -127,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
 
         section = campaign.run(
             args.count, args.seed, args.out, workers=args.workers,
+            executor=args.executor, address=args.address,
             progress=lambda m: print(m, file=sys.stderr, flush=True),
             on_partial=lambda partial: _merge(
                 args.out / "campaign.json", "campaign", partial))
