@@ -203,13 +203,16 @@ class PinocchioArmReachingProblem(ArmReachingProblem):
             out[k] = data.oMf[self.frame].translation
         return out
 
+    def _model_arrays(self) -> tuple:
+        """Empty ``(qddot_x, M_inv, p, J)`` of a local model."""
+        n = self.horizon
+        return (np.zeros((n, 7, 14)), np.zeros((n, 7, 7)),
+                np.empty((n + 1, 3)), np.zeros((n + 1, 3, 14)))
+
     def calc_diff(self, x: np.ndarray, u: np.ndarray) -> QuadraticModel:
         pin, model, data = self.pin, self.model, self.data
         n = self.horizon
-        qddot_x = np.zeros((n, 7, 14))
-        M_inv = np.zeros((n, 7, 7))
-        p = np.empty((n + 1, 3))
-        J = np.zeros((n + 1, 3, 14))
+        qddot_x, M_inv, p, J = self._model_arrays()
         world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         for k in range(n + 1):
             q, v = x[k, :7], x[k, 7:]
@@ -290,10 +293,7 @@ class CompiledArmReachingProblem(PinocchioArmReachingProblem):
     def calc_diff(self, x: np.ndarray, u: np.ndarray) -> QuadraticModel:
         pin, model, data = self.pin, self.model, self.data
         n = self.horizon
-        qddot_x = np.empty((n, 7, 14))
-        M_inv = np.empty((n, 7, 7))
-        p = np.empty((n + 1, 3))
-        J = np.zeros((n + 1, 3, 14))
+        qddot_x, M_inv, p, J = self._model_arrays()
         world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         tau = u - self.damping * x[:n, 7:]
         for k in range(n):

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from drake_softcto.contact.compiled import contact_step
+from drake_softcto.linalg import cho_solve, cholesky
 
 
 @njit(cache=True, inline="always")
@@ -107,43 +108,6 @@ def bias_partials(J, J_q, v, b_x):
             b_x[r, 7 + m] = acc
 
 
-@njit(cache=True)
-def _cholesky(M, L):
-    """Lower Cholesky factor of the 7x7 mass matrix (False if not PD)."""
-    n = M.shape[0]
-    for i in range(n):
-        for j in range(i + 1):
-            acc = M[i, j]
-            for k in range(j):
-                acc -= L[i, k] * L[j, k]
-            if i == j:
-                if not acc > 0.0:
-                    return False
-                L[i, i] = np.sqrt(acc)
-            else:
-                L[i, j] = acc / L[j, j]
-        for j in range(i + 1, n):
-            L[i, j] = 0.0
-    return True
-
-
-@njit(cache=True)
-def _cho_solve(L, b):
-    """``M^-1 b`` in place, ``b`` (7, k)."""
-    n, k = b.shape
-    for c in range(k):
-        for i in range(n):
-            acc = b[i, c]
-            for j in range(i):
-                acc -= L[i, j] * b[j, c]
-            b[i, c] = acc / L[i, i]
-        for i in range(n - 1, -1, -1):
-            acc = b[i, c]
-            for j in range(i + 1, n):
-                acc -= L[j, i] * b[j, c]
-            b[i, c] = acc / L[i, i]
-
-
 #: Columns of a knot's row in the step buffer (:func:`step`).
 BUF_J, BUF_M_INV, BUF_QDDOT, BUF_QDDOT_NEXT = 0, 42, 91, 98
 BUF_BIAS, BUF_F_NEXT, BUF_P, BUF_R, BUF_WIDTH = 105, 111, 114, 117, 126
@@ -178,12 +142,12 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
     J = np.empty((6, 7))
     angular_first(J_pin, J)
     L = np.empty((7, 7))
-    if not _cholesky(M, L):
+    if not cholesky(M, L):
         return False
     M_inv = np.zeros((7, 7))
     for a in range(7):
         M_inv[a, a] = 1.0
-    _cho_solve(L, M_inv)
+    cho_solve(L, M_inv)
     rhs = np.empty((7, 4))
     for a in range(7):
         acc = u[a] - consts[4 + a] * x[7 + a] - nle[a]
@@ -191,7 +155,7 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
             acc += J[3 + r, a] * x[14 + r]
             rhs[a, 1 + r] = J[3 + r, a]
         rhs[a, 0] = acc
-    _cho_solve(L, rhs)  # [qddot_F, B]
+    cho_solve(L, rhs)  # [qddot_F, B]
     v_E, v_p = np.empty(3), np.empty(3)
     mob = np.empty((3, 3))
     for r in range(3):
@@ -500,6 +464,21 @@ def tool_wrench(R, dR, w, dw, A, dA, F, dF, tool, W, dW):
             dW[3 + r, k] = d_f_B[r, k]
 
 
+@njit(cache=True, inline="always")
+def _tip_motion(J, x, qddot_next, b, i, w, A):
+    """``w = J_w qdot`` and ``A = J qddot+ + b`` of step ``i``."""
+    for r in range(3):
+        acc = 0.0
+        for c in range(7):
+            acc += J[i, r, c] * x[i, 7 + c]
+        w[r] = acc
+    for r in range(6):
+        acc = b[i, r]
+        for c in range(7):
+            acc += J[i, r, c] * qddot_next[i, c]
+        A[r] = acc
+
+
 @njit(cache=True)
 def wrench_partials(R_WT, R_WT_x, J, J_q, x, qddot_next, d_qddot, b, b_x,
                     F_next, dF_next, tool, W, dW):
@@ -516,11 +495,8 @@ def wrench_partials(R_WT, R_WT_x, J, J_q, x, qddot_next, d_qddot, b, b_x,
         for r in range(9):
             for k in range(14):
                 dR[r, k] = R_WT_x[i, r, k]
+        _tip_motion(J, x, qddot_next, b, i, w, A)
         for r in range(3):
-            acc = 0.0
-            for c in range(7):
-                acc += J[i, r, c] * x[i, 7 + c]
-            w[r] = acc
             for k in range(7):
                 acc = 0.0
                 for c in range(7):
@@ -528,10 +504,6 @@ def wrench_partials(R_WT, R_WT_x, J, J_q, x, qddot_next, d_qddot, b, b_x,
                 dw[r, k] = acc
                 dw[r, 7 + k] = J[i, r, k]
         for r in range(6):
-            acc = b[i, r]
-            for c in range(7):
-                acc += J[i, r, c] * qddot_next[i, c]
-            A[r] = acc
             for k in range(nz):
                 acc = 0.0
                 for c in range(7):
@@ -555,16 +527,7 @@ def wrench_values(R_WT, J, x, qddot_next, b, F_next, tool, W):
     w = np.empty(3)
     A = np.empty(6)
     for i in range(x.shape[0]):
-        for r in range(3):
-            acc = 0.0
-            for c in range(7):
-                acc += J[i, r, c] * x[i, 7 + c]
-            w[r] = acc
-        for r in range(6):
-            acc = b[i, r]
-            for c in range(7):
-                acc += J[i, r, c] * qddot_next[i, c]
-            A[r] = acc
+        _tip_motion(J, x, qddot_next, b, i, w, A)
         tool_wrench(R_WT[i], none9, w, none3, A, none6, F_next[i], none3,
                     tool, W[i], dW)
 
@@ -585,12 +548,12 @@ def arm_step(M, nle, i, x_trj, u_trj, u_ff, x_bar, K, feedback, damping,
                 acc += K[i, a, b] * (x[b] - x_bar[i, b])
         u[a] = acc
     L = np.empty((7, 7))
-    if not _cholesky(M, L):
+    if not cholesky(M, L):
         return False
     rhs = np.empty((7, 1))
     for a in range(7):
         rhs[a, 0] = u[a] - damping[a] * x[7 + a] - nle[a]
-    _cho_solve(L, rhs)
+    cho_solve(L, rhs)
     x_next = x_trj[i + 1]
     finite = True
     for a in range(7):

@@ -584,36 +584,10 @@ def box_qp(H: np.ndarray, g: np.ndarray, lower: np.ndarray,
     definite) by projected Newton (Bertsekas 1982, as in Tassa et al.
     2014): Newton steps on the free set, a projected Armijo search, the
     clamped set being the components at a bound with the gradient pushing
-    out. Returns the minimizer and the free-set mask."""
-    k = np.clip(k0, lower, upper)
-
-    def value(z):
-        return 0.5 * z @ H @ z + g @ z
-
-    def free_set(z):
-        grad = g + H @ z
-        clamped = ((z <= lower) & (grad > 0.0)) | ((z >= upper) & (grad
-                                                                   < 0.0))
-        return ~clamped, grad
-
-    for _ in range(max_iterations):
-        free, grad = free_set(k)
-        if not free.any():
-            break
-        if np.max(np.abs(grad[free])) <= 1e-13 * (1.0 + np.max(np.abs(g))):
-            break
-        step = np.zeros_like(k)
-        step[free] = -np.linalg.solve(H[np.ix_(free, free)], grad[free])
-        f0, alpha = value(k), 1.0
-        while True:
-            candidate = np.clip(k + alpha * step, lower, upper)
-            if value(candidate) <= f0 + 1e-4 * grad @ (candidate - k) or (
-                    alpha < 1e-12):
-                break
-            alpha *= 0.5
-        moved = np.max(np.abs(candidate - k)) > 1e-15 * (1.0 + np.max(
-            np.abs(k)))
-        k = candidate
-        if not moved:
-            break
-    return k, free_set(k)[0]
+    out. Returns the minimizer and the free-set mask (compiled:
+    :func:`~drake_softcto.solvers.riccati.box_qp`, which both backward
+    passes use; tested against a generic QP solver)."""
+    c = np.ascontiguousarray
+    return riccati.box_qp(c(H, dtype=float), c(g, dtype=float),
+                          c(lower, dtype=float), c(upper, dtype=float),
+                          c(k0, dtype=float), max_iterations)

@@ -22,41 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True)
-def _cholesky(H, Lf):
-    n = H.shape[0]
-    for i in range(n):
-        for j in range(i + 1):
-            acc = H[i, j]
-            for k in range(j):
-                acc -= Lf[i, k] * Lf[j, k]
-            if i == j:
-                if not acc > 0.0:
-                    return False
-                Lf[i, i] = np.sqrt(acc)
-            else:
-                Lf[i, j] = acc / Lf[j, j]
-        for j in range(i + 1, n):
-            Lf[i, j] = 0.0
-    return True
-
-
-@njit(cache=True)
-def _cho_solve(Lf, B):
-    """``H^-1 B`` in place (B (n, m))."""
-    n, m = B.shape
-    for c in range(m):
-        for i in range(n):
-            acc = B[i, c]
-            for j in range(i):
-                acc -= Lf[i, j] * B[j, c]
-            B[i, c] = acc / Lf[i, i]
-        for i in range(n - 1, -1, -1):
-            acc = B[i, c]
-            for j in range(i + 1, n):
-                acc -= Lf[j, i] * B[j, c]
-            B[i, c] = acc / Lf[i, i]
+from drake_softcto.linalg import cho_solve, cholesky
 
 
 @njit(cache=True)
@@ -93,8 +59,8 @@ def box_qp(H, g, lower, upper, k0, max_iterations=50):
             for b in range(m):
                 H_ff[a, b] = H[idx[a], idx[b]]
         Lf = np.empty((m, m))
-        _cholesky(H_ff, Lf)
-        _cho_solve(Lf, rhs)
+        cholesky(H_ff, Lf)
+        cho_solve(Lf, rhs)
         step = np.zeros(n)
         for a in range(m):
             step[idx[a]] = rhs[a, 0]
@@ -145,13 +111,13 @@ def backward_pass(F_x, F_u, l_x, l_u, l_xx, l_uu, l_ux, mu, metric,
         for a in range(nu):
             for b in range(nu):
                 H[a, b] = Q_uu[a, b] + mu * metric[a, b]
-        if not _cholesky(H, Lf):
+        if not cholesky(H, Lf):
             return False, 0.0, 0.0
         for a in range(nu):
             G[a, 0] = -Q_u[a]
             for b in range(nx):
                 G[a, 1 + b] = -Q_ux[a, b]
-        _cho_solve(Lf, G)
+        cho_solve(Lf, G)
         if not np.isfinite(G.sum()):
             return False, 0.0, 0.0
         if bounded:
@@ -179,8 +145,8 @@ def backward_pass(F_x, F_u, l_x, l_u, l_xx, l_uu, l_ux, mu, metric,
                         for b in range(nx):
                             R[a, b] = -Q_ux[idx[a], b]
                     Lff = np.empty((m, m))
-                    _cholesky(H_ff, Lff)
-                    _cho_solve(Lff, R)
+                    cholesky(H_ff, Lff)
+                    cho_solve(Lff, R)
                     for a in range(m):
                         for b in range(nx):
                             G[idx[a], 1 + b] = R[a, b]
@@ -228,12 +194,12 @@ def reduced_gram(F_x, F_u, l_xx, l_uu, l_ux, c_x, c_u, reg):
         for a in range(nu):
             for b in range(nu):
                 H[a, b] = Q_uu[a, b]
-        if not _cholesky(H, Lf):
+        if not cholesky(H, Lf):
             return False, M
         Ki = -Q_ux
         ki = -Q_u
-        _cho_solve(Lf, Ki)
-        _cho_solve(Lf, ki)
+        cho_solve(Lf, Ki)
+        cho_solve(Lf, ki)
         K[i] = Ki
         k[i] = ki
         V_x = Q_x + Q_ux.T @ ki
