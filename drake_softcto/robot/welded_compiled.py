@@ -23,6 +23,9 @@ derivatives, every normal law; ``tests/robot/test_welded_compiled.py``).
 
 from __future__ import annotations
 
+import sys
+import time
+
 import numpy as np
 
 from drake_softcto.contact.compiled import law_parameters
@@ -38,6 +41,8 @@ from drake_softcto.robot.welded_dynamics import (
 )
 
 _NO_BOUND = np.zeros(W.NU)
+#: Whether this process has compiled (or loaded) the kernels.
+_WARM = False
 _NO_GAIN = np.zeros((1, W.NU, W.NX))
 
 
@@ -62,6 +67,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._WORLD = pin.Convention.WORLD
         self._arm_damping = np.ascontiguousarray(arm.damping)
+        _warm_up(self)
 
     # -- the step buffer ------------------------------------------------------
     def _allocate_steps(self, n: int) -> None:
@@ -279,3 +285,50 @@ class CompiledWeldedDynamics(WeldedDynamics):
         return WeldedLinearization(Z[:, :, :W.NX], Z[:, :, W.NX:], x_next,
                                    kin, wrench, dW[:, :, :W.NX],
                                    dW[:, :, W.NX:])
+
+
+def _warm_up(dynamics: CompiledWeldedDynamics) -> None:
+    """Compile (first run) or load (numba's cache) every kernel a plan
+    calls, once per process, with the argument types of real calls (a
+    step, a linearization, the wrench, DDP's passes and the judge's
+    Gram at a dummy state), so that no solve's time includes it; says
+    so on stderr when it took long (the first run: ~30 s)."""
+    global _WARM
+    if _WARM:
+        return
+    _WARM = True
+    start = time.perf_counter()
+    from drake_softcto.solvers.ddp import DDPSolver, QuadraticModel
+    from drake_softcto.solvers.kkt import _gram
+
+    # Two steps: views of the step buffer over more than one knot are
+    # not contiguous, and numba compiles that layout apart.
+    x = np.zeros((3, W.NX))
+    x[:, W.Q] = (0.0, 0.6, 0.0, -1.3, 0.0, 1.2, 0.0)
+    x[:, W.F] = (0.0, 0.0, 5.0)
+    u = np.tile(dynamics.quasi_static_input(x[0]), (2, 1))
+    x = dynamics.rollout(x[0], u)
+    dynamics.kinematics_and_wrench(x, u)
+    dynamics.linearize(x, u)  # from the step cache
+    dynamics.forget_steps()
+    lin = dynamics.linearize(x, u)  # from scratch
+    dynamics.rollout_closed_loop(x[0], u, x, np.zeros((2, W.NU, W.NX)),
+                                 (np.full(W.NU, -1e3), np.full(W.NU, 1e3)))
+    eye_x = np.tile(np.eye(W.NX), (3, 1, 1))
+    model = QuadraticModel(lin.F_x, lin.F_u, np.zeros((3, W.NX)),
+                           np.zeros((2, W.NU)), eye_x,
+                           np.tile(np.eye(W.NU), (2, 1, 1)),
+                           np.zeros((2, W.NU, W.NX)))
+    problem = type("Sizes", (), {"nx": W.NX, "nu": W.NU})()
+    solver = DDPSolver(problem)
+    solver.backward_pass(model)
+    solver.bounds = (np.full(W.NU, -1.0), np.full(W.NU, 1.0))
+    solver.backward_pass(model, u_bar=np.zeros((2, W.NU)))
+    _gram(model, np.zeros((3, W.NX, 2)), np.zeros((2, W.NU, 2)),
+          1e-9 * np.eye(W.NU))
+    dynamics.forget_steps()
+    elapsed = time.perf_counter() - start
+    if elapsed > 5.0:
+        print(f"drake_softcto: compiled the per-knot core in "
+              f"{elapsed:.0f} s (first run; cached for later runs)",
+              file=sys.stderr, flush=True)

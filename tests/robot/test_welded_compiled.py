@@ -156,3 +156,29 @@ def test_compiled_linearization_matches_finite_differences(robot):
         scale = np.max(np.abs(jac))
         assert np.max(np.abs(lin.F_x[i] - jac[:, :17])) < 1e-6 * scale
         assert np.max(np.abs(lin.F_u[i] - jac[:, 17:])) < 1e-6 * scale
+
+
+def test_no_kernel_compiles_inside_a_solve():
+    """Building the compiled model compiles (or loads) every kernel with
+    the argument types a plan uses: a plan adds no numba signature (a
+    first run's ~30 s of compiling is never part of a solve's time)."""
+    from drake_softcto import linalg
+    from drake_softcto.contact import compiled
+    from drake_softcto.planning import make_problem, plan
+    from drake_softcto.problem.config import load_config
+    from drake_softcto.solvers import riccati
+
+    def signatures():
+        return {f"{m.__name__}.{n}": len(getattr(m, n).signatures)
+                for m in (kernels, riccati, compiled, linalg)
+                for n in dir(m) if hasattr(getattr(m, n), "signatures")}
+
+    config = load_config(text="task: {path: line, duration: 0.8, "
+                         "size: 0.02}\nsolver: {horizon: 8}\n")
+    problem = make_problem(config)
+    before = signatures()
+    result = plan(config, problem=problem)
+    assert result.status == "converged", result.message
+    after = signatures()
+    assert {k: (before.get(k), v) for k, v in after.items()
+            if before.get(k) != v} == {}
