@@ -277,9 +277,15 @@ class MpcController(LeafSystem):
         if s < self.busy_until - 1e-12:
             self.record.skipped += 1
             return
-        x = self._state.Eval(context)
-        F = self._force.Eval(context)[:3]
-        plan = self.planner.plan_at(t, x[:7], x[7:], F)
+        x = np.concatenate([self._state.Eval(context),
+                            self._force.Eval(context)[:3]])
+        t_plan = t
+        if self.planner.config.mpc.compensate_delay:
+            # The plan applies from s + period (without an overrun): plan
+            # from the state predicted then, through the plan in force.
+            x = self._predict(s, x, self.period)
+            t_plan = t + self.period
+        plan = self.planner.plan_at(t_plan, x[:7], x[7:14], x[14:])
         c = plan.compute_s
         self.busy_until = s + c
         self.plans.append((s + max(self.period, c), plan))
@@ -292,6 +298,38 @@ class MpcController(LeafSystem):
         r.compute_s.append(c)
         r.iterations.append(plan.iterations)
         r.statuses.append(plan.status)
+
+    def _predict(self, s: float, x: np.ndarray, horizon: float
+                 ) -> np.ndarray:
+        """The state ``horizon`` seconds after station time ``s`` from
+        ``x = [q, qdot, F]``: the planner's model stepped under the
+        commands of the plan in force (:meth:`_command`), whole steps of
+        ``solver.dt`` and the last one's fraction by linear
+        interpolation."""
+        dt = self.planner.dt
+        dynamics = self.planner.window.dynamics
+        remaining, time_s = horizon, s
+        while remaining > 1e-12:
+            plan = self._active(time_s)
+            u = self._command(plan, time_s, x)
+            x_next = dynamics.step(x, u, 0)
+            fraction = min(1.0, remaining / dt)
+            x = x + fraction * (x_next - x)
+            remaining -= fraction * dt
+            time_s += fraction * dt
+        return x
+
+    def _command(self, plan: MpcPlan, s: float, x: np.ndarray
+                 ) -> np.ndarray:
+        """``tau_k + K_k (x - x_plan(t))`` of ``plan`` at station time
+        ``s`` (first-order hold of the planned state; before the task
+        starts, the first knot's torques and gains)."""
+        if s < self.settle_time:
+            k, a = 0, 0.0
+        else:
+            k, a = self._interval(plan, s)
+        x_plan = (1.0 - a) * plan.model_x[k] + a * plan.model_x[k + 1]
+        return plan.model_u[k] + plan.K[k] @ (x - x_plan)
 
     def _active(self, s: float) -> MpcPlan:
         for apply_at, plan in reversed(self.plans):
@@ -313,12 +351,6 @@ class MpcController(LeafSystem):
         F_measured]`` (first-order hold of the planned state; before the
         task starts, the first knot's hold torques and gains)."""
         s = context.get_time()
-        plan = self._active(s)
-        if s < self.settle_time:
-            k, a = 0, 0.0
-        else:
-            k, a = self._interval(plan, s)
-        x_plan = (1.0 - a) * plan.model_x[k] + a * plan.model_x[k + 1]
         x = np.concatenate([self._state.Eval(context),
                             self._force.Eval(context)[:3]])
-        output.SetFromVector(plan.model_u[k] + plan.K[k] @ (x - x_plan))
+        output.SetFromVector(self._command(self._active(s), s, x))

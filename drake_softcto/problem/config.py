@@ -311,6 +311,13 @@ class MpcConfig:
     #: Carry the ADMM splitting (duals, projections, penalties) from
     #: update to update (``False``: zero duals at every update).
     carry_duals: bool = True
+    #: Plan each update from the state predicted at the time its plan
+    #: is applied (``period`` later: the measurement rolled forward
+    #: through the plan in force) instead of the measured one. Off by
+    #: measurement (idle, 50 Hz): the mismatch circle 0.096 N RMSE
+    #: either way (path 1.08 against 0.94 mm), the max-force case peak
+    #: 5.79 against 5.81 N but feasible RMSE 0.170 against 0.129 N.
+    compensate_delay: bool = False
 
 
 @dataclass

@@ -130,3 +130,21 @@ def test_planner_carries_its_splitting_unless_told_not_to(config):
             assert np.any(seen[-1].y != 0.0)
         else:
             assert all(d is None for d in seen)
+
+
+def test_delay_prediction_steps_the_model_under_the_plan_in_force(config):
+    """The state a plan will start from: a whole step of the planner's
+    model under the command of the plan in force, half a step its
+    linear interpolation, no time the measurement itself."""
+    planner = RecedingHorizonPlanner(config)
+    controller = MpcController(planner, settle_time=0.5, duration=1.0)
+    x = planner.full.x0 + 1e-3
+    s = 0.6
+    plan = controller._active(s)
+    u = controller._command(plan, s, x)
+    full = planner.window.dynamics.step(x, u, 0)
+    np.testing.assert_allclose(controller._predict(s, x, planner.dt), full,
+                               atol=1e-12)
+    np.testing.assert_allclose(controller._predict(s, x, 0.5 * planner.dt),
+                               0.5 * (x + full), atol=1e-12)
+    np.testing.assert_array_equal(controller._predict(s, x, 0.0), x)
