@@ -71,6 +71,9 @@ class PlanResult:
     duals: object = None
     #: The KKT judge's report of the returned plan (every solver's).
     kkt: KKTReport | None = None
+    #: The DDP feedback gains of the last DDP solve (N, nu, nx) in the
+    #: planner's layout (ADMM), for executing the plan with them.
+    feedback_gains: np.ndarray | None = None
 
     @property
     def converged(self) -> bool:
@@ -229,7 +232,8 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
             getattr(result, "stopping_rule", "") or result.status,
             getattr(result, "ddp_statuses", {}),
             problem.sets.active_counts(x, u), problem.sets.limits(),
-            model_x, model_u, getattr(result, "duals", None), kkt)
+            model_x, model_u, getattr(result, "duals", None), kkt,
+            getattr(result, "feedback_gains", None))
     finally:
         if own:
             problem.close()

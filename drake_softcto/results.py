@@ -66,6 +66,8 @@ def write_plan(result, out: str | Path) -> Path:
              task=np.array(result.config.task.path),
              model=np.array(result.config.model.kind),
              model_states=result.model_x, model_inputs=result.model_u,
+             **({} if getattr(result, "feedback_gains", None) is None
+                else {"feedback_gains": result.feedback_gains}),
              **{f"limit_{k}": v for k, v in result.limits.items()})
     return out
 

@@ -1,10 +1,11 @@
 """``softcto mpc``: receding-horizon control against a mismatched world.
 
 A thin layer over :mod:`drake_softcto.control.evaluation`. Writes in
-``--out``: ``mpc.json`` (update times, overruns, the three modes'
+``--out``: ``mpc.json`` (update times, overruns, the four modes'
 errors, the sweep if asked), ``mpc.png`` (force, path, update times),
 ``trajectory.npz``/``summary.json`` (the offline plan), the rollouts
-(``mpc.npz``, ``open_loop.npz``, ``position_only.npz``), with ``--html``
+(``mpc.npz``, ``open_loop.npz``, ``position_only.npz``,
+``plan_gains.npz``), with ``--html``
 their Meshcat recordings, with ``--sweep`` ``mpc_sweep.png``.
 """
 

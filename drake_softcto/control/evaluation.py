@@ -6,7 +6,9 @@ with a partial station config merged over it: pad height, modulus,
 friction, ...) with an :class:`~drake_softcto.control.mpc.MpcController`
 driving the arm, and simulates the task. :func:`compare_modes` runs, in
 the same world, ``mpc``, ``open_loop`` (the offline plan executed as
-``softcto validate`` does, position + wrench) and ``position_only``, and
+``softcto validate`` does, position + wrench), ``position_only`` and
+``plan_gains`` (the offline plan's torques with its own DDP gains on the
+measured state, never re-planned: the MPC's law without its updates), and
 measures each with :func:`~drake_softcto.simulation.validation.
 rollout_metrics` against the task's reference (the planner's belief of
 what it should do). :func:`mismatch_sweep` repeats it over a grid of pad
@@ -19,7 +21,11 @@ import dataclasses
 
 import numpy as np
 
-from drake_softcto.control.mpc import MpcController, RecedingHorizonPlanner
+from drake_softcto.control.mpc import (
+    MpcController,
+    MpcPlan,
+    RecedingHorizonPlanner,
+)
 from drake_softcto.problem import config as cfg
 from drake_softcto.simulation.execute import (
     ExecutedRollout,
@@ -30,7 +36,7 @@ from drake_softcto.simulation.execute import (
 from drake_softcto.simulation.station import make_station
 from drake_softcto.simulation.validation import rollout_metrics
 
-MODES = ("mpc", "open_loop", "position_only")
+MODES = ("mpc", "open_loop", "position_only", "plan_gains")
 
 
 def world_config(config: cfg.Config, station_text: str | None
@@ -42,13 +48,26 @@ def world_config(config: cfg.Config, station_text: str | None
     return cfg.load_config(text=station_text, defaults=config)
 
 
+def plan_with_gains(trajectory: dict) -> MpcPlan:
+    """The offline plan (``trajectory.npz`` arrays: the welded model's
+    states and inputs, the DDP gains) as one plan over the whole task."""
+    return MpcPlan(np.asarray(trajectory["times"], dtype=float),
+                   np.asarray(trajectory["model_states"], dtype=float),
+                   np.asarray(trajectory["model_inputs"], dtype=float),
+                   np.asarray(trajectory["feedback_gains"], dtype=float),
+                   "offline", 0, 0.0)
+
+
 def run_mpc(config: cfg.Config, world: cfg.Config,
-            planner: RecedingHorizonPlanner | None = None
+            planner: RecedingHorizonPlanner | None = None,
+            fixed_plan: MpcPlan | None = None
             ) -> tuple[ExecutedRollout, MpcController]:
-    """Simulate the task in ``world`` with the MPC in the loop."""
+    """Simulate the task in ``world`` with the MPC in the loop (with
+    ``fixed_plan``: that plan and its gains, no re-planning)."""
     planner = planner or RecedingHorizonPlanner(config)
     settle = config.controller.settle_time
-    controller = MpcController(planner, settle, config.task.duration)
+    controller = MpcController(planner, settle, config.task.duration,
+                               fixed_plan)
     controller.set_name("mpc")
     station = make_station(world, None, "position_wrench",
                            torque_source=controller)
@@ -70,6 +89,12 @@ def compare_modes(config: cfg.Config, world: cfg.Config, trajectory: dict,
             progress(f"{config.task.path}: {mode}")
         if mode == "mpc":
             rollouts[mode], controller = run_mpc(config, world, planner)
+        elif mode == "plan_gains":
+            if "feedback_gains" not in trajectory:
+                continue  # a plan without gains (not the ADMM's)
+            rollouts[mode], _ = run_mpc(config, world, planner,
+                                        fixed_plan=plan_with_gains(
+                                            trajectory))
         else:
             rollouts[mode] = execute(
                 world, desired_from_plan(trajectory),
@@ -193,6 +218,10 @@ def mpc_summary(config: cfg.Config, controller: MpcController,
         "normal_force_rmse_ratio_open_loop_over_mpc": (
             metrics["open_loop"]["normal_force_rmse_N"]
             / max(metrics["mpc"]["normal_force_rmse_N"], 1e-12)),
+        "normal_force_rmse_ratio_plan_gains_over_mpc": (
+            metrics["plan_gains"]["normal_force_rmse_N"]
+            / max(metrics["mpc"]["normal_force_rmse_N"], 1e-12)
+            if "plan_gains" in metrics else None),
         "desired_normal_force_N": float(config.task.desired_normal_force),
     }
 

@@ -230,7 +230,8 @@ class MpcRecord:
 
 
 class MpcController(LeafSystem):
-    """The planner in the loop (module docstring).
+    """The planner in the loop (module docstring); with ``fixed_plan``
+    the same output law on one plan, never re-planned.
 
     Input ports ``estimated_state`` (14) and ``force`` (6, the sensor's
     ``[F_W, p_WC]``); output port ``joint_torques`` (7). ``settle_time``:
@@ -239,9 +240,12 @@ class MpcController(LeafSystem):
     """
 
     def __init__(self, planner: RecedingHorizonPlanner, settle_time: float,
-                 duration: float):
+                 duration: float, fixed_plan: MpcPlan | None = None):
         super().__init__()
         self.planner = planner
+        #: A plan executed with its gains and never re-planned (the
+        #: ``plan_gains`` mode), or None.
+        self.fixed_plan = fixed_plan
         self.period = float(planner.config.mpc.period)
         self.settle_time = float(settle_time)
         self.duration = float(duration)
@@ -257,8 +261,8 @@ class MpcController(LeafSystem):
         time 0, from the nominal start) is solved to convergence."""
         self.planner.reset()
         x0 = self.planner.full.x0
-        first = self.planner.plan_at(0.0, x0[:7], x0[7:14], x0[14:],
-                                     converge=True)
+        first = self.fixed_plan or self.planner.plan_at(
+            0.0, x0[:7], x0[7:14], x0[14:], converge=True)
         self.first_plan = first
         self.plans = [(-np.inf, first)]
         self.busy_until = -np.inf
@@ -270,6 +274,8 @@ class MpcController(LeafSystem):
             "centripetal_friction": tol})
 
     def _update(self, context) -> None:
+        if self.fixed_plan is not None:
+            return
         s = context.get_time()
         t = s - self.settle_time
         if t > self.duration + 1e-9:

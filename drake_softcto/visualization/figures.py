@@ -300,7 +300,8 @@ def stiffness_sweep_figure(summaries: list[dict], path: str | Path) -> Path:
 
 
 _MODE_STYLES = {"mpc": ("-", "MPC"), "open_loop": ("--", "open loop (plan)"),
-                "position_only": (":", "position only")}
+                "position_only": (":", "position only"),
+                "plan_gains": ("-.", "plan + its gains")}
 
 
 def mpc_figure(rollouts: dict, trajectory: dict, updates: np.ndarray,

@@ -31,7 +31,8 @@ def test_mpc_writes_the_comparison(tmp_path):
     assert main(["mpc", "--config", str(config), "--station-config",
                  str(world), "--out", str(out)]) == 0
     summary = json.loads((out / "mpc.json").read_text())
-    assert set(summary["modes"]) == {"mpc", "open_loop", "position_only"}
+    assert set(summary["modes"]) == {"mpc", "open_loop", "position_only",
+                                     "plan_gains"}
     for key in ("median", "p95", "max"):
         assert summary["update_time_ms"][key] > 0.0
     assert summary["horizon"] == 25 and summary["period_s"] == 0.02

@@ -148,3 +148,31 @@ def test_delay_prediction_steps_the_model_under_the_plan_in_force(config):
     np.testing.assert_allclose(controller._predict(s, x, 0.5 * planner.dt),
                                0.5 * (x + full), atol=1e-12)
     np.testing.assert_array_equal(controller._predict(s, x, 0.0), x)
+
+
+def test_a_fixed_plan_is_executed_with_its_gains_and_never_replanned(
+        config):
+    """``plan_gains``: the controller's law on one plan (its torques and
+    gains, first-order hold of its states), no update ever."""
+    from drake_softcto.control.mpc import MpcPlan
+
+    planner = RecedingHorizonPlanner(config)
+    n, dt = 5, planner.dt
+    rng = np.random.default_rng(4)
+    fixed = MpcPlan(dt * np.arange(n + 1), rng.standard_normal((n + 1, 17)),
+                    rng.standard_normal((n, 7)),
+                    rng.standard_normal((n, 7, 17)), "offline", 0, 0.0)
+    controller = MpcController(planner, settle_time=0.5, duration=n * dt,
+                               fixed_plan=fixed)
+    assert controller.first_plan is fixed
+    s = 0.5 + 2.5 * dt  # plan time 2.5 dt: knot 2, half way
+    context = controller.CreateDefaultContext()
+    context.SetTime(s)
+    controller._update(context)
+    assert controller.plans == [(-np.inf, fixed)]
+    assert not controller.record.times
+    x = rng.standard_normal(17)
+    expected = fixed.model_u[2] + fixed.K[2] @ (
+        x - 0.5 * (fixed.model_x[2] + fixed.model_x[3]))
+    np.testing.assert_allclose(controller._command(fixed, s, x), expected,
+                               atol=1e-10)
