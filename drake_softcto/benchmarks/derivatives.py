@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import statistics
 import time
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -245,8 +246,7 @@ def _paper_sized_model(knots: int) -> QuadraticModel:
     rng = np.random.default_rng(1)
     F_x = np.eye(L.NX) + 0.01 * rng.standard_normal((knots, L.NX, L.NX))
     F_u = 0.1 * rng.standard_normal((knots, L.NX, L.NU))
-    lin = type("Lin", (), {"F_x": F_x, "F_u": F_u})
-    return _quadratic_model(lin)
+    return _quadratic_model(SimpleNamespace(F_x=F_x, F_u=F_u))
 
 
 def _backward_times(model: QuadraticModel, repeats: int
@@ -254,7 +254,7 @@ def _backward_times(model: QuadraticModel, repeats: int
     """``(python, compiled)`` median times of one DDP backward pass."""
     out = []
     nx, nu = model.F_u.shape[1:]
-    problem = type("P", (), {"nx": nx, "nu": nu})()
+    problem = SimpleNamespace(nx=nx, nu=nu)
     for compiled in (False, True):
         solver = DDPSolver(problem, DDPOptions(compiled_backward=compiled))
         solver.backward_pass(model)  # compile

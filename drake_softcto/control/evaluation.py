@@ -84,6 +84,8 @@ def compare_modes(config: cfg.Config, world: cfg.Config, trajectory: dict,
     the offline plan's ``trajectory.npz`` arrays."""
     rollouts, metrics = {}, {}
     settle = config.controller.settle_time
+    planner = planner or RecedingHorizonPlanner(config)
+    sets = planner.full.sets
     for mode in MODES:
         if progress:
             progress(f"{config.task.path}: {mode}")
@@ -109,8 +111,7 @@ def compare_modes(config: cfg.Config, world: cfg.Config, trajectory: dict,
                          "max_normal_force_N": m["max_normal_force_N"],
                          "min_normal_force_N": m["min_normal_force_N"],
                          "constraint_violation": closed_loop_violation(
-                             rollouts[mode], controller_sets(config,
-                                                             planner)),
+                             rollouts[mode], sets),
                          "simulation_wall_time_s":
                              m["simulation_wall_time_s"]}
         if mode == "mpc":

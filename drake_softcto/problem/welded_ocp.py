@@ -187,25 +187,12 @@ class WeldedSoftContactProblem:
     def step(self, x: np.ndarray, u: np.ndarray, i: int) -> np.ndarray:
         return self.dynamics.step(x, u, i)
 
-    def rollout_closed_loop(self, x0, u_ff, x_bar=None, K=None,
-                            bounds=None):
+    @property
+    def rollout_closed_loop(self):
         """DDP's forward pass in one call (:mod:`~drake_softcto.solvers.
-        ddp`), compiled with ``model.derivatives: compiled``."""
-        compiled = getattr(self.dynamics, "rollout_closed_loop", None)
-        if compiled is not None:
-            return compiled(x0, u_ff, x_bar, K, bounds)
-        n = u_ff.shape[0]
-        x, u = np.empty((n + 1, W.NX)), np.empty((n, W.NU))
-        x[0] = x0
-        for i in range(n):
-            u[i] = u_ff[i] if K is None else u_ff[i] + K[i] @ (x[i]
-                                                               - x_bar[i])
-            if bounds is not None:
-                u[i] = np.clip(u[i], *bounds)
-            x[i + 1] = self.dynamics.step(x[i], u[i], i)
-            if not np.isfinite(x[i + 1]).all():
-                return None
-        return x, u
+        ddp`) when the dynamics are compiled (``model.derivatives:
+        compiled``), else None: DDP then steps knot by knot."""
+        return getattr(self.dynamics, "rollout_closed_loop", None)
 
     def linearize(self, x: np.ndarray, u: np.ndarray):
         """The dynamics' linearization, cached on the last ``(x, u)``."""

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import sys
 import time
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -67,6 +68,15 @@ class CompiledWeldedDynamics(WeldedDynamics):
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._WORLD = pin.Convention.WORLD
         self._arm_damping = np.ascontiguousarray(arm.damping)
+        #: ``[dt, N (3), damping (7)]`` (:func:`~drake_softcto.robot.
+        #: welded_kernels.step`).
+        self._consts = np.concatenate([[self.dt], self.N,
+                                       self._arm_damping])
+        t = self.tool
+        #: ``[m, p_CE_T, p_CB_T, I_T, g]`` (:func:`~drake_softcto.robot.
+        #: welded_kernels.tool_wrench`).
+        self._tool_consts = np.array((t.mass,) + t.p_CE_T + t.p_CB_T
+                                     + t.inertia_T + t.gravity)
         _warm_up(self)
 
     # -- the step buffer ------------------------------------------------------
@@ -94,21 +104,6 @@ class CompiledWeldedDynamics(WeldedDynamics):
         self._step_F_next = view(K.BUF_F_NEXT, (3,))
         self._step_qddot_next = view(K.BUF_QDDOT_NEXT, (7,))
 
-    def _tool_constants(self) -> np.ndarray:
-        """``[m, p_CE_T, p_CB_T, I_T, g]`` (:func:`~drake_softcto.robot.
-        welded_kernels.tool_wrench`)."""
-        if getattr(self, "_tool_consts", None) is None:
-            t = self.tool
-            self._tool_consts = np.array((t.mass,) + t.p_CE_T + t.p_CB_T
-                                         + t.inertia_T + t.gravity)
-        return self._tool_consts
-
-    def _constants(self) -> np.ndarray:
-        if getattr(self, "_consts", None) is None:
-            self._consts = np.concatenate([[self.dt], self.N,
-                                           self.arm.damping])
-        return self._consts
-
     # -- values -------------------------------------------------------------
     def _step_into(self, i: int, knot: int, x_trj, u_trj, u_ff, x_bar, K,
                    bounds) -> bool:
@@ -126,7 +121,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
         ok = kernels.step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff,
                           x_bar, _NO_GAIN if K is None else K,
                           K is not None, lower, upper, bounds is not None,
-                          self._constants(), self.kappa, self._prm,
+                          self._consts, self.kappa, self._prm,
                           self._buf)
         self._stepped_keys[knot] = (x_trj[i].tobytes(),
                                     u_trj[i].tobytes())
@@ -201,7 +196,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
         kernels.wrench_values(terms.R_WT, terms.J,
                               np.ascontiguousarray(x_trj[:n]),
                               self._step_qddot_next[:n], terms.bias,
-                              self._step_F_next[:n], self._tool_constants(),
+                              self._step_F_next[:n], self._tool_consts,
                               wrench)
         return kin, wrench
 
@@ -281,7 +276,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
         kernels.wrench_partials(terms.R_WT, kin.R_WT_x[:n], terms.J,
                                 J_q[:n], x, qddot_next, d_qddot, terms.bias,
                                 bias_x, F_next, dF_next,
-                                self._tool_constants(), wrench, dW)
+                                self._tool_consts, wrench, dW)
         return WeldedLinearization(Z[:, :, :W.NX], Z[:, :, W.NX:], x_next,
                                    kin, wrench, dW[:, :, :W.NX],
                                    dW[:, :, W.NX:])
@@ -319,8 +314,7 @@ def _warm_up(dynamics: CompiledWeldedDynamics) -> None:
                            np.zeros((2, W.NU)), eye_x,
                            np.tile(np.eye(W.NU), (2, 1, 1)),
                            np.zeros((2, W.NU, W.NX)))
-    problem = type("Sizes", (), {"nx": W.NX, "nu": W.NU})()
-    solver = DDPSolver(problem)
+    solver = DDPSolver(SimpleNamespace(nx=W.NX, nu=W.NU))
     solver.backward_pass(model)
     solver.bounds = (np.full(W.NU, -1.0), np.full(W.NU, 1.0))
     solver.backward_pass(model, u_bar=np.zeros((2, W.NU)))

@@ -265,7 +265,6 @@ class ADMMDuals:
                          self.rho.copy(), float(self.rho_c),
                          shift(self.z_x), shift(self.z_u), shift(self.c_hat))
 
-
     def at_times(self, times: np.ndarray, new_times: np.ndarray
                  ) -> ADMMDuals:
         """The splitting of knots at ``times`` (N+1) carried to knots at

@@ -31,18 +31,27 @@ def _qp_value(H, g, z):
 
 
 @njit(cache=True)
+def _free_set(H, g, lower, upper, k, free):
+    """The gradient ``g + H k``; ``free`` marks the components not
+    clamped (at a bound with the gradient pushing out)."""
+    grad = g + H @ k
+    for i in range(k.shape[0]):
+        free[i] = not ((k[i] <= lower[i] and grad[i] > 0.0)
+                       or (k[i] >= upper[i] and grad[i] < 0.0))
+    return grad
+
+
+@njit(cache=True)
 def box_qp(H, g, lower, upper, k0, max_iterations=50):
-    """:func:`~drake_softcto.solvers.ddp.box_qp` (projected Newton,
-    Bertsekas 1982): ``(k, free)``."""
+    """``min 1/2 k' H k + g' k`` s.t. ``lower <= k <= upper`` by
+    projected Newton (Bertsekas 1982; :func:`~drake_softcto.solvers.ddp.
+    box_qp` documents it): ``(k, free)``."""
     n = g.shape[0]
     k = np.minimum(np.maximum(k0, lower), upper)
     g_scale = 1.0 + np.max(np.abs(g))
     free = np.ones(n, dtype=np.bool_)
     for _ in range(max_iterations):
-        grad = g + H @ k
-        for i in range(n):
-            free[i] = not ((k[i] <= lower[i] and grad[i] > 0.0)
-                           or (k[i] >= upper[i] and grad[i] < 0.0))
+        grad = _free_set(H, g, lower, upper, k, free)
         m = 0
         worst = 0.0
         for i in range(n):
@@ -77,10 +86,7 @@ def box_qp(H, g, lower, upper, k0, max_iterations=50):
         k = cand
         if not moved:
             break
-    grad = g + H @ k
-    for i in range(n):
-        free[i] = not ((k[i] <= lower[i] and grad[i] > 0.0)
-                       or (k[i] >= upper[i] and grad[i] < 0.0))
+    _free_set(H, g, lower, upper, k, free)
     return k, free
 
 
