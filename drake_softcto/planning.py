@@ -24,6 +24,7 @@ from drake_softcto.problem.feasibility import sliding_window
 from drake_softcto.problem.ocp import SoftContactProblem
 from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
 from drake_softcto.provenance import package_version
+from drake_softcto.robot import state_layout as L
 from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
 from drake_softcto.solvers.evaluation import evaluate_solution
 from drake_softcto.solvers.kkt import (
@@ -74,6 +75,8 @@ class PlanResult:
     #: The DDP feedback gains of the last DDP solve (N, nu, nx) in the
     #: planner's layout (ADMM), for executing the plan with them.
     feedback_gains: np.ndarray | None = None
+    #: IPOPT's or SNOPT's own output (``<solver>.log`` beside the plan).
+    solver_log: str = ""
 
     @property
     def converged(self) -> bool:
@@ -233,10 +236,27 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
             getattr(result, "ddp_statuses", {}),
             problem.sets.active_counts(x, u), problem.sets.limits(),
             model_x, model_u, getattr(result, "duals", None), kkt,
-            getattr(result, "feedback_gains", None))
+            getattr(result, "feedback_gains", None),
+            getattr(result, "log", ""))
     finally:
         if own:
             problem.close()
+
+
+def _state_component(problem, i: int) -> tuple[str, str]:
+    """Name and unit of state ``i`` of ``problem``'s layout (the welded
+    model's ``[q, qdot, F]``, else the paper's 29 states)."""
+    if problem.nx == 17:
+        kind, j = divmod(i, 7) if i < 14 else (2, i - 14)
+        return ((f"q{j + 1}", "rad"), (f"qdot{j + 1}", "rad/s"),
+                ("F_" + "xyz"[j], "N"))[kind]
+    name = L.STATE_NAMES[i]
+    base = name.split("_")[0]
+    if name.startswith("F_"):
+        return name, "N"
+    linear = base in ("x", "y", "z", "xdot", "ydot", "zdot")
+    unit = ("m" if linear else "rad") + ("/s" if "dot" in base else "")
+    return name, unit
 
 
 def check_warm_start(problem: SoftContactProblem, x_trj: np.ndarray,
@@ -252,9 +272,12 @@ def check_warm_start(problem: SoftContactProblem, x_trj: np.ndarray,
             f"--warm-start: the plan has states {x_trj.shape} and inputs "
             f"{u_trj.shape}, the problem needs ({n + 1}, {problem.nx}) and "
             f"({n}, {problem.nu}) (same task.path, horizon and duration)")
-    gap = float(np.max(np.abs(x_trj[0] - problem.x0)))
-    if gap > 1e-6:
+    differences = np.abs(x_trj[0] - problem.x0)
+    i = int(np.argmax(differences))
+    if differences[i] > 1e-6:
+        name, unit = _state_component(problem, i)
         raise ValueError(
-            f"--warm-start: the plan starts {gap:.2g} away from this "
-            "problem's initial state (a plan of another task or config)")
+            f"--warm-start: the plan starts away from this problem's "
+            f"initial state: its {name} differs by {differences[i]:.2g} "
+            f"{unit} (a plan of another task or config)")
     return x_trj, u_trj

@@ -50,7 +50,8 @@ def write_json(path: Path, data: dict, config=None) -> None:
 
 
 def write_plan(result, out: str | Path) -> Path:
-    """Write ``summary.json`` and ``trajectory.npz`` of a plan."""
+    """Write ``summary.json`` and ``trajectory.npz`` of a plan (and
+    IPOPT's or SNOPT's output as ``<solver>.log``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     summary = result.summary()
@@ -68,7 +69,11 @@ def write_plan(result, out: str | Path) -> Path:
              model_states=result.model_x, model_inputs=result.model_u,
              **({} if getattr(result, "feedback_gains", None) is None
                 else {"feedback_gains": result.feedback_gains}),
+             **({} if getattr(ref, "waypoints_xy", None) is None
+                else {"waypoints": ref.waypoints_xy}),
              **{f"limit_{k}": v for k, v in result.limits.items()})
+    if getattr(result, "solver_log", ""):
+        (out / f"{result.solver}.log").write_text(result.solver_log)
     return out
 
 
@@ -92,8 +97,12 @@ def read_trajectory(path: str | Path) -> dict:
                 raise ValueError("a single array")
             out = {k: data[k] for k in data.files}
     except (ValueError, OSError, EOFError, zipfile.BadZipFile) as error:
+        # numpy reads a file that is no archive as a pickle and then
+        # advises allow_pickle: not advice to give about a plan file.
+        reason = ("not a numpy .npz archive" if "pickle" in str(error)
+                  else str(error))
         raise ValueError(f"{path} is not a plan (a trajectory.npz written "
-                         f"by softcto plan): {error}") from None
+                         f"by softcto plan): {reason}") from None
     for key in ("times", "states", "inputs"):
         if key not in out:
             raise ValueError(f"{path} is not a plan: it has no '{key}' "

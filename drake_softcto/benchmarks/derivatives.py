@@ -170,8 +170,13 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
         dynamics.close()
         inline.close()
     per = 1e6 / knots
+    # The process pool only pays on a machine with cores to spare: the
+    # figure compared is the faster of the two, and says which it is.
+    best = min(fast, single)
+    best_of = f"{workers} processes" if fast <= single else "1 process"
     models = {
-        "paper": {"linearize_us_per_knot": fast * per,
+        "paper": {"linearize_us_per_knot": best * per,
+                  "linearize_best_of": best_of,
                   "linearize_single_process_us_per_knot": single * per,
                   "step_us_per_knot": steps * per,
                   "backward_us_per_knot": backward["paper"][1] * per,
@@ -209,14 +214,20 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
         "linearize_us_per_knot": fast * per,
         "linearize_single_process_us_per_knot": single * per,
         "naive_autodiff_us_per_knot": naive * per,
-        "linearize_speedup_vs_naive": naive / fast,
+        "linearize_speedup_vs_naive": naive / best,
+        "linearize_best_of": best_of,
         "step_us_per_knot": steps * per,
         "profile_us_per_knot_single_process": {
             "arm_total": a * per,
             "arm_float_pass": float_pass * per,
             "arm_autodiff_and_kinematics": (a - float_pass) * per,
             "tool_block_batch_dual": tool_block * per,
-            "assembly_and_other": (single - a - tool_block) * per,
+            # The parts are timed apart: their sum can exceed the whole
+            # by the timing noise, and then no remainder is claimed.
+            "assembly_and_other": ((single - a - tool_block) * per
+                                   if single >= a + tool_block else None),
+            "parts_exceed_whole_by": (max(a + tool_block - single, 0.0)
+                                      * per),
         },
         "models": models,
         "targets": {"linearize_us_per_knot_max": 300.0,
@@ -329,12 +340,20 @@ def format_table(section: dict) -> str:
         f"{section['linearize_single_process_us_per_knot']:8.1f} us",
         f"  naive AutoDiffXd:  "
         f"{section['naive_autodiff_us_per_knot']:8.1f} us",
-        f"  speedup vs naive:  {section['linearize_speedup_vs_naive']:8.1f}x",
+        f"  speedup vs naive:  {section['linearize_speedup_vs_naive']:8.1f}x"
+        f" (the faster of the two: "
+        f"{section.get('linearize_best_of', 'pool')})",
         f"  float step:        {section['step_us_per_knot']:8.1f} us",
         "  profile (1 process):",
     ]
-    for name, value in section["profile_us_per_knot_single_process"].items():
-        lines.append(f"    {name:30s} {value:8.1f} us")
+    profile = section["profile_us_per_knot_single_process"]
+    for name, value in profile.items():
+        if name == "parts_exceed_whole_by":
+            continue
+        lines.append(f"    {name:30s} " + (
+            f"{value:8.1f} us" if value is not None else
+            f"     n/a (the parts, timed apart, exceed the whole by "
+            f"{profile.get('parts_exceed_whole_by', 0.0):.1f} us)"))
     models, solve = section.get("models"), section.get("solve")
     per_model = []
     if models:

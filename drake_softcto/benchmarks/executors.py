@@ -16,6 +16,7 @@ from __future__ import annotations
 import concurrent.futures as futures
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable, Iterator, Sequence
 
 EXECUTORS = ("local", "ray")
@@ -24,6 +25,9 @@ EXECUTORS = ("local", "ray")
 def _worker_init() -> None:
     # One BLAS thread per worker: the pool already fills the cores.
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    # Ctrl-C is the parent's to handle: a worker that took it too would
+    # print its own KeyboardInterrupt traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def check_executor(kind: str, address: str | None) -> None:
@@ -52,13 +56,24 @@ def run_unordered(function: Callable, arguments: Sequence[tuple],
         yield from _run_ray(function, arguments, workers, address)
         return
     context = multiprocessing.get_context("spawn")
-    with futures.ProcessPoolExecutor(max_workers=max(1, workers),
-                                     mp_context=context,
-                                     initializer=_worker_init) as pool:
+    pool = futures.ProcessPoolExecutor(max_workers=max(1, workers),
+                                       mp_context=context,
+                                       initializer=_worker_init)
+    try:
         pending = {pool.submit(function, *args): i
                    for i, args in enumerate(arguments)}
         for done in futures.as_completed(pending):
             yield pending[done], done.result()
+    except BaseException:
+        # Ctrl-C (or a failed case): stop now, not after the cases in
+        # flight (the workers ignore SIGINT).
+        processes = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
+        raise
+    else:
+        pool.shutdown(wait=True)
 
 
 def _run_ray(function: Callable, arguments: Sequence[tuple], workers: int,

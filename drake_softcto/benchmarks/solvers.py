@@ -209,11 +209,17 @@ def _shifted(problem, x: np.ndarray, u: np.ndarray, x0: np.ndarray
     return x_s, shift_knots(u, 1)
 
 
+def _stderr(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
 def _case(name: str, horizon: int, solvers, time_limit: float,
           initial_guess: str, warm_start: bool, log
           ) -> tuple[list, dict | None, str | None]:
     """The case's solves, its warm-start group (or None) and why it was
-    not run (or None)."""
+    not run (or None); ``log`` None: progress lines on stderr (a
+    worker's)."""
+    log = log or _stderr
     config = load_config(text=case_config(
         name, horizon, f", time_limit: {time_limit}, initial_guess: "
         f"{initial_guess}"))
@@ -436,14 +442,21 @@ def _section(cases: list[dict], initial_guess: str,
 def run(suite: str = "tasks", horizons=HORIZONS, solvers=SOLVERS,
         reaching_horizons=(100, 200), time_limit: float = 600.0,
         initial_guess: str = "hold", cases=None, warm_start: bool = False,
-        log=None, on_progress=None) -> dict:
+        log=None, on_progress=None, executor: str | None = None,
+        workers: int = 1, address: str | None = None) -> dict:
     """Run the benchmark (module docstring) and return its section.
 
     ``cases``: a subset of the suite's (default all). ``on_progress(
     section)``, if given, receives the partial section after every case
     (the CLI writes it, so an interrupted run keeps its cases).
+    ``executor`` (``local``: a pool of ``workers`` processes; ``ray``):
+    the (task, horizon) cases run through :func:`~drake_softcto.
+    benchmarks.executors.run_unordered`, ``workers`` at a time, so that
+    their times are those of a machine running that many solves; None
+    (default): one at a time here. The section keeps the suite's order
+    either way and says how it ran (``executor``).
     """
-    log = log or (lambda text: print(text, file=sys.stderr, flush=True))
+    log = log or _stderr
     names = suite_cases(suite)
     if cases:
         unknown = sorted(set(cases) - set(names))
@@ -451,25 +464,43 @@ def run(suite: str = "tasks", horizons=HORIZONS, solvers=SOLVERS,
             raise ValueError(f"--cases: {', '.join(unknown)} not in suite "
                              f"{suite} ({', '.join(names)})")
         names = tuple(n for n in names if n in cases)
-    rows: list[dict] = []
-    warm: list[dict] = []
-    skipped: list[dict] = []
-    for name in names:
-        for n in horizons:
-            case_rows, case_warm, why = _case(name, int(n), solvers,
-                                              time_limit, initial_guess,
-                                              warm_start, log)
+    grid = [(name, int(n)) for name in names for n in horizons]
+    results: list = [None] * len(grid)
+
+    def collect() -> tuple[list, list, list]:
+        rows, warm, skipped = [], [], []
+        for (name, n), result in zip(grid, results, strict=True):
+            if result is None:
+                continue
+            case_rows, case_warm, why = result
             rows += case_rows
             if why is not None:
-                skipped.append({"task": name, "horizon": int(n),
-                                "skipped": why})
+                skipped.append({"task": name, "horizon": n, "skipped": why})
             if case_warm is not None:
-                warm.append(dict(task=name, horizon=int(n), **case_warm))
-            if on_progress is not None:
-                on_progress(_section(rows, initial_guess, time_limit, suite,
-                                     warm, skipped))
+                warm.append(dict(task=name, horizon=n, **case_warm))
+        return rows, warm, skipped
+
+    arguments = [(name, n, tuple(solvers), time_limit, initial_guess,
+                  warm_start, None) for name, n in grid]
+    if executor is None:
+        done = ((i, _case(*args[:-1], log))
+                for i, args in enumerate(arguments))
+    else:
+        from drake_softcto.benchmarks.executors import run_unordered
+
+        done = run_unordered(_case, arguments, executor, workers, address)
+    for i, result in done:
+        results[i] = result
+        if on_progress is not None:
+            rows, warm, skipped = collect()
+            on_progress(_section(rows, initial_guess, time_limit, suite,
+                                 warm, skipped))
+    rows, warm, skipped = collect()
     section = _section(rows, initial_guess, time_limit, suite, warm,
                        skipped)
+    section["executor"] = ({"kind": "in process", "workers": 1}
+                           if executor is None else
+                           {"kind": executor, "workers": int(workers)})
     if reaching_horizons:
         from drake_softcto.benchmarks import reaching
 
@@ -543,24 +574,43 @@ def markdown(section: dict) -> str:
     if warm:
         lines += ["", "## Warm start (plan shifted one knot, start moved "
                   f"{WARM_SHIFT_M * 1e3:g} mm and {WARM_FORCE_N:g} N)", "",
-                  "| case | N | ADMM cold [s] | solver | warm start time "
-                  "[s] | status | cost | max violation |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "Times to accuracy [s] of the shifted problem: cold (the "
+                  "ADMM from the configured guess) and warm (from the "
+                  "shifted plan).", "",
+                  "| case | N | solver | warm [s] | status | cost | "
+                  "max violation |", "|---|---|---|---|---|---|---|"]
         for w in warm:
-            cold = w["cold_admm"].get("time_to_accuracy_s")
+            c = w["cold_admm"]
+            lines.append(
+                f"| {w['task']} | {w['horizon']} | admm, cold | "
+                f"{_fmt(c.get('time_to_accuracy_s'), '.2f')} | "
+                f"{c['status']} | {_fmt(c['cost'], '.6e')} | "
+                f"{_fmt(c['max_constraint_violation'], '.1e')} |")
             for name, r in w["solvers"].items():
                 lines.append(
-                    f"| {w['task']} | {w['horizon']} | {_fmt(cold, '.2f')} "
-                    f"| {name} | {_fmt(r.get('warm_start_time_s'), '.2f')} "
+                    f"| {w['task']} | {w['horizon']} | {name} | "
+                    f"{_fmt(r.get('warm_start_time_s'), '.2f')} "
                     f"| {r['status']} | {_fmt(r['cost'], '.6e')} | "
                     f"{_fmt(r['max_constraint_violation'], '.1e')} |")
+        lines += ["", "Speed-up of the warm start (cold time / warm time; "
+                  "\"-\" where either never reached the accuracy):", "",
+                  "| case | N | solver | shifted problem cold / warm | "
+                  "case's own cold / warm |", "|---|---|---|---|---|"]
+        for w in warm:
             for name in ("admm", "admm_duals"):
+                if name not in w["solvers"]:
+                    continue
                 lines.append(
-                    f"| {w['task']} | {w['horizon']} | | cold / warm, "
-                    f"{name} | {_fmt(w.get(name + '_cold_over_warm'), '.1f')}"
-                    f" (case's cold: "
-                    f"{_fmt(w.get(name + '_case_cold_over_warm'), '.1f')})"
-                    " | | | |")
+                    f"| {w['task']} | {w['horizon']} | {name} | "
+                    f"{_fmt(w.get(name + '_cold_over_warm'), '.1f')} | "
+                    f"{_fmt(w.get(name + '_case_cold_over_warm'), '.1f')} |")
+            if w["cold_admm"]["status"] != "converged":
+                lines.append(
+                    f"\nThe cold solve of the shifted {w['task']} (N = "
+                    f"{w['horizon']}) did not converge "
+                    f"({w['cold_admm']['status']}, "
+                    f"{w['cold_admm']['iterations']} iterations): its "
+                    "ratio is against an unfinished solve.")
     reach = section.get("reaching")
     if reach:
         lines += ["", f"## Peer check: {reach['task']}", "",
@@ -601,21 +651,25 @@ def markdown(section: dict) -> str:
 
 
 def plot(section: dict, path: Path) -> Path:
-    """Log-log time to accuracy against horizon (circle); hollow: the
-    solve time of a run that never reached the accuracy (a lower
-    bound)."""
+    """Log-log time to accuracy against horizon (the circle, else the
+    first task that ran); hollow: the solve time of a run that never
+    reached the accuracy (a lower bound)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    tasks = [c["task"] for c in section["cases"]]
+    if not tasks:
+        raise ValueError("no case ran: nothing to plot")
+    task = "circle" if "circle" in tasks else tasks[0]
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for solver in sorted({c["solver"] for c in section["cases"]}):
         rows = sorted((c["horizon"], c["time_to_accuracy_s"]
                        if c.get("reached_accuracy") else c["solve_time_s"],
                        bool(c.get("reached_accuracy")))
                       for c in section["cases"]
-                      if c["solver"] == solver and c["task"] == "circle")
+                      if c["solver"] == solver and c["task"] == task)
         if not rows:
             continue
         n, t, _ = zip(*rows, strict=True)
@@ -628,7 +682,7 @@ def plot(section: dict, path: Path) -> Path:
                       markerfacecolor=line.get_color() if oi else "none")
     ax.set_xlabel("horizon N")
     ax.set_ylabel("time to accuracy [s]")
-    ax.set_title("circle (hollow: never accurate, solve time)")
+    ax.set_title(f"{task} (hollow: never accurate, solve time)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     fig.tight_layout()

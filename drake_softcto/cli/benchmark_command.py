@@ -54,10 +54,14 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, default=600.0,
                         help="seconds per solve")
     parser.add_argument("--executor", choices=("local", "ray"),
-                        default="local",
-                        help="where the campaign's cases run: a process "
-                             "pool here, or Ray tasks (a local Ray "
-                             "instance of --workers CPUs, or --address)")
+                        default=None,
+                        help="where the campaign's (default: local) or the "
+                             "solver benchmark's cases run: a process pool "
+                             "of --workers here, or Ray tasks (a local Ray "
+                             "instance of --workers CPUs, or --address); "
+                             "without it the solver benchmark runs one "
+                             "case at a time in this process (the timings "
+                             "of an otherwise idle machine)")
     parser.add_argument("--address", default=None,
                         help="an existing Ray cluster for --executor ray "
                              "(e.g. auto, ray://head:10001)")
@@ -88,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise UsageError(f"--cases: {', '.join(unknown)} not in suite "
                          f"{args.suite} ({', '.join(SUITES[args.suite])})")
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out: {args.out} exists and is not a directory")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "benchmark.json"
     if args.count < 1:
@@ -95,14 +101,14 @@ def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1 (got {args.workers})")
     sections = [args.only] if args.only else list(DEFAULT_SECTIONS)
-    if args.executor != "local" or args.address is not None:
-        if "campaign" not in sections:
+    if args.executor is not None or args.address is not None:
+        if args.only not in ("campaign", "solvers"):
             raise UsageError("--executor and --address apply to --only "
-                             "campaign")
+                             "campaign or solvers")
         from drake_softcto.benchmarks.executors import check_executor
 
         try:
-            check_executor(args.executor, args.address)
+            check_executor(args.executor or "local", args.address)
         except ValueError as error:
             raise UsageError(str(error)) from None
     if "derivatives" in sections:
@@ -119,8 +125,15 @@ def run(args: argparse.Namespace) -> int:
         section = solvers.run(
             args.suite, args.horizons, args.solvers, args.reaching_horizons,
             args.time_limit, cases=args.cases, warm_start=args.warm_start,
-            on_progress=lambda partial: _merge(path, "solvers", partial))
+            on_progress=lambda partial: _merge(path, "solvers", partial),
+            executor=args.executor, workers=args.workers,
+            address=args.address)
         _merge(path, "solvers", section)
+        if not section["cases"]:
+            reasons = "; ".join(f"{c['task']} N = {c['horizon']}: "
+                                f"{c['skipped']}"
+                                for c in section.get("skipped", []))
+            raise UsageError(f"--horizons: no case could run ({reasons})")
         table = solvers.markdown(section)
         (args.out / "benchmark.md").write_text(table)
         print(table)
@@ -145,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
 
         section = campaign.run(
             args.count, args.seed, args.out, workers=args.workers,
-            executor=args.executor, address=args.address,
+            executor=args.executor or "local", address=args.address,
             progress=lambda m: print(m, file=sys.stderr, flush=True),
             on_partial=lambda partial: _merge(
                 args.out / "campaign.json", "campaign", partial))

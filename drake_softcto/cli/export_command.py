@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from drake_softcto.cli.main import EXIT_OK, command
+from drake_softcto.cli.main import EXIT_OK, UsageError, command
 from drake_softcto.export import DEFAULT_RATE, FORMATS
 
 
@@ -17,7 +17,9 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--format", choices=FORMATS, default="csv",
                         help="csv (header row, SI units) or npz")
     parser.add_argument("--out", type=Path, default=None,
-                        help="output file (default DIR/export.csv or .npz)")
+                        help="output file, not overwritten (default "
+                             "DIR/export.csv or .npz, the plan's own, "
+                             "rewritten)")
 
 
 @command("export", "a saved plan sampled at a controller's rate: joint "
@@ -26,6 +28,13 @@ def run(args: argparse.Namespace) -> int:
     from drake_softcto.export import sample_plan, write_export
     from drake_softcto.results import read_trajectory
 
+    if args.out is not None:
+        if args.out.is_dir():
+            raise UsageError(f"--out: {args.out} is a directory; give a "
+                             f"file name (e.g. {args.out / 'export.csv'})")
+        if args.out.exists():
+            raise UsageError(f"--out: {args.out} exists; remove it or give "
+                             "another name (nothing was overwritten)")
     plan = read_trajectory(args.directory)
     folder = (args.directory if args.directory.is_dir()
               else args.directory.parent)

@@ -61,6 +61,8 @@ def run_identify(args: argparse.Namespace) -> int:
     config = resolve_config(argparse.Namespace(config=args.config,
                                                task=None))
     out = args.out
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {out} exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
     try:
         indentation = (read_indentation(args.indentation)

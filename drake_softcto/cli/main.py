@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import drake_softcto
 from drake_softcto.robot.models import ModelLibraryError
@@ -75,26 +76,42 @@ class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action)
 
 
+def _remove_if_new_and_empty(out, existed: bool) -> None:
+    """A run that failed leaves no empty ``--out`` folder it made."""
+    if out is None or existed:
+        return
+    path = Path(out)
+    if path.is_dir() and not any(path.iterdir()):
+        path.rmdir()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    out, existed = None, True
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):
             parser.print_help()
             return EXIT_BAD_INPUT
+        out = getattr(args, "out", None)
+        existed = out is None or Path(out).exists()
         return int(args.run(args))
     except UsageError as error:
         print(f"error: {error}", file=sys.stderr)
+        _remove_if_new_and_empty(out, existed)
         return EXIT_BAD_INPUT
     except ModelLibraryError as error:
         print(f"error: {error}", file=sys.stderr)
+        _remove_if_new_and_empty(out, existed)
         return EXIT_MODEL_LIBRARY
     except (ValueError, FileNotFoundError, IsADirectoryError,
             PermissionError) as error:
         print(f"error: {error}", file=sys.stderr)
+        _remove_if_new_and_empty(out, existed)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
+        _remove_if_new_and_empty(out, existed)
         return 130
 
 

@@ -59,8 +59,8 @@ def resolve_config(args: argparse.Namespace):
         if not args.config.is_file():
             raise UsageError(f"--config: no such file: {args.config}")
         text, base = args.config.read_text(), args.config.parent
-        # Names a bad key or YAML error of the file.
-        load_config(text=text, base_dir=base)
+        # Names a bad key or YAML error of the file (and the file).
+        load_config(args.config)
     if args.task is not None:
         extra = f"\ntask: {{path: {args.task}}}\n"
         text = _merge_task(text, args.task) if text else extra
@@ -84,7 +84,7 @@ def _merge_task(text: str, task: str) -> str:
 #: recording or controller export of another plan stays beside it.
 PLAN_FILES = ("summary.json", "trajectory.npz", "path.png", "forces.png",
               "convergence.png", "joints.png", "plan.html", "export.csv",
-              "export.npz")
+              "export.npz", "ipopt.log", "snopt.log")
 
 
 def write_outputs(result, out: Path, html: bool) -> None:
@@ -119,7 +119,10 @@ def run_plan(args: argparse.Namespace) -> int:
     if args.warm_start is not None:
         from drake_softcto.results import read_trajectory
 
-        saved = read_trajectory(args.warm_start)
+        try:
+            saved = read_trajectory(args.warm_start)
+        except (ValueError, FileNotFoundError) as error:
+            raise UsageError(f"--warm-start: {error}") from None
         if str(saved.get("model", "paper")) == config.model.kind:
             warm_start = (saved["model_states"], saved["model_inputs"])
         else:
@@ -161,13 +164,38 @@ def run_print_config(args: argparse.Namespace) -> int:
 def _add_plot_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("directory", type=Path,
                         help="a plan directory (summary.json, "
-                             "trajectory.npz)")
+                             "trajectory.npz), a validation directory or "
+                             "one of its task folders")
 
 
-@command("plot", "redraw the figures of a saved plan", _add_plot_arguments)
+@command("plot", "redraw the figures of a saved plan or validation",
+         _add_plot_arguments)
 def run_plot(args: argparse.Namespace) -> int:
-    from drake_softcto.visualization.figures import plan_figures
+    from drake_softcto.visualization.figures import (
+        plan_figures,
+        validation_figure,
+    )
 
-    for path in plan_figures(args.directory):
+    folder = args.directory
+    if not folder.is_dir():
+        raise UsageError(f"plot: {folder} is not a directory")
+    tasks = [folder / t for t in PATHS
+             if (folder / t / "position_wrench.npz").is_file()]
+    written = []
+    if tasks:  # a validation directory: its figure, then each task's
+        written.append(validation_figure(tasks, folder / "validation.png"))
+    elif (folder / "position_wrench.npz").is_file():
+        # A task folder of a validation: its own column of the figure
+        # (the directory above holds the figure of all its tasks).
+        written.append(validation_figure([folder],
+                                         folder / "validation.png"))
+    for plan_folder in tasks or [folder]:
+        if (plan_folder / "summary.json").is_file():
+            written += plan_figures(plan_folder)
+        elif not (tasks or written):
+            raise UsageError(f"plot: {folder} holds neither a plan "
+                             "(summary.json) nor a validation "
+                             "(position_wrench.npz)")
+    for path in written:
         print(f"wrote {path}")
     return EXIT_OK

@@ -125,14 +125,17 @@ def _validate_one(args, task: str, out: Path, trajectory: dict | None
         rollout.save(out / f"{mode}.npz")
     write_json(out / "validation.json", report.summary, config)
     if "limit_q_lower" in trajectory:
-        from drake_softcto.visualization.figures import joint_space_figure
+        from drake_softcto.visualization.figures import (
+            MODE_NAMES,
+            joint_space_figure,
+        )
 
         for mode, r in report.rollouts.items():
             m = r.during_plan()
             joint_space_figure(
                 r.times[m], r.q[m], r.v[m], r.tau[m], trajectory,
                 out / f"joints_{mode}.png",
-                title=f"{config.task.path}: executed ({mode.replace('_', ' ')})"
+                title=f"{config.task.path}: executed ({MODE_NAMES[mode]})"
                 " joint space")
     if args.html:
         _html(out, config, trajectory, report.rollouts, planned_here)
@@ -163,7 +166,10 @@ def run_validate(args: argparse.Namespace) -> int:
         raise UsageError("--plan takes one task")
     loaded = None
     if args.plan is not None:
-        loaded = read_trajectory(args.plan)
+        try:
+            loaded = read_trajectory(args.plan)
+        except (ValueError, FileNotFoundError) as error:
+            raise UsageError(f"--plan: {error}") from None
         if "reference_force" not in loaded:
             raise UsageError(f"--plan: {args.plan} has no reference arrays")
         tasks = [_plan_task(args.plan, loaded, tasks[0])]

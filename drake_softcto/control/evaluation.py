@@ -116,7 +116,86 @@ def compare_modes(config: cfg.Config, world: cfg.Config, trajectory: dict,
                              m["simulation_wall_time_s"]}
         if mode == "mpc":
             metrics[mode].update(controller.record.plan_summary())
+            if controller.estimator is not None:
+                metrics[mode]["estimate"] = estimate_summary(
+                    controller, config, world)
     return metrics, rollouts, controller
+
+
+def estimate_traces(controller: MpcController) -> dict:
+    """The estimator's samples as arrays: station ``times`` [s],
+    ``stiffness_ratio``, ``surface_offset_m``, their ``*_std``, and
+    ``samples`` (the samples used so far)."""
+    e = controller.estimates
+    out = {"times": np.array([row[0] for row in e], dtype=float)}
+    for name in ("stiffness_ratio", "surface_offset_m",
+                 "stiffness_ratio_std", "surface_offset_std_m", "samples"):
+        out[name] = np.array([getattr(row[1], name) for row in e],
+                             dtype=float)
+    for i, name in ((2, "tip_height_m"), (3, "normal_force_N"),
+                    (4, "depth_rate_m_s")):
+        out[name] = np.array([row[i] for row in e], dtype=float)
+    return out
+
+
+def tip_height_check(controller: MpcController, config: cfg.Config,
+                     band: float = 0.1) -> dict | None:
+    """The final estimate's tip height at the desired force against the
+    measured one: the mean tip height of the samples within ``band`` [N]
+    of ``F_d`` (quasi-static, last half of the run), and the height
+    where the estimated law ``s K (h + dh - z)^n`` gives ``F_d``. This
+    is what the plan needs from the estimate, whatever the law's form
+    (the station's pad is not the planner's law: a stiffness ratio has
+    no "true" value to compare with)."""
+    est = controller.estimator
+    if est is None or not controller.estimates:
+        return None
+    tr = estimate_traces(controller)
+    F_d = float(config.task.desired_normal_force)
+    late = tr["times"] >= 0.5 * tr["times"][-1]
+    near = (late & (np.abs(tr["normal_force_N"] - F_d) <= band)
+            & (np.abs(tr["depth_rate_m_s"]) <= est.max_rate))
+    if not np.any(near):
+        return None
+    e = controller.estimates[-1][1]
+    depth = (F_d / (e.stiffness_ratio * est.K)) ** (1.0 / est.n)
+    predicted = est.h_b + e.surface_offset_m - depth
+    measured = float(np.mean(tr["tip_height_m"][near]))
+    return {"desired_force_N": F_d, "samples": int(np.sum(near)),
+            "measured_tip_height_m": measured,
+            "estimated_tip_height_m": float(predicted),
+            "error_m": float(predicted - measured)}
+
+
+def estimate_summary(controller: MpcController, config: cfg.Config,
+                     world: cfg.Config, after: float = 1.0) -> dict:
+    """``mpc.json``'s ``estimate``: the final values and ``after`` seconds
+    after the first sample in contact, beside the simulated world's pad
+    relative to the planner's config (``world_modulus_ratio``: the
+    station's hydroelastic modulus over the config's; the planner's law
+    is not the station's, so a stiffness ratio of 1 means "as stiff as
+    the law believed", not the same modulus; ``world_surface_offset_m``)."""
+    tr = estimate_traces(controller)
+    final = controller.estimates[-1][1].as_dict() if controller.estimates \
+        else None
+    used = np.flatnonzero(tr["samples"] > 0)
+    early = None
+    if used.size:
+        t1 = tr["times"][used[0]] + after
+        k = int(np.searchsorted(tr["times"], t1 - 1e-9))
+        if k < tr["times"].size:
+            early = controller.estimates[k][1].as_dict()
+            early["time_s"] = float(tr["times"][k])
+    return {
+        "mode": config.mpc.estimate,
+        **(final or {}),
+        f"after_{after:g}s_of_contact": early,
+        "tip_height_at_desired_force": tip_height_check(controller, config),
+        "world_modulus_ratio": float(world.pad.hydroelastic_modulus
+                                     / config.pad.hydroelastic_modulus),
+        "world_surface_offset_m": float(world.pad.surface_height
+                                        - config.pad.surface_height),
+    }
 
 
 def controller_sets(config: cfg.Config,
@@ -170,36 +249,87 @@ def closed_loop_violation(rollout: ExecutedRollout, sets) -> dict:
 
 
 #: The default mismatch grid: pad modulus factors and height offsets [m].
-MODULUS_FACTORS = (0.7, 1.0, 1.3)
-HEIGHT_OFFSETS = (-0.002, 0.0, 0.002)
+MODULUS_FACTORS = (0.5, 0.7, 1.0, 1.3, 1.5)
+HEIGHT_OFFSETS = (-0.003, -0.002, -0.001, 0.0, 0.001, 0.002, 0.003)
+
+#: This process's planners by config (:func:`sweep_cell`): a worker
+#: builds its plant and problem once and reuses them across cells.
+_PLANNERS: dict = {}
+
+
+def sweep_cell(config: cfg.Config, trajectory: dict, factor: float,
+               offset: float,
+               planner: RecedingHorizonPlanner | None = None) -> dict:
+    """One cell of :func:`mismatch_sweep`: every mode in the world whose
+    pad modulus is ``factor`` times the config's and whose surface is
+    ``offset`` [m] higher."""
+    if planner is None:
+        key = cfg.config_to_yaml(config)
+        planner = _PLANNERS.get(key)
+        if planner is None:
+            planner = _PLANNERS[key] = RecedingHorizonPlanner(config)
+    pad = dataclasses.replace(
+        config.pad,
+        hydroelastic_modulus=factor * config.pad.hydroelastic_modulus,
+        surface_height=config.pad.surface_height + offset)
+    world = dataclasses.replace(config, pad=pad)
+    metrics, _, controller = compare_modes(config, world, trajectory,
+                                           planner)
+    return {"modulus_factor": factor, "height_offset_mm": 1e3 * offset,
+            "modes": metrics,
+            "update_time_ms": controller.record.summary(
+                controller.period)["update_time_ms"]}
 
 
 def mismatch_sweep(config: cfg.Config, trajectory: dict,
                    planner: RecedingHorizonPlanner | None = None,
                    moduli=MODULUS_FACTORS, heights=HEIGHT_OFFSETS,
-                   progress=None) -> list[dict]:
-    """RMSE of every mode over a grid of worlds: the pad's hydroelastic
-    modulus times each factor, its surface raised by each offset."""
-    planner = planner or RecedingHorizonPlanner(config)
-    rows = []
-    for factor in moduli:
-        for offset in heights:
-            pad = dataclasses.replace(
-                config.pad,
-                hydroelastic_modulus=factor * config.pad.hydroelastic_modulus,
-                surface_height=config.pad.surface_height + offset)
-            world = dataclasses.replace(config, pad=pad)
+                   progress=None, executor: str = "local",
+                   workers: int = 1, address: str | None = None
+                   ) -> list[dict]:
+    """Every mode over a grid of worlds (:func:`sweep_cell`), in grid
+    order. One local worker runs the cells here with ``planner``; more,
+    or ``executor: ray``, run them through :func:`~drake_softcto.
+    benchmarks.executors.run_unordered` (then the update times are those
+    of a machine running ``workers`` cells at once)."""
+    cells = [(factor, offset) for factor in moduli for offset in heights]
+    rows: list = [None] * len(cells)
+    if executor == "local" and workers <= 1:
+        planner = planner or RecedingHorizonPlanner(config)
+        for i, (factor, offset) in enumerate(cells):
             if progress:
-                progress(f"world: modulus x{factor:g}, surface "
-                         f"{1e3 * offset:+g} mm")
-            metrics, _, controller = compare_modes(config, world,
-                                                   trajectory, planner)
-            rows.append({"modulus_factor": factor,
-                         "height_offset_mm": 1e3 * offset,
-                         "modes": metrics,
-                         "update_time_ms": controller.record.summary(
-                             controller.period)["update_time_ms"]})
+                progress(f"world {i + 1}/{len(cells)}: modulus x{factor:g}"
+                         f", surface {1e3 * offset:+g} mm")
+            rows[i] = sweep_cell(config, trajectory, factor, offset,
+                                 planner)
+        return rows
+    from drake_softcto.benchmarks.executors import run_unordered
+
+    arguments = [(config, trajectory, f, o) for f, o in cells]
+    for done, (i, row) in enumerate(run_unordered(
+            sweep_cell, arguments, executor, workers, address)):
+        rows[i] = row
+        if progress:
+            f, o = cells[i]
+            progress(f"world {done + 1}/{len(cells)} done: modulus "
+                     f"x{f:g}, surface {1e3 * o:+g} mm")
     return rows
+
+
+def sweep_table(rows: list[dict], desired_force: float) -> str:
+    """The sweep as a Markdown table: normal-force RMSE in % of
+    ``desired_force`` per mode, one row per world."""
+    modes = [m for m in MODES if any(m in r["modes"] for r in rows)]
+    lines = ["| modulus | surface [mm] | " + " | ".join(modes) + " |",
+             "|---|---|" + "---|" * len(modes)]
+    for r in rows:
+        rmse = {m: v["normal_force_rmse_N"] for m, v in r["modes"].items()}
+        cells = [f"{100.0 * rmse[m] / desired_force:.1f}" if m in rmse
+                 else "" for m in modes]
+        lines.append(f"| {r['modulus_factor']:g} | "
+                     f"{r['height_offset_mm']:+g} | " + " | ".join(cells)
+                     + " |")
+    return "\n".join(lines) + "\n"
 
 
 def mpc_summary(config: cfg.Config, controller: MpcController,
@@ -224,7 +354,24 @@ def mpc_summary(config: cfg.Config, controller: MpcController,
             / max(metrics["mpc"]["normal_force_rmse_N"], 1e-12)
             if "plan_gains" in metrics else None),
         "desired_normal_force_N": float(config.task.desired_normal_force),
+        "estimate": metrics["mpc"].get("estimate"),
     }
+
+
+def loaded_summary(rollout: ExecutedRollout, controller: MpcController,
+                   trajectory: dict, config: cfg.Config) -> dict:
+    """``mpc.json``'s ``loaded``: the MPC run again with one core busy
+    (:func:`~drake_softcto.benchmarks.load.busy_core`): its update times,
+    overruns and force RMSE."""
+    record = controller.record.summary(controller.period)
+    m = rollout_metrics(rollout, trajectory)
+    return {"load": "one other process at 100 % of a core",
+            "update_time_ms": record["update_time_ms"],
+            "overruns": record["overruns"],
+            "skipped_updates": record["skipped_updates"],
+            "normal_force_rmse_N": m["normal_force_rmse_N"],
+            "feasible_normal_force_rmse_N": feasible_force_rmse(
+                rollout, trajectory, config)}
 
 
 def update_times(controller: MpcController) -> np.ndarray:

@@ -18,7 +18,32 @@ ADMMResult.next_step`) and takes the first accepted trial (``DDPOptions.
 expand_steps`` off): on the eight with mismatch 1.56 rollouts per update
 instead of 2.39 from 1, force RMSE 0.140 N against 0.153 N.
 Its first plan, before the task starts, is solved to convergence from
-the nominal start (as the offline plan is).
+the nominal start (as the offline plan is) and drives the first period.
+The settling before the task is re-planned too, every period, holding
+the task's start (its reference at plan time 0 at every knot:
+:meth:`~drake_softcto.problem.welded_ocp.WeldedSoftContactProblem.
+retarget` with ``hold``). Measured against the alternatives: one plan's
+gains held for the whole settling, with the force 4 N off its plan on a
+pad 2 mm lower (DDP's force gains are ~24 N m per N), threw the tool off
+the pad and the arm into a diverging swing; re-planning the path's
+first motion at plan time 0 from a start that never advances made the
+settling swing by +-1 N (the maximum-force case peaked at 6.49 N);
+planning the settling at its negative plan time (the start held until
+plan time 0 enters the horizon) left 8 of the 35 sweep cells above 5 %
+of the desired force (the stiff pads above the belief, up to 40 %).
+
+Contact from no contact: the welded model's contact is its force state,
+so a plan from a measured zero force could never press back; a measured
+normal force below ``task.min_normal_force`` is raised to it for the
+plan (:meth:`RecedingHorizonPlanner._seeded`, counted in
+:attr:`MpcRecord.seeded`).
+
+With ``mpc.estimate`` (:mod:`~drake_softcto.control.estimation`) the
+controller samples the measured force and the tip's height every period
+from station time 0, and each update plans with the latest estimate of
+the pad's stiffness and surface height
+(:meth:`~drake_softcto.problem.welded_ocp.WeldedSoftContactProblem.
+set_pad_belief`: the model's law and the reference's tip height).
 
 :class:`MpcController` (a Drake ``LeafSystem``) runs it in the station
 (:func:`~drake_softcto.simulation.station.make_station` with
@@ -50,6 +75,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_softcto.control.estimation import PadEstimator
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
 from drake_softcto.solvers.admm import ADMMSolver
@@ -102,6 +128,14 @@ class RecedingHorizonPlanner:
         self.full = problem or WeldedSoftContactProblem(config)
         m = config.mpc
         self.window = self.full.window(m.horizon)
+        if m.force_margin > 0.0:
+            # Constraint tightening of the normal-force row (row 0 of the
+            # path constraints, in newtons).
+            w = self.window
+            w.path_lower, w.path_upper = (w.path_lower.copy(),
+                                          w.path_upper.copy())
+            w.path_lower[0] += m.force_margin
+            w.path_upper[0] -= m.force_margin
         self.dt = self.full.dt
         self._converged_options = admm_options(config)
         self.options = dataclasses.replace(
@@ -109,6 +143,9 @@ class RecedingHorizonPlanner:
             ddp_iterations=m.ddp_iterations, polish=False,
             stationarity_test=False, expand_steps=False)
         self._previous: tuple | None = None
+        #: Whether the last plan started from a seeded force
+        #: (:meth:`_seeded`).
+        self.seeded = False
         self._first_step = 1.0
         #: The last update's splitting and knot times (duals carried).
         self._duals: tuple | None = None
@@ -117,6 +154,22 @@ class RecedingHorizonPlanner:
         self._previous = None
         self._first_step = 1.0
         self._duals = None
+        if self.window.pad_belief != (1.0, 0.0):
+            self.window.set_pad_belief(1.0, 0.0)  # the config's pad
+
+    def _seeded(self, F: np.ndarray) -> tuple[np.ndarray, bool]:
+        """``F``, or ``F`` with its normal component raised to
+        ``task.min_normal_force`` when it is below (True): the welded
+        model's contact is its force state, so from a measured zero (the
+        tool off the pad) it could never plan its way back into contact;
+        from the seed its plan presses toward the reference force and the
+        measurement takes over once the tool touches."""
+        N = np.asarray(self.window.dynamics.N)
+        f_min = self.config.task.min_normal_force
+        f_n = float(N @ F)
+        if f_n >= f_min:
+            return F, False
+        return F + (f_min - f_n) * N, True
 
     def _guess(self, x0: np.ndarray, times: np.ndarray):
         w = self.window
@@ -135,13 +188,16 @@ class RecedingHorizonPlanner:
         return x, u
 
     def plan_at(self, t: float, q: np.ndarray, v: np.ndarray,
-                F: np.ndarray, converge: bool = False) -> MpcPlan:
+                F: np.ndarray, converge: bool = False, hold: bool = False
+                ) -> MpcPlan:
         """A plan from the measured state at plan time ``t``
-        (``converge``: full solver settings, for the first plan)."""
+        (``converge``: full solver settings, for the first plan; ``hold``:
+        the reference at ``t`` at every knot, for the settling)."""
         start = time.perf_counter()
-        x0 = np.concatenate([q, v, F])
         w = self.window
-        w.retarget(x0, t)
+        F, self.seeded = self._seeded(F)
+        x0 = np.concatenate([q, v, F])
+        w.retarget(x0, t, hold=hold)
         times = t + self.dt * np.arange(w.horizon + 1)
         x, u = self._guess(x0, times)
         options = self._converged_options if converge else self.options
@@ -180,6 +236,9 @@ class MpcRecord:
     statuses: list = field(default_factory=list)
     overruns: int = 0
     skipped: int = 0
+    #: Updates planned from a seeded force (the tool measured off the
+    #: pad, :meth:`RecedingHorizonPlanner._seeded`).
+    seeded: int = 0
     #: Each plan's largest violation per set (natural units).
     plan_violations: list = field(default_factory=list)
     #: The violation a plan may have and still count as feasible: the
@@ -222,6 +281,7 @@ class MpcRecord:
                 "max": float(np.max(c)) if c.size else None},
             "overruns": int(self.overruns),
             "skipped_updates": int(self.skipped),
+            "seeded_updates": int(self.seeded),
             "iterations_per_update": (float(np.mean(self.iterations))
                                       if self.iterations else None),
             "statuses": statuses,
@@ -235,8 +295,9 @@ class MpcController(LeafSystem):
 
     Input ports ``estimated_state`` (14) and ``force`` (6, the sensor's
     ``[F_W, p_WC]``); output port ``joint_torques`` (7). ``settle_time``:
-    station time of plan time 0 (the station settles on the first knot
-    before, with its hold torques and gains).
+    station time of plan time 0 (before it the station settles on the
+    task's start, re-planned every period; with ``fixed_plan`` on its
+    first knot's torques and gains).
     """
 
     def __init__(self, planner: RecedingHorizonPlanner, settle_time: float,
@@ -252,8 +313,25 @@ class MpcController(LeafSystem):
         self._state = self.DeclareVectorInputPort("estimated_state", 14)
         self._force = self.DeclareVectorInputPort("force", 6)
         self.DeclareVectorOutputPort("joint_torques", 7, self._torques)
-        self.DeclarePeriodicPublishEvent(self.period, self.settle_time,
+        # From the first period on: the settling is re-planned too
+        # (holding the task's start), not one plan's gains for
+        # ``settle_time``. (At station time 0 the force sensor has no
+        # contact result yet: the first, converged plan runs until then.)
+        self.DeclarePeriodicPublishEvent(self.period, self.period,
                                          self._update)
+        m = planner.config.mpc
+        #: The pad's online estimate (``mpc.estimate``), or None.
+        self.estimator = None
+        if m.estimate != "off" and fixed_plan is None:
+            self.estimator = PadEstimator(
+                planner.full.contact, planner.config.pad.surface_height,
+                m.estimate, self.period, m.estimate_time_constant,
+                m.estimate_force_noise, m.estimate_prior_stiffness,
+                m.estimate_prior_height, m.estimate_min_force)
+            # Sampled from the start (the settling's contact too), not
+            # only at the updates.
+            self.DeclarePeriodicPublishEvent(self.period, 0.0,
+                                             self._sample)
         self.reset()
 
     def reset(self) -> None:
@@ -272,6 +350,31 @@ class MpcController(LeafSystem):
             "joint_limits": tol, "input_limits": 10.0 * tol,
             "min_normal_force": tol, "max_normal_force": tol,
             "centripetal_friction": tol})
+        if self.estimator is not None:
+            self.estimator.reset()
+        #: Every sample: station time [s], the :class:`~drake_softcto.
+        #: control.estimation.PadEstimate` after it, the tip's lowest point
+        #: along the normal [m], the normal force [N], the depth rate
+        #: [m/s].
+        self.estimates: list = []
+
+    def _sample(self, context) -> None:
+        """One sample of the pad's estimator (the measured normal force
+        and the tip's height by forward kinematics)."""
+        qv = self._state.Eval(context)
+        F = self._force.Eval(context)[:3]
+        dynamics = self.planner.window.dynamics
+        terms = dynamics.arm.terms([0], qv[None, :7], qv[None, 7:])
+        N = np.asarray(dynamics.N)
+        rate = -float(N @ (terms.J[0, 3:] @ qv[7:]))  # J: angular first
+        # The sphere's lowest point along N (p_WE is the tip on the
+        # tool's axis: R (1 - cos(tilt)) above it when tilted).
+        R = self.planner.full.contact.radius
+        z = float(N @ (terms.p_WE[0] + R * terms.R_WT[0][:, 2])) - R
+        f_n = float(N @ F)
+        self.estimator.update(z, f_n, rate)
+        self.estimates.append((context.get_time(),
+                               self.estimator.estimate(), z, f_n, rate))
 
     def _update(self, context) -> None:
         if self.fixed_plan is not None:
@@ -285,25 +388,32 @@ class MpcController(LeafSystem):
             return
         x = np.concatenate([self._state.Eval(context),
                             self._force.Eval(context)[:3]])
-        t_plan = t
+        t_plan = max(t, 0.0)  # settling: the task's start, held
         if self.planner.config.mpc.compensate_delay:
             # The plan applies from s + period (without an overrun): plan
             # from the state predicted then, through the plan in force.
             x = self._predict(s, x, self.period)
-            t_plan = t + self.period
-        plan = self.planner.plan_at(t_plan, x[:7], x[7:14], x[14:])
+            t_plan = max(t + self.period, 0.0)
+        if self.estimator is not None and self.estimates:
+            e = self.estimates[-1][1]
+            self.planner.window.set_pad_belief(e.stiffness_ratio,
+                                               e.surface_offset_m)
+        plan = self.planner.plan_at(t_plan, x[:7], x[7:14], x[14:],
+                                    hold=t < 0.0)
         c = plan.compute_s
         self.busy_until = s + c
         self.plans.append((s + max(self.period, c), plan))
         if c > self.period:
             self.record.overruns += 1
         r = self.record
-        r.plan_violations.append(self.planner.window.violations(
-            plan.model_x, plan.model_u))
+        if t >= 0.0:  # the task's plans (the settling's hold the start)
+            r.plan_violations.append(self.planner.window.violations(
+                plan.model_x, plan.model_u))
         r.times.append(s)
         r.compute_s.append(c)
         r.iterations.append(plan.iterations)
         r.statuses.append(plan.status)
+        r.seeded += int(self.planner.seeded)
 
     def _predict(self, s: float, x: np.ndarray, horizon: float
                  ) -> np.ndarray:
@@ -328,12 +438,9 @@ class MpcController(LeafSystem):
     def _command(self, plan: MpcPlan, s: float, x: np.ndarray
                  ) -> np.ndarray:
         """``tau_k + K_k (x - x_plan(t))`` of ``plan`` at station time
-        ``s`` (first-order hold of the planned state; before the task
-        starts, the first knot's torques and gains)."""
-        if s < self.settle_time:
-            k, a = 0, 0.0
-        else:
-            k, a = self._interval(plan, s)
+        ``s`` (first-order hold of the planned state; before a plan's
+        first knot, that knot's torques and gains)."""
+        k, a = self._interval(plan, s)
         x_plan = (1.0 - a) * plan.model_x[k] + a * plan.model_x[k + 1]
         return plan.model_u[k] + plan.K[k] @ (x - x_plan)
 

@@ -318,6 +318,30 @@ class MpcConfig:
     #: either way (path 1.08 against 0.94 mm), the max-force case peak
     #: 5.79 against 5.81 N but feasible RMSE 0.170 against 0.129 N.
     compensate_delay: bool = False
+    #: Online estimation of the pad (:mod:`drake_softcto.control.
+    #: estimation`) fed to the planner at every update: ``off``,
+    #: ``stiffness`` (the normal law's stiffness, the surface where the
+    #: config says) or ``stiffness_height`` (both).
+    estimate: str = "off"
+    #: Memory of the estimator [s]: old samples weigh ``exp(-age / T)``.
+    estimate_time_constant: float = 1.0
+    #: Standard deviation of the measured normal force [N].
+    estimate_force_noise: float = 0.05
+    #: Prior standard deviations: the stiffness as a ratio, the surface
+    #: height [m] (what the estimate returns to without excitation).
+    estimate_prior_stiffness: float = 0.3
+    estimate_prior_height: float = 0.003
+    #: Samples below this normal force [N] are not used (no contact).
+    estimate_min_force: float = 0.5
+    #: Constraint tightening [N]: the plans keep the normal force this far
+    #: inside ``[task.min_normal_force, task.max_normal_force]`` (the
+    #: closed loop overshoots a plan that touches a bound; measured in
+    #: ``mpc.json`` against the true bounds).
+    force_margin: float = 0.0
+
+
+#: Values of ``mpc.estimate``.
+ESTIMATES = ("off", "stiffness", "stiffness_height")
 
 
 @dataclass
@@ -361,6 +385,10 @@ def _accepts(annotation, value) -> bool:
                                                                   bool)
     if annotation is str:
         return isinstance(value, str)
+    if origin is list:
+        (item,) = typing.get_args(annotation)
+        return (isinstance(value, list) and len(value) > 0
+                and all(_accepts(item, v) for v in value))
     return True
 
 
@@ -369,6 +397,10 @@ _TYPE_NAMES = {float: "a number", int: "an integer", str: "a string",
 
 
 def _type_name(annotation) -> str:
+    if typing.get_origin(annotation) is list:
+        (item,) = typing.get_args(annotation)
+        plural = {float: "numbers", int: "integers", str: "strings"}
+        return f"a non-empty list of {plural.get(item, str(item))}"
     args = [a for a in typing.get_args(annotation) if a is not type(None)]
     if args:
         return " or ".join(_TYPE_NAMES.get(a, str(a)) for a in args) + (
@@ -378,6 +410,22 @@ def _type_name(annotation) -> str:
 
 def _join(prefix: str, key: str) -> str:
     return f"{prefix}.{key}" if prefix else key
+
+
+#: Choice keys with an ``off`` value, which YAML 1.1 reads as False.
+_OFF_KEYS = (("mpc", "estimate"),)
+
+
+def _read_off(data) -> bool:
+    """Replace the False of an unquoted ``off`` by "off" in the keys of
+    :data:`_OFF_KEYS` (in place); True when one was replaced."""
+    changed = False
+    for section, key in _OFF_KEYS:
+        part = data.get(section) if isinstance(data, dict) else None
+        if isinstance(part, dict) and part.get(key) is False:
+            part[key] = "off"
+            changed = True
+    return changed
 
 
 def _check_keys(cls, data, prefix: str) -> None:
@@ -421,8 +469,14 @@ def load_config(path: str | Path | None = None,
         try:
             data = yaml.safe_load(text)
         except yaml.YAMLError as error:
-            raise ConfigError(f"config is not valid YAML: {error}") from error
+            where = str(path) if path is not None else "the config text"
+            detail = " ".join(str(error).replace(
+                '"<unicode string>"', where).split())
+            raise ConfigError(f"{where} is not valid YAML: {detail}"
+                              ) from None
         if data is not None:
+            if _read_off(data):
+                text = yaml.safe_dump(data)
             _check_keys(Config, data, "")
             config = yaml_load_typed(schema=Config, data=text,
                                      defaults=config)
@@ -499,6 +553,22 @@ def resolve(config: Config) -> Config:
             raise ConfigError(f"mpc.{name} must be >= "
                               f"{2 if name == 'horizon' else 1} (got "
                               f"{value})")
+    if config.mpc.estimate not in ESTIMATES:
+        raise ConfigError(f"mpc.estimate must be one of "
+                          f"{', '.join(ESTIMATES)} (got "
+                          f"{config.mpc.estimate!r})")
+    if not config.mpc.force_margin >= 0.0 or not (
+            2.0 * config.mpc.force_margin
+            < k.max_normal_force - k.min_normal_force):
+        raise ConfigError(
+            f"mpc.force_margin must be >= 0 and leave a force window "
+            f"(valid [0, {0.5 * (k.max_normal_force - k.min_normal_force):g})"
+            f" N; got {config.mpc.force_margin!r})")
+    for name in ("estimate_time_constant", "estimate_force_noise",
+                 "estimate_prior_stiffness", "estimate_prior_height",
+                 "estimate_min_force"):
+        _check(lambda name=name: require_finite_positive(
+            f"mpc.{name}", getattr(config.mpc, name)))
     if (config.model.derivatives != "drake_autodiff"
             and config.model.kind != "welded"):
         raise ConfigError(f"model.derivatives: "

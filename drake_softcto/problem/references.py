@@ -113,6 +113,8 @@ class Reference:
     x: np.ndarray
     q_nominal: np.ndarray
     u: np.ndarray | None = None
+    #: The waypoints of a ``waypoints`` path in the world's x, y (n, 2).
+    waypoints_xy: np.ndarray | None = None
 
     @property
     def horizon(self) -> int:
@@ -224,7 +226,9 @@ def make_reference(robot: RobotModel, contact: ContactParameters,
                                    float(kappa[i]), context=context, dt=dt)
                   for i in range(s.size)])
     return Reference(path, times, p_WE, v_WE, a_WE, F_d, force, kappa,
-                     kappa_ds * ds, q, qdot, x, q[0].copy())
+                     kappa_ds * ds, q, qdot, x, q[0].copy(),
+                     waypoints_xy=None if waypoints is None
+                     else centre + np.asarray(waypoints.xy))
 
 
 def _check_reachable(robot: RobotModel, pad: PadParameters,

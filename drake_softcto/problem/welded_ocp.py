@@ -159,13 +159,32 @@ class WeldedSoftContactProblem:
                                     self.cost.ref)
         w._linearized = w._calculated = w._converted = None
         w._full = self
+        w.pad_belief = (1.0, 0.0)
         return w
 
-    def retarget(self, x0: np.ndarray, t0: float) -> None:
+    def set_pad_belief(self, stiffness_ratio: float,
+                       surface_offset: float) -> None:
+        """Of a :meth:`window`: model the pad's normal law with its
+        stiffness times ``stiffness_ratio`` and its surface
+        ``surface_offset`` [m] above the config's (an online estimate,
+        :mod:`~drake_softcto.control.estimation`), from the next
+        :meth:`retarget` on: the dynamics' law, and the reference's tip
+        height ``z = h + dh - d(F_d)`` with the depth of the scaled law,
+        ``d = d_0 s^(-1/n)`` (a power law ``F = s K d^n``)."""
+        from drake_softcto.control.estimation import scaled_contact
+
+        self.pad_belief = (float(stiffness_ratio), float(surface_offset))
+        self.dynamics.set_contact(scaled_contact(self._full.contact,
+                                                 stiffness_ratio))
+
+    def retarget(self, x0: np.ndarray, t0: float, hold: bool = False
+                 ) -> None:
         """Start at state ``x0`` and track the task's reference from time
-        ``t0`` (interpolated at ``t0 + i dt``, held after its end)."""
+        ``t0`` (interpolated at ``t0 + i dt``, held after its end); with
+        ``hold`` its value at ``t0`` at every knot (the settling before
+        the task: the start held still, not the path's first motion)."""
         ref, n = self._full.reference, self.horizon
-        t = t0 + self.dt * np.arange(n + 1)
+        t = t0 + (0.0 if hold else self.dt) * np.arange(n + 1)
 
         def at(values):
             return np.stack([np.interp(t, ref.times, values[:, j])
@@ -174,9 +193,18 @@ class WeldedSoftContactProblem:
         full = self._full.cost.ref
         self.x0 = np.asarray(x0, dtype=float).copy()
         self.kappa[:] = np.interp(t, ref.times, ref.kappa)
+        p_WE, v_WE = at(full.p_WE), at(full.v_WE)
+        ratio, offset = self.pad_belief
+        if (ratio, offset) != (1.0, 0.0):
+            from drake_softcto.control.estimation import power_law
+
+            depth_scale = ratio ** (-1.0 / power_law(self._full.contact)[1])
+            h = self.config.pad.surface_height
+            p_WE[:, 2] = h + offset - (h - p_WE[:, 2]) * depth_scale
+            v_WE[:, 2] *= depth_scale
         # Posture, rate and effort targets are constant along the task.
         self.cost.ref = CostTargets(
-            at(full.force), at(full.p_WE), at(full.v_WE),
+            at(full.force), p_WE, v_WE,
             np.tile(full.q[0], (n + 1, 1)), np.tile(full.qdot[0], (n + 1, 1)),
             np.tile(full.u[0], (n, 1)))
         self.sets = dataclasses.replace(self._full.sets, kappa=self.kappa)

@@ -79,6 +79,10 @@ class CompiledWeldedDynamics(WeldedDynamics):
                                      + t.inertia_T + t.gravity)
         _warm_up(self)
 
+    def set_contact(self, contact) -> None:
+        super().set_contact(contact)
+        self._prm = law_parameters(contact)
+
     # -- the step buffer ------------------------------------------------------
     def _allocate_steps(self, n: int) -> None:
         """One buffer row per knot (:func:`~drake_softcto.robot.

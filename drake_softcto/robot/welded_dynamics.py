@@ -207,6 +207,12 @@ class WeldedDynamics:
         """Drop the cached steps (after ``kappa`` changed in place)."""
         self._stepped_keys.clear()
 
+    def set_contact(self, contact: ContactParameters) -> None:
+        """Model ``contact`` from now on (an estimate of the pad; the
+        cached steps are dropped)."""
+        self.contact = contact
+        self.forget_steps()
+
     def _hits(self, knots, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Mask of the knots whose last step was from ``(x[i], u[i])``."""
         keys = self._stepped_keys

@@ -183,6 +183,9 @@ class NLPResult:
     violations: dict
     trace: dict = field(default_factory=dict)
     solver: str = ""
+    #: The solver's own output file (IPOPT's at print level 5, SNOPT's
+    #: print file): written beside the plan as ``<solver>.log``.
+    log: str = ""
 
 
 class _TimeCapReached(Exception):
@@ -440,17 +443,37 @@ _FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][-+]?\d+)?"
 
 
 def _ipopt_trace(text: str) -> dict:
-    """The iteration table of IPOPT's output file."""
-    trace = {"cost": [], "primal_residual": [], "dual_residual": []}
+    """The iteration table of IPOPT's output file, with each row's
+    line-search trials (its last column)."""
+    trace = {"cost": [], "primal_residual": [], "dual_residual": [],
+             "line_search_trials": []}
     row = re.compile(rf"^\s*(\d+)r?\s+({_FLOAT})\s+({_FLOAT})\s+"
-                     rf"({_FLOAT})\s+")
+                     rf"({_FLOAT})\s+.*\s(\d+)\s*$")
     for line in text.splitlines():
         match = row.match(line)
         if match:
             trace["cost"].append(float(match.group(2)))
             trace["primal_residual"].append(float(match.group(3)))
             trace["dual_residual"].append(float(match.group(4)))
+            trace["line_search_trials"].append(int(match.group(5)))
     return trace
+
+
+def iteration_times(evaluation_times: list, weights: list) -> list:
+    """Wall time of each iteration row from the times of the solver's
+    cost evaluations (Drake calls the visualization callback at every
+    evaluation, several per iteration): row ``k`` is placed at the
+    evaluation whose index is the share ``sum(w[:k+1]) / sum(w)`` of all,
+    ``w`` the rows' line-search trials (IPOPT) or ones (SNOPT, whose
+    table does not count them). The last row is the last evaluation, so
+    the time axis spans the whole solve; in between it is an estimate."""
+    n = len(weights)
+    if n == 0 or not evaluation_times:
+        return []
+    w = np.maximum(np.asarray(weights, dtype=float), 1.0)
+    share = np.cumsum(w) / np.sum(w)
+    index = np.rint(share * (len(evaluation_times) - 1)).astype(int)
+    return [float(evaluation_times[i]) for i in index]
 
 
 def _snopt_trace(text: str) -> tuple[dict, int]:
@@ -598,11 +621,15 @@ def solve_with_mathematical_program(
         quality.max_constraint_violation)
     dual = trace["dual_residual"][-1] if trace["dual_residual"] else (
         float("nan"))
-    trace["time"] = times[:]
+    trace["time"] = iteration_times(times, trace.get(
+        "line_search_trials", [1] * len(trace["cost"])))
+    trace["time_source"] = ("cost evaluations spread over the iteration "
+                            "rows (an estimate between the first and the "
+                            "last)")
     if failed:
         message += (f"; {failed} evaluation(s) where the model is undefined"
                     " were returned as NaN")
     return NLPResult(x, u, status, message, iterations, solve_time,
                      quality.cost, float(primal), float(dual),
                      quality.max_constraint_violation, quality.violations,
-                     trace, solver)
+                     trace, solver, text)

@@ -26,17 +26,22 @@ from drake_softcto.robot import state_layout as L  # noqa: E402
 
 
 def _save(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Lay out, write and close a figure."""
-    fig.tight_layout()
+    """Lay out (unless the figure has its own layout engine), write and
+    close a figure."""
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
 
 
-def _path_axes(ax, states, reference, title):
+def _path_axes(ax, states, reference, title, waypoints=None):
     ax.plot(1e3 * reference[:, 0], 1e3 * reference[:, 1], "k--", lw=1.5,
             label="desired")
+    if waypoints is not None and len(waypoints):
+        ax.plot(1e3 * waypoints[:, 0], 1e3 * waypoints[:, 1], "ks", ms=5,
+                mfc="none", label="waypoints")
     ax.plot(1e3 * states[:, L.P_E][:, 0], 1e3 * states[:, L.P_E][:, 1],
             "C0", lw=1.2, label="planned tip")
     ax.set_xlabel("x [mm]")
@@ -71,7 +76,8 @@ def plan_figures(out: str | Path) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(5, 5))
     _path_axes(ax, x, p_ref, f"{task}: tip path (path RMSE "
-               f"{1e3 * summary['path_rmse_m']:.3f} mm)")
+               f"{1e3 * summary['path_rmse_m']:.3f} mm)",
+               traj.get("waypoints"))
     written.append(_save(fig, out / "path.png", dpi=120))
 
     fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
@@ -89,10 +95,13 @@ def plan_figures(out: str | Path) -> list[Path]:
     return written
 
 
-def _limit_axes(ax, t, values, lower, upper, label, unit, tolerance):
-    """Curves with their bounds (dashed) and active points marked."""
+def _limit_axes(ax, t, values, lower, upper, label, unit, tolerance,
+                names=None):
+    """Curves with their bounds (dashed) and active points marked; the
+    legend beside the axes (not over the bounds)."""
     for j in range(values.shape[1]):
-        line, = ax.plot(t, values[:, j], lw=1.0, label=f"{label}{j + 1}")
+        name = names[j] if names else f"{label}{j + 1}"
+        line, = ax.plot(t, values[:, j], lw=1.0, label=name)
         color = line.get_color()
         for bound in (lower[j], upper[j]):
             if np.isfinite(bound):
@@ -104,7 +113,8 @@ def _limit_axes(ax, t, values, lower, upper, label, unit, tolerance):
                     mfc="none")
     ax.set_ylabel(unit)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=6, ncol=4, loc="upper right")
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              borderaxespad=0.0)
 
 
 def joint_space_figure(times, q, qdot, tau, limits: dict, path,
@@ -113,8 +123,8 @@ def joint_space_figure(times, q, qdot, tau, limits: dict, path,
     their limits (dashed, from a plan's ``limit_*`` arrays); points at
     a bound (within 1e-3 of its unit) circled. For plans and executed
     rollouts alike (inputs have one row less than the knots)."""
-    rows = 4 if W is not None else 3
-    fig, axes = plt.subplots(rows, 1, figsize=(8, 2.3 * rows), sharex=True)
+    rows = 5 if W is not None else 3
+    fig, axes = plt.subplots(rows, 1, figsize=(8.8, 2.3 * rows), sharex=True)
     t_u = times[:tau.shape[0]]
     v = np.asarray(limits["limit_v_limit"], dtype=float)
     effort = np.asarray(limits["limit_effort_limit"], dtype=float)
@@ -125,10 +135,14 @@ def joint_space_figure(times, q, qdot, tau, limits: dict, path,
     _limit_axes(axes[2], t_u, tau, -effort, effort, "tau", "tau [N m]",
                 1e-2)
     if W is not None:
+        # The flange wrench, angular first (``W = [tau; f]``).
         w = np.asarray(limits["limit_wrench_limit"], dtype=float)
-        force = W[:, 3:6]
-        _limit_axes(axes[3], t_u, force, -w[3:6], w[3:6], "W_f",
-                    "W_f [N]", 1e-3)
+        _limit_axes(axes[3], t_u, W[:, 3:6], -w[3:6], w[3:6], "W_f",
+                    "wrench force [N]", 1e-3,
+                    names=("$f_x$", "$f_y$", "$f_z$"))
+        _limit_axes(axes[4], t_u, W[:, 0:3], -w[0:3], w[0:3], "W_tau",
+                    "wrench torque [N m]", 1e-3,
+                    names=(r"$\tau_x$", r"$\tau_y$", r"$\tau_z$"))
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(title)
     return _save(fig, path)
@@ -140,6 +154,12 @@ _RESIDUALS = (("primal_residual", "primal r", "C0", "-"),
               ("dual_tolerance", "eps_dual", "C1", ":"),
               ("coupling_residual", "coupling |c| [m]", "C2", "-"),
               ("constraint_violation", "constraint violation", "C3", "-"))
+
+
+def _iteration_label(summary: dict) -> str:
+    """What one row of a summary's trace is, by solver."""
+    return {"ipopt": "IPOPT iteration", "snopt": "SNOPT major iteration",
+            }.get(summary.get("solver", ""), "ADMM iteration")
 
 
 def convergence_figure(summary: dict, path: Path) -> Path:
@@ -162,6 +182,8 @@ def convergence_figure(summary: dict, path: Path) -> Path:
             if x.size != values.size:
                 continue
             positive = np.where(values > 0, values, np.nan)
+            if not np.any(np.isfinite(positive)):
+                continue  # nothing to draw: no legend entry either
             ax_r.semilogy(x, positive, style, color=color, label=label,
                           marker="." if style == "-" else None, ms=4)
         final = summary.get("primal_residual")
@@ -183,7 +205,10 @@ def convergence_figure(summary: dict, path: Path) -> Path:
         ax_c.grid(alpha=0.3, which="both")
         ax_c.set_ylabel("cost")
         ax_r.set_ylabel("residual")
-        ax_c.set_xlabel("ADMM iteration" if col == 0 else "wall time [s]")
+        ax_c.set_xlabel(_iteration_label(summary) if col == 0
+                        else "wall time [s]" + (
+                            " (estimated per iteration)"
+                            if trace.get("time_source") else ""))
     if axes[0, 0].lines:
         axes[0, 0].legend(fontsize=7, loc="best")
     else:
@@ -299,73 +324,147 @@ def stiffness_sweep_figure(summaries: list[dict], path: str | Path) -> Path:
     return _save(fig, path)
 
 
-_MODE_STYLES = {"mpc": ("-", "MPC"), "open_loop": ("--", "open loop (plan)"),
+#: Display names of the execution modes, in every figure and message.
+MODE_NAMES = {"position_wrench": "position + wrench",
+              "position_only": "position only", "mpc": "MPC",
+              "open_loop": "open loop (plan, position + wrench)",
+              "plan_gains": "plan + its gains"}
+
+_MODE_STYLES = {"mpc": ("-", "MPC"),
+                "open_loop": ("--", "open loop (plan, position + wrench)"),
                 "position_only": (":", "position only"),
                 "plan_gains": ("-.", "plan + its gains")}
 
 
 def mpc_figure(rollouts: dict, trajectory: dict, updates: np.ndarray,
-               period: float, path: str | Path, title: str = "") -> Path:
-    """Normal force and tip path of the three modes against the task,
-    and the MPC's update times (``updates`` (n, 2): station time [s],
-    compute time [ms])."""
-    fig, axes = plt.subplots(1, 3, figsize=(13.5, 3.9))
+               period: float, path: str | Path, title: str = "",
+               settle: float = 0.0) -> Path:
+    """Normal force and tip path of the modes against the task, and the
+    MPC's update times (``updates`` (n, 2): station time [s], compute
+    time [ms]), on one time axis (plan time; the ``settle`` seconds
+    before it shaded: the settling, re-planned but not scored), one
+    legend below the panels."""
+    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.6),
+                             constrained_layout=True)
     knots = np.asarray(trajectory["times"])
     ref_F = np.asarray(trajectory["reference_force"])
     ref_p = np.asarray(trajectory["reference_tip_position"])
+    t_end = float(knots[-1])
     ax = axes[0]
     ax.plot(knots, ref_F[:, 2], "k-", lw=2.5, alpha=0.3, label="desired")
     for mode, r in rollouts.items():
         style, label = _MODE_STYLES[mode]
         m = r.during_plan()
         ax.plot(r.times[m], r.F_W[m, 2], style, lw=1.1, label=label)
-    ax.set_xlabel("time [s]")
+    ax.set_xlabel("plan time [s]")
     ax.set_ylabel("normal force [N]")
+    ax.set_title("normal force")
     ax.ticklabel_format(useOffset=False)
-    ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     ax = axes[1]
-    ax.plot(1e3 * ref_p[:, 0], 1e3 * ref_p[:, 1], "k-", lw=2.5, alpha=0.3,
-            label="desired")
+    ax.plot(1e3 * ref_p[:, 0], 1e3 * ref_p[:, 1], "k-", lw=2.5, alpha=0.3)
     for mode, r in rollouts.items():
-        style, label = _MODE_STYLES[mode]
+        style, _ = _MODE_STYLES[mode]
         m = r.during_plan()
-        ax.plot(1e3 * r.p_WE[m, 0], 1e3 * r.p_WE[m, 1], style, lw=1.1,
-                label=label)
+        ax.plot(1e3 * r.p_WE[m, 0], 1e3 * r.p_WE[m, 1], style, lw=1.1)
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
+    ax.set_title("tip path, from above")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
     ax = axes[2]
     if updates.size:
-        ax.plot(updates[:, 0], updates[:, 1], ".", ms=4, label="update")
+        ax.plot(updates[:, 0] - settle, updates[:, 1], ".", ms=4,
+                color="C0", label="MPC update")
     ax.axhline(1e3 * period, color="r", lw=1, label="period")
-    ax.set_xlabel("station time [s]")
+    ax.set_xlabel("plan time [s]")
     ax.set_ylabel("update compute time [ms]")
+    ax.set_title("MPC update times")
     ax.set_ylim(bottom=0.0)
-    ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
+    for ax in (axes[0], axes[2]):
+        ax.set_xlim(-settle, t_end)
+        if settle > 0.0:
+            ax.axvspan(-settle, 0.0, color="0.85", zorder=0,
+                       label="settling (not scored)"
+                       if ax is axes[2] else None)
+    handles, labels = [], []
+    for ax in (axes[0], axes[2]):
+        h, lab = ax.get_legend_handles_labels()
+        handles += h
+        labels += lab
+    fig.legend(handles, labels, loc="outside lower center",
+               ncol=min(len(labels), 7), fontsize=8)
     if title:
         fig.suptitle(title)
     return _save(fig, path)
 
 
-def mpc_sweep_figure(rows: list[dict], path: str | Path) -> Path:
-    """Normal-force RMSE of the three modes against the pad modulus (one
-    line style per mode, one panel per surface offset)."""
+def mpc_sweep_figure(rows: list[dict], path: str | Path,
+                     desired_force: float) -> Path:
+    """Heat maps of the sweep (one panel per mode): normal-force RMSE in
+    % of ``desired_force`` [N] over the world's pad modulus factor (rows)
+    and surface offset (columns), each cell annotated."""
+    factors = sorted({r["modulus_factor"] for r in rows})
     offsets = sorted({r["height_offset_mm"] for r in rows})
-    fig, axes = plt.subplots(1, len(offsets), figsize=(
-        3.8 * len(offsets) + 0.6, 3.6), sharey=True, squeeze=False)
-    for ax, offset in zip(axes[0], offsets, strict=True):
-        sel = sorted((r for r in rows if r["height_offset_mm"] == offset),
-                     key=lambda r: r["modulus_factor"])
-        factors = [r["modulus_factor"] for r in sel]
-        for mode, (style, label) in _MODE_STYLES.items():
-            ax.plot(factors, [r["modes"][mode]["normal_force_rmse_N"]
-                              for r in sel], style + "o", label=label)
-        ax.set_title(f"surface {offset:+g} mm")
-        ax.set_xlabel("world pad modulus / planner's")
+    modes = [m for m in _MODE_STYLES if any(m in r["modes"] for r in rows)]
+    grid = np.full((len(modes), len(factors), len(offsets)), np.nan)
+    for r in rows:
+        i, j = (factors.index(r["modulus_factor"]),
+                offsets.index(r["height_offset_mm"]))
+        for k, mode in enumerate(modes):
+            if mode in r["modes"]:
+                grid[k, i, j] = (100.0 * r["modes"][mode][
+                    "normal_force_rmse_N"] / desired_force)
+    fig, axes = plt.subplots(1, len(modes), figsize=(
+        0.55 * len(offsets) * len(modes) + 2.5, 0.5 * len(factors) + 1.8),
+        squeeze=False, constrained_layout=True)
+    # The colours saturate at 100 % of F_d (a run that diverged would
+    # make every other cell one colour); the numbers are the values.
+    top = min(float(np.nanmax(grid)), 100.0) if np.any(
+        np.isfinite(grid)) else 1.0
+    for ax, mode, values in zip(axes[0], modes, grid, strict=True):
+        image = ax.imshow(values, origin="lower", cmap="viridis", vmin=0.0,
+                          vmax=top, aspect="auto")
+        for i in range(len(factors)):
+            for j in range(len(offsets)):
+                v = values[i, j]
+                if np.isfinite(v):
+                    ax.text(j, i, f"{v:.1f}" if v < 10 else f"{v:.0f}",
+                            ha="center", va="center", fontsize=6,
+                            color="w" if v < 0.6 * top else "k")
+        ax.set_xticks(range(len(offsets)), [f"{o:+g}" for o in offsets])
+        ax.set_yticks(range(len(factors)), [f"{f:g}" for f in factors])
+        ax.set_title(_MODE_STYLES[mode][1], fontsize=9)
+        ax.set_xlabel("surface offset [mm]")
+    axes[0, 0].set_ylabel("pad modulus / planner's")
+    fig.colorbar(image, ax=axes[0, -1], extend="max",
+                 label="normal-force RMSE [% F_d]")
+    return _save(fig, path)
+
+
+def mpc_estimate_figure(traces: dict, estimate: dict, path: str | Path
+                        ) -> Path:
+    """The pad's online estimate against station time: the stiffness
+    ratio and the surface offset with their 2-sigma bands, beside the
+    simulated world's (``estimate``: ``mpc.json``'s ``estimate``)."""
+    t = traces["times"]
+    fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True)
+    for ax, key, std, world, scale, label in (
+            (axes[0], "stiffness_ratio", "stiffness_ratio_std",
+             "world_modulus_ratio", 1.0, "stiffness / planner's"),
+            (axes[1], "surface_offset_m", "surface_offset_std_m",
+             "world_surface_offset_m", 1e3, "surface offset [mm]")):
+        v, s = scale * traces[key], scale * traces[std]
+        ax.plot(t, v, "C0-", label="estimate")
+        ax.fill_between(t, v - 2 * s, v + 2 * s, color="C0", alpha=0.2,
+                        label="2 sigma")
+        ax.axhline(scale * estimate[world], color="k", ls="--",
+                   label="world" + (" (hydroelastic modulus ratio)"
+                                    if key == "stiffness_ratio" else ""))
+        ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[0, 0].set_ylabel("normal-force RMSE [N]")
-    axes[0, 0].legend(fontsize=7)
+        ax.legend(fontsize=7, loc="best")
+    axes[1].set_xlabel("station time [s]")
+    axes[0].set_title(f"pad estimate ({estimate['mode']})")
     return _save(fig, path)

@@ -39,6 +39,8 @@ from drake_softcto.robot.tool import ToolParameters
 
 #: Arrow length per newton of contact force [m/N].
 FORCE_SCALE = 0.01
+#: Repetitions of a recording's loop (about "forever" at seconds each).
+REPETITIONS = 100_000
 #: The force arrows, named in Meshcat's scene tree (their labels there).
 _ARROW = "/softcto/contact force [1 cm per N]/measured or planned"
 _REFERENCE_ARROW = "/softcto/contact force [1 cm per N]/planned (reference)"
@@ -90,8 +92,9 @@ def record_playback(meshcat: Meshcat, diagram, robot: RobotModel,
     """Record a joint trajectory and force arrows into ``meshcat``: the
     contact force ``forces`` at ``times`` (red; measured in an execution,
     planned in a plan) and optionally ``reference_forces = (times,
-    forces)`` (grey, the plan's, beside a measured one), both at the tip.
-    The recording loops."""
+    forces)`` (grey, the plan's, beside a measured one), both from the
+    tip, ``FORCE_SCALE`` (1 cm) per newton. The recording loops, from
+    when the page has loaded."""
     context = diagram.CreateDefaultContext()
     plant = robot.plant
     plant_context = plant.GetMyMutableContextFromRoot(context)
@@ -128,15 +131,20 @@ def record_playback(meshcat: Meshcat, diagram, robot: RobotModel,
                 F = np.asarray(values[max(j, 0)], dtype=float)
                 meshcat.SetTransform(path, _arrow_pose(tip_positions[i], F),
                                      t)
+                # The unit cylinder's long axis is its local z.
                 meshcat.SetProperty(path, "scale",
-                                    [1.0, max(np.linalg.norm(F), 1e-6)
-                                     * FORCE_SCALE, 1.0], t)
+                                    [1.0, 1.0, max(np.linalg.norm(F), 1e-6)
+                                     * FORCE_SCALE], t)
             if forces is not None:
                 meshcat.SetTransform("/softcto/tip",
                                      RigidTransform(tip_positions[i]), t)
     meshcat.StopRecording()
-    meshcat.get_mutable_recording().set_loop_mode(
-        MeshcatAnimation.LoopMode.kLoopRepeat)
+    recording = meshcat.get_mutable_recording()
+    recording.set_loop_mode(MeshcatAnimation.LoopMode.kLoopRepeat)
+    # Drake's default is one repetition: the page would play once, often
+    # before it has finished loading. Played as soon as it is loaded.
+    recording.set_repetitions(REPETITIONS)
+    recording.set_autoplay(True)
     meshcat.PublishRecording()
 
 

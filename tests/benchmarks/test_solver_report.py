@@ -176,3 +176,31 @@ def test_duals_of_another_problem_are_refused(converged):
     duals.w_x = duals.w_x[:-1]
     with pytest.raises(ValueError, match="duals.w_x"):
         plan(config, problem=problem, duals=duals)
+
+
+def test_warm_start_table_keeps_times_and_ratios_apart(tmp_path):
+    """Times in one table, speed-ups in another, and a cold solve of the
+    shifted problem that failed is said (not hidden in a ratio); the
+    figure is titled by the task that ran."""
+    from drake_softcto.benchmarks.solvers import _judge_warm, plot
+
+    cases = [_case("admm", 50, 2.0, 1.0, 1e-6, task="line")]
+    cold = _case("admm", 50, 9.0, 1.0, 0.05, task="cold")
+    cold["status"] = "max_iterations"
+    warm = {"cold_admm": cold,
+            "solvers": {"admm": _case("admm", 50, 0.5, 1.0, 1e-6,
+                                      task="warm")}}
+    _judge_warm(warm, 2.0)
+    section = _section(cases, "hold", 600.0, "tasks",
+                       [dict(task="line", horizon=50, **warm)])
+    text = markdown(section)
+    times = text[text.index("| case | N | solver | warm [s]"):
+                 text.index("Speed-up")]
+    assert "cold /" not in times  # no ratio in the time column
+    assert "| line | 50 | admm, cold | - | max_iterations |" in text
+    assert "did not converge (max_iterations" in text
+    assert "| line | 50 | admm | - | 4.0 |" in text  # 2.0 / 0.5
+    figure = plot(section, tmp_path / "t.png")
+    assert figure.stat().st_size > 5_000
+    with pytest.raises(ValueError, match="no case ran"):
+        plot(_section([], "hold", 600.0, "tasks"), tmp_path / "e.png")

@@ -2,6 +2,9 @@
 
 import json
 
+import numpy as np
+import pytest
+
 from drake_softcto.cli.main import main
 
 
@@ -24,7 +27,8 @@ def test_mpc_refuses_the_paper_model(tmp_path, capsys):
 def test_mpc_writes_the_comparison(tmp_path):
     config = tmp_path / "planner.yaml"
     config.write_text("task: {path: line, duration: 1.0}\n"
-                      "model: {kind: welded, derivatives: pinocchio}\n")
+                      "model: {kind: welded, derivatives: pinocchio}\n"
+                      "mpc: {estimate: stiffness_height}\n")
     world = tmp_path / "world.yaml"
     world.write_text("pad: {surface_height: 0.1015}\n")
     out = tmp_path / "out"
@@ -41,3 +45,23 @@ def test_mpc_writes_the_comparison(tmp_path):
     assert "surface_height" in summary["world"]
     assert "provenance" in summary
     assert (out / "mpc.png").stat().st_size > 10_000
+    e = summary["estimate"]
+    assert e["mode"] == "stiffness_height" and e["samples"] > 10
+    assert e["world_surface_offset_m"] == pytest.approx(0.0015)
+    assert e["world_modulus_ratio"] == 1.0
+    assert abs(e["surface_offset_m"] - 0.0015) < 1e-3
+    traces = np.load(out / "mpc_estimate.npz")
+    assert traces["times"].shape == traces["stiffness_ratio"].shape
+    assert traces["samples"][-1] == e["samples"]
+    assert (out / "mpc_estimate.png").stat().st_size > 10_000
+
+
+def test_mpc_sweep_flags_need_the_sweep(tmp_path, capsys):
+    for flags, text in ((["--workers", "2"], "apply to --sweep"),
+                        (["--sweep", "--workers", "0"], "--workers must"),
+                        (["--sweep", "--address", "auto"],
+                         "--address needs --executor ray")):
+        assert main(["mpc", "--task", "line", "--out", str(tmp_path / "o")]
+                    + flags) == 2
+        assert text in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

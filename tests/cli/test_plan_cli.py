@@ -149,6 +149,11 @@ def test_nlp_solvers_share_the_cli_and_the_summary_schema(planned):
     assert set(snopt) == set(admm)
     assert snopt["solver"] == "snopt" and snopt["status"] == "converged"
     assert snopt["max_constraint_violation"] < 1e-3
+    # The solver's own output is kept, and the trace's time axis spans
+    # the whole solve (it ended at the first rows' evaluations).
+    assert "SNOPT" in (out / "snopt.log").read_text()
+    assert snopt["trace"]["time"][-1] == pytest.approx(
+        snopt["solve_time_s"], rel=0.2)
     capped = root / "tiny_capped.yaml"
     capped.write_text(TINY.replace("initial_guess: hold",
                                    "initial_guess: hold, time_limit: 0.5"))
@@ -193,6 +198,13 @@ def test_warm_start_certifies_a_plan_with_ipopt(planned):
                  "--quiet"]) == 0
     first = json.loads((admm / "summary.json").read_text())
     second = json.loads((out / "summary.json").read_text())
+    assert "Ipopt" in (out / "ipopt.log").read_text()
+    trace = second["trace"]
+    assert len(trace["time"]) == len(trace["cost"]) == second[
+        "iterations"] + 1
+    assert trace["time"] == sorted(trace["time"])
+    assert trace["time"][-1] == pytest.approx(second["solve_time_s"],
+                                              rel=0.2)
     assert second["cost"] >= first["cost"] * (1 - 1e-3)
     assert second["max_constraint_violation"] < 1e-4
     # A plan of another horizon is refused before solving.

@@ -56,3 +56,41 @@ def test_joint_limit_violation_in_radians():
     q[5, 1] = sets.q_upper[1] + 0.01
     v = closed_loop_violation(_rollout(np.full(10, 5.0), q), sets)
     assert abs(v["joint_positions"] - 0.01) < 1e-12
+
+
+def test_sweep_runs_the_same_cells_in_a_pool_as_here(tmp_path):
+    """Two worlds of a 0.5 s line, here and in a pool of two spawned
+    workers (each building its planner once): the plan-only modes give
+    the same force to the last digit; the MPC, whose plans apply after
+    their measured compute time, within a tolerance. The heat map and
+    the table hold every cell."""
+    from drake_softcto.control.evaluation import (
+        mismatch_sweep,
+        sweep_table,
+    )
+    from drake_softcto.planning import plan
+    from drake_softcto.problem.config import load_config
+    from drake_softcto.results import read_trajectory, write_plan
+    from drake_softcto.visualization.figures import mpc_sweep_figure
+
+    config = load_config(text="task: {path: line, duration: 0.5}\n")
+    write_plan(plan(config), tmp_path)
+    trajectory = read_trajectory(tmp_path)
+    grid = dict(moduli=(0.7,), heights=(-0.001, 0.001))
+    here = mismatch_sweep(config, trajectory, **grid)
+    pool = mismatch_sweep(config, trajectory, workers=2, **grid)
+    assert [(r["modulus_factor"], r["height_offset_mm"]) for r in pool] \
+        == [(0.7, -1.0), (0.7, 1.0)]
+    for a, b in zip(here, pool, strict=True):
+        assert set(a["modes"]) == set(b["modes"]) == {
+            "mpc", "open_loop", "position_only", "plan_gains"}
+        for mode in ("open_loop", "position_only"):
+            assert a["modes"][mode]["normal_force_rmse_N"] == \
+                b["modes"][mode]["normal_force_rmse_N"]
+        assert abs(a["modes"]["mpc"]["normal_force_rmse_N"]
+                   - b["modes"]["mpc"]["normal_force_rmse_N"]) < 0.05
+    table = sweep_table(pool, 5.0)
+    assert len(table.strip().splitlines()) == 2 + 2
+    assert "| 0.7 | -1 |" in table
+    assert mpc_sweep_figure(pool, tmp_path / "s.png", 5.0).stat().st_size \
+        > 5_000

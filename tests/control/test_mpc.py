@@ -176,3 +176,17 @@ def test_a_fixed_plan_is_executed_with_its_gains_and_never_replanned(
         x - 0.5 * (fixed.model_x[2] + fixed.model_x[3]))
     np.testing.assert_allclose(controller._command(fixed, s, x), expected,
                                atol=1e-10)
+
+
+def test_force_margin_tightens_the_plans_normal_force_bounds():
+    config = load_config(text="task: {path: line, duration: 1.0}\n"
+                              "mpc: {force_margin: 0.2}\n")
+    planner = RecedingHorizonPlanner(config)
+    full, w = planner.full, planner.window
+    assert w.path_upper[0] == pytest.approx(full.path_upper[0] - 0.2)
+    assert w.path_lower[0] == pytest.approx(full.path_lower[0] + 0.2)
+    np.testing.assert_array_equal(w.path_upper[1:], full.path_upper[1:])
+    # The judge of the plans keeps the true bounds.
+    assert w.sets.max_normal_force == config.task.max_normal_force
+    with pytest.raises(ValueError, match="mpc.force_margin"):
+        load_config(text="mpc: {force_margin: 3.0}\n")

@@ -33,3 +33,15 @@ def test_mpc_in_the_loop(tmp_path):
     out = _run("mpc_in_the_loop.py", "--task", "line", "--duration", "1.0",
                cwd=tmp_path)
     assert "MPC updates" in out and "open loop" in out
+
+
+def test_every_example_config_loads():
+    """The README's configs (planner and world files alike) are valid."""
+    from drake_softcto.problem.config import load_config
+
+    configs = sorted(EXAMPLES.glob("*.yaml"))
+    assert any(p.name == "mpc_estimate.yaml" for p in configs)
+    for path in configs:
+        load_config(path)
+    assert load_config(EXAMPLES / "mpc_estimate.yaml").mpc.estimate == (
+        "stiffness_height")

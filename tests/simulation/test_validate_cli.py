@@ -102,6 +102,15 @@ def test_validate_replays_a_saved_plan_and_refuses_bad_input(validated,
     assert not (again / "line" / "plan.html").exists()
     assert (again / "line" / "position_only.html").is_file()
     assert "listening for connections" not in capsys.readouterr().err
+    # softcto plot redraws a validation made from a loaded plan (no
+    # summary.json in its task folder): the folder's figure and the
+    # task's own.
+    (again / "validation.png").unlink()
+    assert main(["plot", str(again)]) == 0
+    assert (again / "validation.png").stat().st_size > 10_000
+    assert main(["plot", str(again / "line")]) == 0
+    assert (again / "line" / "validation.png").is_file()
+    assert main(["plot", str(root / "missing")]) == 2
     assert main(["validate", "--plan", str(root / "missing.npz"),
                  "--out", str(again)]) == 2
     assert main(["validate", "--task", "line", "circle", "--plan",

@@ -1,0 +1,190 @@
+"""The pad's online estimator: on synthetic samples of a known law, in
+the planner's model, and in the station's loop."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_softcto.contact.force_model import ContactParameters
+from drake_softcto.contact.normal_models import (
+    HertzModel,
+    HuntCrossleyModel,
+    KelvinVoigtModel,
+)
+from drake_softcto.control.estimation import (
+    PadEstimator,
+    power_law,
+    scaled_contact,
+)
+from drake_softcto.problem.config import ConfigError, load_config
+
+H_B = 0.10  # the belief's surface height [m]
+
+
+def _contact(law=None):
+    return ContactParameters(law or HertzModel(60e3, 0.04), 0.45, 10.0,
+                             0.49, 0.04, 0.3)
+
+
+def _estimator(mode="stiffness_height", contact=None, **kw):
+    options = dict(period=0.02, time_constant=1.0, force_noise=0.05,
+                   prior_stiffness=0.3, prior_height=0.003, min_force=0.5)
+    options.update(kw)
+    return PadEstimator(contact or _contact(), H_B, mode, **options)
+
+
+def _world_force(est, s, dh, z):
+    """The force of the law ``s K d^n`` with the surface ``dh`` higher."""
+    d = H_B + dh - z
+    return s * est.K * d**est.n if d > 0 else 0.0
+
+
+@pytest.mark.parametrize("law", [HertzModel(60e3, 0.04),
+                                 KelvinVoigtModel(2000.0, 5.0),
+                                 HuntCrossleyModel(1.2e6, 2.06, 0.0)])
+def test_scaled_law_scales_the_force_at_every_depth(law):
+    contact = _contact(law)
+    K, n = power_law(contact)
+    scaled = scaled_contact(contact, 0.7)
+    for d in (1e-3, 3e-3):
+        assert law.force(d) == pytest.approx(K * d**n, rel=1e-12)
+        assert scaled.normal_model.force(d) == pytest.approx(
+            0.7 * law.force(d), rel=1e-12)
+    # Everything but the stiffness is kept (the dampers too).
+    assert scaled.friction_coefficient == contact.friction_coefficient
+
+
+def test_a_varying_force_identifies_stiffness_and_height():
+    est = _estimator()
+    s, dh = 0.7, 0.0015
+    for k in range(100):  # 2 s of a depth oscillating by +-0.6 mm
+        z = H_B + dh - 3e-3 - 0.6e-3 * math.sin(2 * math.pi * k / 50)
+        assert est.update(z, _world_force(est, s, dh, z))
+    e = est.estimate()
+    assert e.stiffness_ratio == pytest.approx(s, rel=0.01)
+    assert e.surface_offset_m == pytest.approx(dh, abs=2e-5)
+    assert e.stiffness_ratio_std < 0.05 and e.surface_offset_std_m < 1e-4
+    assert e.samples == 100
+
+
+def test_a_constant_force_identifies_the_depth_at_that_force_only():
+    """One point of the law: the estimate predicts the force there, and
+    its stiffness stays uncertain (near the prior's 0.3)."""
+    est = _estimator()
+    s, dh, z = 0.7, 0.0015, H_B + 0.0015 - 3e-3
+    F = _world_force(est, s, dh, z)
+    for _ in range(100):
+        est.update(z, F)
+    e = est.estimate()
+    predicted = e.stiffness_ratio * est.K * (H_B + e.surface_offset_m
+                                             - z) ** est.n
+    assert predicted == pytest.approx(F, rel=0.01)
+    assert e.stiffness_ratio_std > 0.2
+
+
+def test_stiffness_mode_keeps_the_surface_and_fits_the_stiffness():
+    est = _estimator("stiffness")
+    for k in range(60):
+        z = H_B - 3e-3 - 0.3e-3 * math.sin(k / 5)
+        est.update(z, _world_force(est, 1.3, 0.0, z))
+    e = est.estimate()
+    assert e.surface_offset_m == 0.0 and e.surface_offset_std_m == 0.0
+    assert e.stiffness_ratio == pytest.approx(1.3, rel=1e-3)
+
+
+def test_samples_out_of_contact_or_too_fast_are_not_used():
+    est = _estimator()
+    assert not est.update(H_B + 1e-3, 0.0)  # off the pad
+    assert not est.update(H_B - 3e-3, 0.2)  # below min_force
+    assert not est.update(H_B - 3e-3, 5.0, depth_rate=0.02)  # falling in
+    assert not est.update(float("nan"), 5.0)
+    assert est.samples == 0 and est.estimate().stiffness_ratio == 1.0
+
+
+def test_the_estimate_follows_a_change_and_forgets_the_old_pad():
+    est = _estimator(time_constant=0.5)
+    for s in (1.0, 0.6):
+        for k in range(150):
+            z = H_B - 3e-3 - 0.6e-3 * math.sin(2 * math.pi * k / 50)
+            est.update(z, _world_force(est, s, 0.0, z))
+        assert est.estimate().stiffness_ratio == pytest.approx(s, rel=0.02)
+
+
+def test_without_excitation_the_covariance_returns_to_the_prior():
+    """No windup: forgetting a constant-force record leaves the
+    unexcited direction at the prior's spread, not beyond."""
+    est = _estimator(time_constant=0.2)
+    z = H_B - 3e-3
+    for _ in range(500):
+        est.update(z, _world_force(est, 1.0, 0.0, z))
+    P = est.P
+    assert np.all(np.linalg.eigvalsh(P) <= np.diag(est.P0).max() * 1.0001)
+
+
+def test_config_reads_estimate_off_unquoted_and_names_bad_values():
+    assert load_config(text="mpc: {estimate: off}").mpc.estimate == "off"
+    with pytest.raises(ConfigError, match="mpc.estimate must be one of off"):
+        load_config(text="mpc: {estimate: height}")
+    with pytest.raises(ConfigError, match="mpc.estimate_time_constant"):
+        load_config(text="mpc: {estimate_time_constant: 0}")
+
+
+def test_planner_belief_scales_the_law_and_moves_the_reference():
+    """A window with the belief (0.7, +1.5 mm) steps as a problem built
+    with the modulus times 0.7 and tracks the tip height of that law on
+    a surface 1.5 mm higher."""
+    from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
+
+    config = load_config(text="task: {path: line, duration: 1.0}\n")
+    full = WeldedSoftContactProblem(config)
+    w = full.window(5)
+    x0 = full.x0.copy()
+    w.retarget(x0, 0.2)
+    z0 = w.cost.ref.p_WE[:, 2].copy()
+    w.set_pad_belief(0.7, 0.0015)
+    w.retarget(x0, 0.2)
+    h = config.pad.surface_height
+    np.testing.assert_allclose(w.cost.ref.p_WE[:, 2],
+                               h + 0.0015 - (h - z0) * 0.7 ** (-1 / 1.5),
+                               rtol=0, atol=1e-12)
+    E = config.material.youngs_modulus
+    soft = WeldedSoftContactProblem(load_config(text=(
+        "task: {path: line, duration: 1.0}\n"
+        f"material: {{youngs_modulus: {0.7 * E!r}}}\n"))).window(5)
+    u = w.dynamics.quasi_static_input(x0)
+    np.testing.assert_allclose(w.dynamics.step(x0, u, 0),
+                               soft.dynamics.step(x0, u, 0), rtol=1e-12,
+                               atol=1e-12)
+    w.set_pad_belief(1.0, 0.0)
+    w.retarget(x0, 0.2)
+    np.testing.assert_array_equal(w.cost.ref.p_WE[:, 2], z0)
+
+
+def test_the_loop_finds_a_surface_two_millimetres_lower():
+    """In the station, the pad 2 mm below the belief (the circle, 2 s):
+    the tool settles light and, without the estimate, the MPC stays
+    ~0.7 N under the force (measured 0.70 N RMSE); with it the plan moves
+    to the surface found (measured -2.6 mm: the default Hertz law,
+    d^1.5, fitted to the station's hydroelastic d^2 is a local fit) and
+    the RMSE drops to 0.25 N. (On the 1 s line the MPC alone copes:
+    0.028 N.)"""
+    from drake_softcto.control.evaluation import run_mpc, world_config
+
+    rmse = {}
+    for mode in ("off", "stiffness_height"):
+        config = load_config(text=(
+            "task: {path: circle, duration: 2.0}\n"
+            f"mpc: {{estimate: {mode}}}\n"))
+        world = world_config(config, "pad: {surface_height: 0.098}\n")
+        rollout, controller = run_mpc(config, world)
+        m = rollout.during_plan()
+        rmse[mode] = float(np.sqrt(np.mean((rollout.F_W[m, 2] - 5.0) ** 2)))
+        if mode != "off":
+            e = controller.estimates[-1][1]
+            assert e.surface_offset_m == pytest.approx(-0.002, abs=1e-3)
+            assert e.samples > 20
+        else:
+            assert controller.estimator is None
+    assert rmse["stiffness_height"] < 0.5 * rmse["off"]
+    assert rmse["stiffness_height"] < 0.35
