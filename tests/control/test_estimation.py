@@ -163,12 +163,11 @@ def test_planner_belief_scales_the_law_and_moves_the_reference():
 
 def test_the_loop_finds_a_surface_two_millimetres_lower():
     """In the station, the pad 2 mm below the belief (the circle, 2 s):
-    the tool settles light and, without the estimate, the MPC stays
-    ~0.7 N under the force (measured 0.70 N RMSE); with it the plan moves
-    to the surface found (measured -2.6 mm: the default Hertz law,
-    d^1.5, fitted to the station's hydroelastic d^2 is a local fit) and
-    the RMSE drops to 0.25 N. (On the 1 s line the MPC alone copes:
-    0.028 N.)"""
+    the tool settles light and, without the estimate, the MPC stays well
+    under the force; with it the plan moves to the surface found (within
+    1 mm: the default Hertz law, d^1.5, fitted to the station's
+    hydroelastic d^2 is a local fit) and the RMSE at least halves. (On
+    the 1 s line the MPC alone copes: 0.028 N.)"""
     from drake_softcto.control.evaluation import run_mpc, world_config
 
     rmse = {}
