@@ -82,6 +82,8 @@ def _merge(path: Path, name: str, section: dict) -> None:
 @command("benchmark", "measure derivative and solver speed",
          _add_arguments)
 def run(args: argparse.Namespace) -> int:
+    from drake_softcto.cli.plan_command import check_outputs
+
     if args.knots < 2:
         raise UsageError("--knots must be >= 2")
     if any(n < 1 for n in args.horizons + args.reaching_horizons):
@@ -92,8 +94,7 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise UsageError(f"--cases: {', '.join(unknown)} not in suite "
                          f"{args.suite} ({', '.join(SUITES[args.suite])})")
-    if args.out.exists() and not args.out.is_dir():
-        raise UsageError(f"--out: {args.out} exists and is not a directory")
+    check_outputs(args.out, html=False)
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "benchmark.json"
     if args.count < 1:
@@ -107,10 +108,8 @@ def run(args: argparse.Namespace) -> int:
                              "campaign or solvers")
         from drake_softcto.benchmarks.executors import check_executor
 
-        try:
-            check_executor(args.executor or "local", args.address)
-        except ValueError as error:
-            raise UsageError(str(error)) from None
+        # A ValueError: one line and exit 2 (drake_softcto.cli.main).
+        check_executor(args.executor or "local", args.address)
     if "derivatives" in sections:
         from drake_softcto.benchmarks import derivatives
 

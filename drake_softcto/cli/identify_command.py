@@ -41,7 +41,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 @command("identify", "identify the pad's material from data",
          _add_arguments)
 def run_identify(args: argparse.Namespace) -> int:
-    from drake_softcto.cli.plan_command import resolve_config
+    from drake_softcto.cli.plan_command import check_outputs, resolve_config
     from drake_softcto.identification.data import (
         DataError,
         read_indentation,
@@ -61,8 +61,7 @@ def run_identify(args: argparse.Namespace) -> int:
     config = resolve_config(argparse.Namespace(config=args.config,
                                                task=None))
     out = args.out
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out: {out} exists and is not a directory")
+    check_outputs(out, html=False)
     out.mkdir(parents=True, exist_ok=True)
     try:
         indentation = (read_indentation(args.indentation)

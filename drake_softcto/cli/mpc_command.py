@@ -79,10 +79,8 @@ def run(args: argparse.Namespace) -> int:
     if args.executor != "local" or args.address is not None:
         from drake_softcto.benchmarks.executors import check_executor
 
-        try:
-            check_executor(args.executor, args.address)
-        except ValueError as error:
-            raise UsageError(str(error)) from None
+        # A ValueError: one line and exit 2 (drake_softcto.cli.main).
+        check_executor(args.executor, args.address)
     config = resolve_config(args)
     if config.model.kind != "welded":
         raise UsageError("softcto mpc needs model.kind: welded in --config "

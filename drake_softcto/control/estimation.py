@@ -38,6 +38,7 @@ first order in ``P = Lambda^-1``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -73,8 +74,6 @@ def scaled_contact(contact: ContactParameters, stiffness_ratio: float
     """``contact`` with its normal law's stiffness times
     ``stiffness_ratio`` (Hertz: ``E*``; Kelvin-Voigt and Hunt-Crossley:
     ``K``; the dampers unchanged)."""
-    import dataclasses
-
     law = contact.normal_model
     if isinstance(law, HertzModel):
         law = dataclasses.replace(
@@ -101,11 +100,7 @@ class PadEstimate:
     samples: int = 0
 
     def as_dict(self) -> dict:
-        return {"stiffness_ratio": self.stiffness_ratio,
-                "surface_offset_m": self.surface_offset_m,
-                "stiffness_ratio_std": self.stiffness_ratio_std,
-                "surface_offset_std_m": self.surface_offset_std_m,
-                "samples": self.samples}
+        return dataclasses.asdict(self)
 
 
 class PadEstimator:

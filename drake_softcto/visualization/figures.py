@@ -330,10 +330,10 @@ MODE_NAMES = {"position_wrench": "position + wrench",
               "open_loop": "open loop (plan, position + wrench)",
               "plan_gains": "plan + its gains"}
 
-_MODE_STYLES = {"mpc": ("-", "MPC"),
-                "open_loop": ("--", "open loop (plan, position + wrench)"),
-                "position_only": (":", "position only"),
-                "plan_gains": ("-.", "plan + its gains")}
+#: Line style and name of each MPC comparison mode, in drawing order.
+_MODE_STYLES = {mode: (style, MODE_NAMES[mode]) for mode, style in (
+    ("mpc", "-"), ("open_loop", "--"), ("position_only", ":"),
+    ("plan_gains", "-."))}
 
 
 def mpc_figure(rollouts: dict, trajectory: dict, updates: np.ndarray,
