@@ -35,7 +35,10 @@ from drake_softcto.solvers.kkt import (
 )
 
 SCHEMA_VERSION = 1
-SOLVERS = ("admm", "ipopt", "snopt")
+#: ``sqp``: Gauss-Newton SQP with Clarabel QPs, ``sqp_osqp`` with OSQP
+#: (:mod:`~drake_softcto.solvers.sqp`); ``boxfddp``, ``csqp``: Crocoddyl
+#: and mim-solvers (:mod:`~drake_softcto.solvers.crocoddyl_solvers`).
+SOLVERS = ("admm", "sqp", "sqp_osqp", "ipopt", "snopt", "boxfddp", "csqp")
 
 
 @dataclass
@@ -161,6 +164,27 @@ def transcription_options(config: cfg.Config):
         feasibility_tolerance=1e-2 * s.coupling_tolerance)
 
 
+def sqp_options(config: cfg.Config, solver: str = "sqp"):
+    """The SQP's settings: the config's iteration and time caps
+    (``solver.nlp_max_iterations``, ``time_limit``) and KKT judge."""
+    from drake_softcto.solvers.sqp import SQPOptions
+
+    s = config.solver
+    return SQPOptions(qp_solver="osqp" if solver == "sqp_osqp"
+                      else "clarabel", max_iterations=s.nlp_max_iterations,
+                      time_limit=s.time_limit, kkt=kkt_tolerances(config))
+
+
+def peer_options(config: cfg.Config):
+    """BoxFDDP's and CSQP's caps (``solver.nlp_max_iterations``,
+    ``time_limit``); their stopping tests their own."""
+    from drake_softcto.solvers.crocoddyl_solvers import PeerOptions
+
+    s = config.solver
+    return PeerOptions(max_iterations=s.nlp_max_iterations,
+                       time_limit=s.time_limit)
+
+
 def plan(config: cfg.Config, solver: str = "admm", callback=None,
          problem: SoftContactProblem | None = None,
          warm_start: tuple[np.ndarray, np.ndarray] | None = None,
@@ -196,6 +220,22 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
                 u_init, x_init, callback=callback, initial_is_rollout=False,
                 on_iterate=on_iterate, duals=duals)
             trace = dataclasses.asdict(result.trace)
+        elif solver in ("sqp", "sqp_osqp"):
+            from drake_softcto.solvers.sqp import solve_sqp
+
+            result = solve_sqp(problem, x_init, u_init,
+                               sqp_options(config, solver),
+                               callback=callback, on_iterate=on_iterate)
+            trace = result.trace
+        elif solver in ("boxfddp", "csqp"):
+            from drake_softcto.solvers.crocoddyl_solvers import (
+                solve_with_crocoddyl,
+            )
+
+            result = solve_with_crocoddyl(
+                problem, solver, x_init, u_init, peer_options(config),
+                callback=callback, on_iterate=on_iterate)
+            trace = result.trace
         else:
             from drake_softcto.solvers.mathematical_program import (
                 solve_with_mathematical_program,

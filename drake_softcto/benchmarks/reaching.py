@@ -31,13 +31,14 @@ backend), so that the solver itself is compared with the same
 derivatives Crocoddyl uses.
 
 Crocoddyl at its best: Pinocchio's ABA has no joint damping, so the
-damped problem needs the Python actuation above on Crocoddyl's side. The
-``undamped_*`` keys compare the same problem without damping
-(``ReachingTask(joint_damping=False)``), where Crocoddyl runs its C++
-``ActuationModelFull`` with no Python in its loop, against our DDP on
-:class:`CompiledArmReachingProblem` (each the median of three solves in
-one run; both to convergence, Crocoddyl's ``th_stop`` 1e-9, ours the
-relative decrement 1e-9).
+damped problem needs the Python actuation above on Crocoddyl's side.
+The rows with ``crocoddyl_actuation: cpp`` compare the same problem
+without damping (``ReachingTask(joint_damping=False)``, on both sides),
+where Crocoddyl runs its C++ ``ActuationModelFull`` with no Python in
+its loop, against our DDP on :class:`CompiledArmReachingProblem` (each
+the median of three solves in one run; both to convergence, Crocoddyl's
+``th_stop`` 1e-9, ours the relative decrement 1e-9); the damped rows
+(``crocoddyl_actuation: python``) are the labelled extra.
 """
 
 from __future__ import annotations
@@ -429,27 +430,39 @@ def solve_crocoddyl(problem: ArmReachingProblem, max_iterations: int = 200,
 
 
 def run(horizons=(100, 200), workers: int = 2) -> dict:
-    """Both solvers at each horizon, in this process (one run)."""
+    """Both solvers at each horizon, in this process (one run): per
+    horizon a row with ``crocoddyl_actuation: cpp`` (the problem without
+    joint damping, Crocoddyl's C++ ``ActuationModelFull`` against our
+    compiled problem: the comparison at Crocoddyl's best) and a labelled
+    extra row ``crocoddyl_actuation: python`` (the damped problem, a
+    Python actuation callback on Crocoddyl's side, our DDP on Drake
+    AutoDiff and on Pinocchio). Each row has ``ours_over_crocoddyl_time``
+    beside ``crocoddyl_actuation``."""
     rows = []
+    have = crocoddyl_available()
     for n in horizons:
+        if have:
+            rows.append(dict(horizon=int(n), crocoddyl_actuation="cpp",
+                             joint_damping=False, **_cpp_comparison(n)))
         problem = ArmReachingProblem(ReachingTask(), n, workers)
         try:
             ours = solve_ours(problem)
-            row = {"horizon": int(n), "ours_time_s": ours["time_s"],
+            row = {"horizon": int(n), "crocoddyl_actuation": "python",
+                   "joint_damping": True, "ours_backend": "drake_autodiff",
+                   "ours_time_s": ours["time_s"],
                    "ours_iterations": ours["iterations"],
                    "ours_cost": ours["cost"],
                    "ours_final_error_m": float(np.linalg.norm(
                        problem._tip(ours["x_trj"][-1:])[0] - problem.goal))}
-            if crocoddyl_available():
+            if have:
                 pin_problem = PinocchioArmReachingProblem(ReachingTask(), n)
                 mine = solve_ours(pin_problem)
-                row.update({
-                    "ours_pinocchio_time_s": mine["time_s"],
-                    "ours_pinocchio_iterations": mine["iterations"],
-                    "ours_pinocchio_cost": mine["cost"]})
                 croc = solve_crocoddyl(problem)
                 x_c = croc["x_trj"]
                 row.update({
+                    "ours_pinocchio_time_s": mine["time_s"],
+                    "ours_pinocchio_iterations": mine["iterations"],
+                    "ours_pinocchio_cost": mine["cost"],
                     "crocoddyl_time_s": croc["time_s"],
                     "crocoddyl_iterations": croc["iterations"],
                     "crocoddyl_cost": croc["cost"],
@@ -464,13 +477,11 @@ def run(horizons=(100, 200), workers: int = 2) -> dict:
                     "max_state_difference": float(np.max(np.abs(
                         x_c - ours["x_trj"]))),
                 })
-            if crocoddyl_available():
-                row.update(_cpp_comparison(n))
             rows.append(row)
         finally:
             problem.close()
     return {"task": "iiwa14 reaching, arm only, dt 0.01 s",
-            "crocoddyl": crocoddyl_available(), "cases": rows}
+            "crocoddyl": have, "cases": rows}
 
 
 def _cpp_comparison(n: int, repeats: int = 3) -> dict:
@@ -489,16 +500,18 @@ def _cpp_comparison(n: int, repeats: int = 3) -> dict:
     t_ours = float(np.median([r["time_s"] for r in ours]))
     t_croc = float(np.median([r["time_s"] for r in croc]))
     return {
-        "undamped_ours_compiled_time_s": t_ours,
-        "undamped_ours_compiled_iterations": ours[0]["iterations"],
-        "undamped_ours_compiled_cost": ours[0]["cost"],
-        "undamped_ours_compiled_status": ours[0]["status"],
-        "undamped_crocoddyl_cpp_time_s": t_croc,
-        "undamped_crocoddyl_cpp_iterations": croc[0]["iterations"],
-        "undamped_crocoddyl_cpp_cost": croc[0]["cost"],
-        "undamped_our_cost_of_crocoddyl_solution": ours_problem.calc(
+        "ours_backend": "compiled",
+        "ours_time_s": t_ours,
+        "ours_iterations": ours[0]["iterations"],
+        "ours_cost": ours[0]["cost"],
+        "ours_status": ours[0]["status"],
+        "crocoddyl_time_s": t_croc,
+        "crocoddyl_iterations": croc[0]["iterations"],
+        "crocoddyl_cost": croc[0]["cost"],
+        "our_cost_of_crocoddyl_solution": ours_problem.calc(
             croc[0]["x_trj"], croc[0]["u_trj"]),
-        "undamped_ours_compiled_over_crocoddyl_cpp_time": t_ours / t_croc,
-        "undamped_max_state_difference": float(np.max(np.abs(
+        "ours_over_crocoddyl_time": t_ours / t_croc,
+        "max_state_difference": float(np.max(np.abs(
             croc[0]["x_trj"] - ours[0]["x_trj"]))),
+        "repeats": int(repeats),
     }

@@ -1,15 +1,27 @@
-"""Solver benchmark: DDP-ADMM against IPOPT and SNOPT, and the Crocoddyl
-peer check (a script, not a test: ``softcto benchmark --only solvers``).
+"""Solver benchmark: DDP-ADMM against its peers (the SQP on Drake's QP
+solvers, IPOPT, SNOPT, Crocoddyl's BoxFDDP, mim-solvers' CSQP;
+``planning.SOLVERS``), and the Crocoddyl reaching check (a script, not a
+test: ``softcto benchmark --only solvers``).
 
 In one process and one run:
 
 * a suite of cases (:mod:`drake_softcto.benchmarks.cases`: ``tasks``, the
   paper's three; ``constrained``, the binding-constraint variants), each
   at every horizon of ``horizons`` (the case's duration fixed, ``dt = T
-  / N``); one :class:`~drake_softcto.problem.ocp.SoftContactProblem` per
+  / N``); one problem of the config's model (the default: welded) per
   case, shared by the solvers, each from the same initial guess
   (``hold``: the start state held still; the solver must find the
   motion);
+* **the KKT judge** on every returned iterate (``kkt``, ``kkt_passed``;
+  ``own_test_passed``: the solver's own test, before the judge) and on
+  the traced iterates up to the first that passes
+  (``time_to_kkt_accuracy_s``, null when none did); per solve
+  ``time_per_iteration_s``, and against the case's best certified solve
+  ``cost_gap_to_certified_best_pct`` and ``input_distance_to_best``
+  (inf-norm in the inputs' units): a different local minimum is seen as
+  one; ``<peer>_over_admm_kkt`` per case (a lower bound when the peer
+  never passed before its cap, ``<peer>_never_kkt`` when it stopped by
+  its own test without passing);
 * a **trace** per solve: every iterate the solver reports (ADMM: each
   iteration and the returned one; IPOPT: each iteration; SNOPT: each
   function evaluation, line-search trial points included, which can
@@ -35,14 +47,16 @@ In one process and one run:
   tolerance let the centripetal-friction case at N = 100 stop at
   1.1e-4); the NLP solvers keep their feasibility tolerance (1e-2 of the
   config's coupling tolerance, 1e-5);
-* ``ratios``: time to accuracy of IPOPT and SNOPT over the ADMM's. When
+* ``ratios``: time to accuracy of each peer over the ADMM's. When
   the other solver never reached the accuracy, its whole solve time over
   the ADMM's is a lower bound (``*_over_admm_lower_bound``, written
   "> x"); when the ADMM did not, there is no ratio;
 * ``scaling_exponent``: per solver, the slope of log(time to accuracy)
   against log(N) over the circle's horizons, **only over runs that
   reached the accuracy** (at least two; ``scaling_runs`` says how many);
-* ``warm_start`` (optional): per case, the problem one knot later
+* ``warm_start`` (optional; the cases then run on the paper model,
+  whose 29 states ``perturbed_start`` moves, without the per-knot peers
+  BoxFDDP and CSQP): per case, the problem one knot later
   (:meth:`~drake_softcto.problem.ocp.SoftContactProblem.shift`: the
   reference advanced, its end held) and the ADMM's converged plan shifted
   by one knot (its last input repeated, the last knot rolled out), the
@@ -72,14 +86,16 @@ from pathlib import Path
 import numpy as np
 
 from drake_softcto.benchmarks.cases import case_config, suite_cases
-from drake_softcto.planning import plan
+from drake_softcto.planning import SOLVERS, kkt_tolerances, make_problem, plan
 from drake_softcto.problem.config import load_config
 from drake_softcto.problem.ocp import SoftContactProblem
 from drake_softcto.robot import state_layout as L
 from drake_softcto.solvers.admm import shift_knots
 from drake_softcto.solvers.evaluation import evaluate_solution
+from drake_softcto.solvers.kkt import kkt_report, supports_kkt
 
-SOLVERS = ("admm", "ipopt", "snopt")
+#: The peers of the DDP-ADMM (``planning.SOLVERS``, every one by default).
+PEERS = tuple(s for s in SOLVERS if s != "admm")
 HORIZONS = (50, 100, 200)
 #: The accuracy criterion (module docstring).
 ACCURACY_VIOLATION = 1e-4
@@ -114,15 +130,29 @@ class IterateRecorder:
             self.points.append(self._last)
             self._last = None
 
-    def judged(self, problem) -> dict:
-        """The trace: time, cost and max violation of every iterate."""
+    def judged(self, problem, tolerances=None) -> dict:
+        """The trace: time, cost and max violation of every iterate, and
+        ``kkt_passed`` (the KKT judge, :mod:`~drake_softcto.solvers.kkt`)
+        of every iterate up to the first that passes (None after it, and
+        for an iterate outside the feasibility tolerance, which cannot
+        pass: False without judging)."""
         points = self.points + ([self._last] if self._last else [])
-        trace = {"time": [], "cost": [], "max_violation": []}
+        trace = {"time": [], "cost": [], "max_violation": [],
+                 "kkt_passed": []}
+        judge = supports_kkt(problem)
+        passed = False
         for t, x, u in points:
             q = evaluate_solution(problem, x, u)
             trace["time"].append(t)
             trace["cost"].append(float(q.cost))
             trace["max_violation"].append(float(q.max_constraint_violation))
+            verdict = None
+            if judge and not passed:
+                verdict = bool(
+                    q.max_constraint_violation <= ACCURACY_VIOLATION
+                    and kkt_report(problem, x, u, tolerances).passed)
+                passed = verdict
+            trace["kkt_passed"].append(verdict)
         return trace
 
 
@@ -138,10 +168,23 @@ def _solve(config, solver, problem, log, label, warm=None,
     log(f"    {result.status}, {result.solve_time:.2f} s, "
         f"{result.iterations} iterations, cost {result.cost:.6e}, "
         f"violation {result.max_constraint_violation:.1e}")
+    trace = recorder.judged(problem, kkt_tolerances(config))
+    kkt = result.kkt.as_dict() if result.kkt is not None else None
+    first = next((t for t, ok in zip(trace["time"], trace["kkt_passed"],
+                                     strict=True) if ok), None)
+    if first is None and kkt is not None and kkt["passed"]:
+        first = float(result.solve_time)
+    iterations = max(int(result.iterations), 1)
     return {
         "solver": solver,
         "status": result.status,
         "converged": result.converged,
+        # The solver's own test (before the KKT judge's verdict).
+        "own_test_passed": result.status in ("converged", "not_certified"),
+        "kkt": kkt,
+        "kkt_passed": bool(kkt and kkt["passed"]),
+        "time_to_kkt_accuracy_s": first,
+        "time_per_iteration_s": float(result.solve_time) / iterations,
         "message": result.message,
         "solve_time_s": float(result.solve_time),
         "iterations": int(result.iterations),
@@ -149,7 +192,7 @@ def _solve(config, solver, problem, log, label, warm=None,
         "max_constraint_violation": float(result.max_constraint_violation),
         "normal_force_rmse_N": summary["normal_force_rmse_N"],
         "path_rmse_m": summary["path_rmse_m"],
-        "trace": recorder.judged(problem),
+        "trace": trace,
         "_plan": (result.model_x, result.model_u, result.duals),
     }
 
@@ -220,12 +263,14 @@ def _case(name: str, horizon: int, solvers, time_limit: float,
     not run (or None); ``log`` None: progress lines on stderr (a
     worker's)."""
     log = log or _stderr
+    # The warm start moves the paper model's 29 states (perturbed_start).
     config = load_config(text=case_config(
         name, horizon, f", time_limit: {time_limit}, initial_guess: "
-        f"{initial_guess}"))
+        f"{initial_guess}") + ("model: {kind: paper}\n" if warm_start
+                               else ""))
     label = f"{name} N={horizon}"
     try:
-        problem = SoftContactProblem(config)
+        problem = make_problem(config)
     except ValueError as error:  # e.g. dt past the model's stability
         log(f"  {label}: not run ({error})")
         return [], None, str(error)
@@ -239,6 +284,7 @@ def _case(name: str, horizon: int, solvers, time_limit: float,
                        initial_cost=initial_cost)
             rows.append(row)
         mark_accuracy(rows)
+        _distances(rows, problem)
         admm = next((r for r in rows if r["solver"] == "admm"), None)
         if warm_start and admm is not None and admm["final_accurate"]:
             warm = _warm_start(config, problem, admm, solvers, label, log)
@@ -247,6 +293,29 @@ def _case(name: str, horizon: int, solvers, time_limit: float,
     for row in rows:
         row.pop("_plan", None)
     return rows, warm, None
+
+
+def _distances(rows: list[dict], problem) -> None:
+    """Per solve, the distance of its returned inputs to those of the
+    best KKT-certified solve of the case (inf-norm in the inputs' units,
+    ``input_distance_to_best``) and its cost's gap to that solve's
+    (``cost_gap_to_certified_best_pct``): a different local minimum is
+    seen as one, not as slower. None without a certified solve."""
+    certified = [r for r in rows if r.get("kkt_passed")]
+    best = min(certified, key=lambda r: r["cost"]) if certified else None
+    unit = (np.asarray(problem.variable_scale()[1], dtype=float)
+            if hasattr(problem, "variable_scale") else 1.0)
+    for r in rows:
+        if best is None:
+            r["input_distance_to_best"] = None
+            r["cost_gap_to_certified_best_pct"] = None
+            continue
+        u, u_best = r["_plan"][1], best["_plan"][1]
+        r["input_distance_to_best"] = float(np.max(np.abs(
+            (u - u_best) / unit)))
+        r["cost_gap_to_certified_best_pct"] = float(
+            (r["cost"] - best["cost"]) / abs(best["cost"]) * 100.0)
+        r["certified_best_solver"] = best["solver"]
 
 
 def _warm_start(config, problem, admm: dict, solvers, label, log) -> dict:
@@ -383,10 +452,23 @@ def _ratios(cases: list[dict]) -> list[dict]:
         row = {"task": task, "horizon": horizon,
                "admm_reached_accuracy": admm["reached_accuracy"],
                "admm_time_to_accuracy_s": t_admm}
-        for other in ("ipopt", "snopt"):
+        t_kkt = admm.get("time_to_kkt_accuracy_s")
+        row["admm_time_to_kkt_accuracy_s"] = t_kkt
+        for other in PEERS:
             if other not in by:
                 continue
             o = by[other]
+            # The same, on the KKT judge's accuracy (the issue's measure).
+            # A peer that stopped short of its caps without the judge's
+            # pass never reaches it: no ratio, not a bound ("never").
+            t_o = o.get("time_to_kkt_accuracy_s")
+            never = t_o is None and o["status"] not in ("time_limit",
+                                                        "max_iterations")
+            row[f"{other}_over_admm_kkt"] = (
+                (t_o if t_o is not None else o["solve_time_s"]) / t_kkt
+                if t_kkt and not never else None)
+            row[f"{other}_over_admm_kkt_lower_bound"] = t_o is None
+            row[f"{other}_never_kkt"] = never
             # No ratio without an accurate ADMM; a lower bound (its whole
             # solve) when the other solver never reached the accuracy.
             t_other = (o["time_to_accuracy_s"] if o["reached_accuracy"]
@@ -457,6 +539,11 @@ def run(suite: str = "tasks", horizons=HORIZONS, solvers=SOLVERS,
     either way and says how it ran (``executor``).
     """
     log = log or _stderr
+    per_knot = sorted({"boxfddp", "csqp"} & set(solvers))
+    if warm_start and per_knot:
+        raise ValueError(f"--warm-start runs on the paper model (model.kind"
+                         f": paper); {', '.join(per_knot)} need the welded "
+                         "model's per-knot protocol: leave them out")
     names = suite_cases(suite)
     if cases:
         unknown = sorted(set(cases) - set(names))
@@ -540,6 +627,48 @@ def markdown(section: dict) -> str:
             f"{_fmt(c['cost'], '.6e')} | "
             f"{_fmt(c['max_constraint_violation'], '.1e')} | "
             f"{_fmt(c['normal_force_rmse_N'], '.2e')} |")
+    lines += ["", "## The KKT judge (one test for every solver)", "",
+              "| case | N | solver | own test | KKT | time to KKT "
+              "accuracy [s] | iterations | time / iteration [s] | cost "
+              "gap to certified best % | input distance to best | "
+              "stationarity | feasibility |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c in section["cases"]:
+        k = c.get("kkt") or {}
+        lines.append(
+            f"| {c['task']} | {c['horizon']} | {c['solver']} | "
+            f"{'passed' if c.get('own_test_passed') else c['status']} | "
+            f"{'passed' if c.get('kkt_passed') else 'failed'} | "
+            f"{_fmt(c.get('time_to_kkt_accuracy_s'), '.2f')} | "
+            f"{c['iterations']} | "
+            f"{_fmt(c.get('time_per_iteration_s'), '.3g')} | "
+            f"{_fmt(c.get('cost_gap_to_certified_best_pct'), '.3g')} | "
+            f"{_fmt(c.get('input_distance_to_best'), '.2g')} | "
+            f"{_fmt(k.get('stationarity'), '.1e')} | "
+            f"{_fmt(k.get('feasibility'), '.1e')} |")
+    peers = [o for o in PEERS if any(f"{o}_over_admm_kkt" in r
+                                     for r in section["ratios"])]
+    if peers:
+        lines += ["", "Time to KKT accuracy over the ADMM's (\"> x\": the "
+                  "peer never passed the judge before its cap, its whole "
+                  "solve time, a lower bound; \"never\": it stopped by "
+                  "its own test or a failure without passing; \"-\": the "
+                  "ADMM did not pass):", "",
+                  "| case | N | ADMM [s] | " + " | ".join(
+                      f"{o} / ADMM" for o in peers) + " |",
+                  "|---|---|---|" + "---|" * len(peers)]
+        for r in section["ratios"]:
+            cells = []
+            for o in peers:
+                text = _fmt(r.get(f"{o}_over_admm_kkt"), ".2g")
+                if text != "-" and r.get(f"{o}_over_admm_kkt_lower_bound"):
+                    text = "> " + text
+                if r.get(f"{o}_never_kkt"):
+                    text = "never"
+                cells.append(text)
+            lines.append(f"| {r['task']} | {r['horizon']} | "
+                         f"{_fmt(r.get('admm_time_to_kkt_accuracy_s'), '.2f')}"
+                         f" | " + " | ".join(cells) + " |")
     lines += ["", "| case | N | ADMM time to accuracy [s] | IPOPT / ADMM | "
               "SNOPT / ADMM | IPOPT cost gap % | SNOPT cost gap % | "
               "ADMM gap to best, % of initial cost |",
@@ -614,36 +743,28 @@ def markdown(section: dict) -> str:
     reach = section.get("reaching")
     if reach:
         lines += ["", f"## Peer check: {reach['task']}", "",
-                  "| N | ours [s] | ours it | ours cost | Crocoddyl [s] | "
-                  "Crocoddyl it | Crocoddyl cost | ours / Crocoddyl |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "| N | Crocoddyl actuation | joint damping | ours "
+                  "(backend) | ours [s] | ours it | Crocoddyl [s] | "
+                  "Crocoddyl it | cost difference | ours / Crocoddyl |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in reach["cases"]:
+            # (Rows saved before the actuation label: the damped one.)
+            gap = (r["ours_cost"] - r["crocoddyl_cost"]
+                   if "crocoddyl_cost" in r else None)
             lines.append(
-                f"| {r['horizon']} | {_fmt(r['ours_time_s'], '.3f')} | "
-                f"{r['ours_iterations']} | {_fmt(r['ours_cost'], '.8e')} | "
-                f"{_fmt(r.get('crocoddyl_time_s'), '.3f')} | "
+                f"| {r['horizon']} | "
+                f"{r.get('crocoddyl_actuation', 'python')} | "
+                f"{'yes' if r.get('joint_damping', True) else 'no'} | "
+                f"{r.get('ours_backend', 'drake_autodiff')} | "
+                f"{_fmt(r['ours_time_s'], '.4f')} | "
+                f"{r['ours_iterations']} | "
+                f"{_fmt(r.get('crocoddyl_time_s'), '.4f')} | "
                 f"{r.get('crocoddyl_iterations', '-')} | "
-                f"{_fmt(r.get('crocoddyl_cost'), '.8e')} | "
-                f"{_fmt(r.get('ours_over_crocoddyl_time'), '.1f')} |")
-        cpp = [r for r in reach["cases"]
-               if "undamped_crocoddyl_cpp_time_s" in r]
-        if cpp:
-            lines += ["", "Without joint damping (Crocoddyl's C++ "
-                      "ActuationModelFull; ours compiled):", "",
-                      "| N | ours [s] | ours it | Crocoddyl [s] | "
-                      "Crocoddyl it | cost difference | ours / Crocoddyl |",
-                      "|---|---|---|---|---|---|---|"]
-            for r in cpp:
-                gap = (r["undamped_ours_compiled_cost"]
-                       - r["undamped_crocoddyl_cpp_cost"])
-                ratio = r["undamped_ours_compiled_over_crocoddyl_cpp_time"]
-                lines.append(
-                    f"| {r['horizon']} | "
-                    f"{_fmt(r['undamped_ours_compiled_time_s'], '.4f')} | "
-                    f"{r['undamped_ours_compiled_iterations']} | "
-                    f"{_fmt(r['undamped_crocoddyl_cpp_time_s'], '.4f')} | "
-                    f"{r['undamped_crocoddyl_cpp_iterations']} | "
-                    f"{_fmt(gap, '.1e')} | {_fmt(ratio, '.2f')} |")
+                f"{_fmt(gap, '.1e')} | "
+                f"{_fmt(r.get('ours_over_crocoddyl_time'), '.2f')} |")
+        lines.append("\nThe comparison at Crocoddyl's best is the C++ "
+                     "row; the Python row carries a Python actuation "
+                     "callback on Crocoddyl's side (joint damping).")
         if not reach["crocoddyl"]:
             lines.append("\nCrocoddyl is not installed (pip install "
                          "'drake-softcto[bench]').")

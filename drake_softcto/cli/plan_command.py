@@ -12,10 +12,8 @@ from drake_softcto.cli.main import (
     UsageError,
     command,
 )
+from drake_softcto.planning import SOLVERS as SOLVER_CHOICES
 from drake_softcto.problem.config import PATHS, config_to_yaml, load_config
-
-#: The paper's planner; IPOPT and SNOPT solve the same problem.
-SOLVER_CHOICES = ("admm", "ipopt", "snopt")
 
 
 def _add_plan_arguments(parser: argparse.ArgumentParser) -> None:

@@ -406,6 +406,52 @@ class WeldedSoftContactProblem:
                 "F_u": lin.F_u, "g": np.hstack([g_c, lin.wrench]),
                 "g_x": g_x, "g_x_start": g_x_start, "g_u": g_u}
 
+    def evaluate_values(self, x: np.ndarray, u: np.ndarray) -> dict:
+        """:meth:`evaluate_block` over the whole horizon without
+        derivatives (``cost``, ``x_next``, ``g``): a line search's trial
+        point, one step per knot from its own state (multiple
+        shooting)."""
+        n = u.shape[0]
+        x_next = np.empty((n, W.NX))
+        for k in range(n):
+            x_next[k] = self.dynamics.step(x[k], u[k], k)
+        cost, c = self.calc(x, u)
+        c = c * PATH_SCALE
+        return {"cost": cost, "x_next": x_next,
+                "g": np.hstack([c[1:, :2], c[:-1, 2:]])}
+
+    # -- the per-knot protocol (solvers.crocoddyl_solvers) -----------------
+    def knot_terms(self, x: np.ndarray, u: np.ndarray | None, k: int
+                   ) -> dict:
+        """Knot ``k`` alone, as a per-knot action model sees it: the
+        step's ``x_next`` from ``(x, u)``, the knot's ``cost`` term and
+        its path rows ``g`` in :meth:`calc_diff`'s layout (natural
+        units: the contact rows at ``x`` itself, the wrench rows of step
+        ``k``). ``u = None``: the terminal knot ``N`` (cost and contact
+        rows; the wrench rows 0). The derivatives come from
+        :meth:`calc_diff` of the whole trajectory (one batch)."""
+        x = np.asarray(x, dtype=float)
+        terminal = u is None
+        if terminal:
+            kin = self.dynamics.kinematics(x[None], first_knot=k)
+            wrench = np.zeros((0, 6))
+            u1 = np.zeros((0, W.NU))
+            x_next = None
+        else:
+            u1 = np.asarray(u, dtype=float)[None]
+            x_next = self.dynamics.step(x, u1[0], k)
+            kin, wrench = self.dynamics.kinematics_and_wrench(
+                np.stack([x, x_next]), u1, first_knot=k)
+            kin = kin.rows([0])
+        cost = float(self.cost.calc(x[None], u1, kin, wrench, [k])[0])
+        g_c, _, _ = self.sets.contact_constraints(
+            kin.v_WE, x[None, W.F], self.kappa[[k]])
+        g = np.zeros(PATH_SCALE.size)
+        g[:2] = g_c[0]
+        if not terminal:
+            g[2:] = wrench[0]
+        return {"x_next": x_next, "cost": cost, "g": g}
+
     # -- starting point and reports ----------------------------------------
     def initial_guess(self, kind: str | None = None
                       ) -> tuple[np.ndarray, np.ndarray]:

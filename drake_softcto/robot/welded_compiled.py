@@ -182,25 +182,27 @@ class CompiledWeldedDynamics(WeldedDynamics):
                 return None
         return x, u
 
-    def kinematics_and_wrench(self, x_trj: np.ndarray, u_trj: np.ndarray
-                              ) -> tuple:
+    def kinematics_and_wrench(self, x_trj: np.ndarray, u_trj: np.ndarray,
+                              first_knot: int = 0) -> tuple:
         """As the parent's, from the step buffer (knots the last steps
         did not visit with these states and inputs are stepped first)."""
         n = u_trj.shape[0]
-        knots = np.arange(n)
+        knots = first_knot + np.arange(n)
         miss = np.flatnonzero(~self._hits(knots, x_trj[:n], u_trj))
         for i in miss:
-            self.step(x_trj[i], u_trj[i], int(i))
+            self.step(x_trj[i], u_trj[i], int(knots[i]))
         rows = self._step_rows
-        terms = WeldedArmTerms(*(getattr(rows, name)[:n]
+        at = slice(first_knot, first_knot + n)
+        terms = WeldedArmTerms(*(getattr(rows, name)[at]
                                  for name in _TERM_FIELDS))
-        last = self.arm.terms([n], x_trj[n:, W.Q], x_trj[n:, W.V])
+        last = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
+                              x_trj[n:, W.V])
         kin = self._kinematics(self._stack(terms, last), x_trj[:n + 1])
         wrench = np.empty((n, 6))
         kernels.wrench_values(terms.R_WT, terms.J,
                               np.ascontiguousarray(x_trj[:n]),
-                              self._step_qddot_next[:n], terms.bias,
-                              self._step_F_next[:n], self._tool_consts,
+                              self._step_qddot_next[at], terms.bias,
+                              self._step_F_next[at], self._tool_consts,
                               wrench)
         return kin, wrench
 

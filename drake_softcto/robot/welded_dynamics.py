@@ -377,18 +377,21 @@ class WeldedDynamics:
         """The flange wrench ``W_u`` (n, 6) of each step (float)."""
         return self.kinematics_and_wrench(x_trj, u_trj)[1]
 
-    def kinematics_and_wrench(self, x_trj: np.ndarray, u_trj: np.ndarray
+    def kinematics_and_wrench(self, x_trj: np.ndarray, u_trj: np.ndarray,
+                              first_knot: int = 0
                               ) -> tuple[Kinematics, np.ndarray]:
-        """Float kinematics at knots 0..n and the wrench of steps 0..n-1,
-        from one evaluation of the arm's terms per knot."""
+        """Float kinematics at knots ``k0..k0+n`` and the wrench of steps
+        ``k0..k0+n-1`` (``k0 = first_knot``), from one evaluation of the
+        arm's terms per knot."""
         n = u_trj.shape[0]
-        knots = np.arange(n)
+        knots = first_knot + np.arange(n)
         stepped = self._stepped(knots, x_trj[:n], u_trj)
         if stepped is None:
             s = self._advance(self._step_terms(knots, x_trj[:n], u_trj),
                               x_trj[:n], knots, False)
             stepped = (s.terms, s.F_next, s.qddot_next)
-        last = self.arm.terms([n], x_trj[n:, W.Q], x_trj[n:, W.V])
+        last = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
+                              x_trj[n:, W.V])
         kin = self._kinematics(self._stack(stepped[0], last), x_trj[:n + 1])
         P = self._wrench_inputs(*stepped, x_trj[:n])
         return kin, np.stack(self._wrench_of(list(P.T)), axis=1)

@@ -15,6 +15,22 @@ import numpy as np
 
 
 @dataclass
+class SolveResult:
+    """The fields every solver's result has (what ``planning.plan``
+    reads; ADMMResult has them too)."""
+
+    x_trj: np.ndarray
+    u_trj: np.ndarray
+    status: str
+    message: str
+    iterations: int
+    solve_time: float
+    cost: float
+    primal_residual: float
+    dual_residual: float
+
+
+@dataclass
 class SolutionQuality:
     cost: float
     max_constraint_violation: float

@@ -120,7 +120,7 @@ from pydrake.solvers import (
     SolverOptions,
 )
 
-from drake_softcto.solvers.evaluation import evaluate_solution
+from drake_softcto.solvers.evaluation import SolveResult, evaluate_solution
 
 SOLVER_NAMES = ("ipopt", "snopt")
 
@@ -167,18 +167,9 @@ class TranscriptionOptions:
 
 
 @dataclass
-class NLPResult:
+class NLPResult(SolveResult):
     """What a transcription solve returned (the ADMMResult fields)."""
 
-    x_trj: np.ndarray
-    u_trj: np.ndarray
-    status: str
-    message: str
-    iterations: int
-    solve_time: float
-    cost: float
-    primal_residual: float
-    dual_residual: float
     max_constraint_violation: float
     violations: dict
     trace: dict = field(default_factory=dict)

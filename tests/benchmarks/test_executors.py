@@ -49,20 +49,24 @@ def test_bad_executor_flags_are_one_line_and_exit_2(tmp_path):
 def test_solver_benchmark_cases_in_a_pool_as_in_process():
     """The solver benchmark's (task, horizon) cases through the pool of
     two workers give the section of the in-process run, in the suite's
-    order: here cases that cannot run (dt past the paper model's bound,
-    decided in the worker; a solved case on the paper model takes
-    minutes, and run_unordered's real solves are compared above)."""
+    order: the same statuses, iterations, costs and verdicts (the welded
+    model's short cases solve in about a second each)."""
     from drake_softcto.benchmarks import solvers
 
-    kw = dict(suite="tasks", horizons=(20, 10), solvers=("admm",),
+    kw = dict(suite="tasks", horizons=(20,), solvers=("admm",),
               reaching_horizons=(), time_limit=120.0,
               cases=("line", "circle"))
     here = solvers.run(**kw)
     pool = solvers.run(**kw, executor="local", workers=2)
     assert here["executor"] == {"kind": "in process", "workers": 1}
     assert pool["executor"] == {"kind": "local", "workers": 2}
-    assert here["skipped"] == pool["skipped"]
-    assert [(c["task"], c["horizon"]) for c in pool["skipped"]] == [
-        ("line", 20), ("line", 10), ("circle", 20), ("circle", 10)]
-    assert "stability bound" in pool["skipped"][0]["skipped"]
-    assert here["cases"] == pool["cases"] == []
+    assert here["skipped"] == pool["skipped"] == []
+
+    def key(section):
+        return [(c["task"], c["horizon"], c["solver"], c["status"],
+                 c["iterations"], round(c["cost"], 9), c["kkt_passed"])
+                for c in section["cases"]]
+
+    assert key(here) == key(pool)
+    assert [k[:2] for k in key(pool)] == [("line", 20), ("circle", 20)]
+    assert all(k[3] == "converged" and k[6] for k in key(pool))
