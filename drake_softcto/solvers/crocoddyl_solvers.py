@@ -30,7 +30,10 @@ construction (the judge says so).
 Stopping tests, each solver's own: BoxFDDP ``th_stop`` on its expected
 improvement (``stop_tolerance``); CSQP ``termination_tolerance`` on its
 KKT residual (the inf-norm of the Lagrangian's gradient, the gaps and
-the constraint violation), its QP (an ADMM) to ``eps_abs``/``eps_rel``.
+the constraint violation), its QP (an ADMM) to ``eps_abs``/``eps_rel``;
+its line search mim-solvers' default (a filter of size 1; a full filter
+memory was measured: better on the force-cap case, not certified
+either, ``docs/results/benchmark.md``).
 ``status``: ``converged`` when the solver's own test passed,
 ``max_iterations`` at the iteration cap, ``time_limit`` (CSQP's
 ``max_solve_time``; BoxFDDP is stopped between iterations by its

@@ -133,10 +133,9 @@ class _Layout:
         x_unit, u_unit = (np.asarray(a, dtype=float)
                           for a in problem.variable_scale())
         self.x_unit, self.u_unit = x_unit, u_unit
-        self.p_unit = np.asarray(getattr(problem, "path_scale", None)
-                                 if hasattr(problem, "path_scale") else
-                                 np.ones(problem.path_constraint_bounds()[
-                                     0].size), dtype=float)
+        m = problem.path_constraint_bounds()[0].size
+        self.p_unit = np.asarray(getattr(problem, "path_scale", np.ones(m)),
+                                 dtype=float)
         self.nX = (n + 1) * nx
         self.size = self.nX + n * nu
         self.bounds = tuple(np.asarray(b, dtype=float)
@@ -514,7 +513,8 @@ def solve_sqp(problem, x_init: np.ndarray, u_init: np.ndarray,
                 f"(step below {o.min_step:g})")
             break
         x, u = x_t, u_t
-        V_t = L.violation(x, u, values(x, u))[0]
+        V_t = (L.violation(x, u, values(x, u))[0]
+               if o.rollout_restoration else 0.0)
         if o.rollout_restoration and V_t > o.kkt.feasibility:
             # Restoration by simulation: the inputs' rollout closes every
             # defect; taken when the filter accepts it (it may leave the

@@ -159,7 +159,16 @@ _RESIDUALS = (("primal_residual", "primal r", "C0", "-"),
 def _iteration_label(summary: dict) -> str:
     """What one row of a summary's trace is, by solver."""
     return {"ipopt": "IPOPT iteration", "snopt": "SNOPT major iteration",
+            "sqp": "SQP iteration", "sqp_osqp": "SQP iteration",
+            "boxfddp": "BoxFDDP iteration", "csqp": "CSQP iteration",
             }.get(summary.get("solver", ""), "ADMM iteration")
+
+
+#: The trace's ``primal_residual`` by solver (the ADMM's: ``primal r``).
+_PRIMAL_LABELS = {"sqp": "max violation (units)",
+                  "sqp_osqp": "max violation (units)",
+                  "boxfddp": "dynamics gaps", "csqp": "gaps + violation (l1)",
+                  "ipopt": "IPOPT inf_pr", "snopt": "SNOPT feasibility"}
 
 
 def convergence_figure(summary: dict, path: Path) -> Path:
@@ -173,6 +182,8 @@ def convergence_figure(summary: dict, path: Path) -> Path:
     for col in range(2):
         ax_r, ax_c = axes[0, col], axes[1, col]
         for key, label, color, style in _RESIDUALS:
+            if key == "primal_residual":
+                label = _PRIMAL_LABELS.get(summary.get("solver", ""), label)
             values = np.asarray([v if v is not None else np.nan
                                  for v in trace.get(key, [])], dtype=float)
             if not values.size:
