@@ -208,3 +208,37 @@ def test_benchmark_judges_every_solver(tmp_path):
     assert "boxfddp_over_admm_kkt" in ratio
     text = markdown(section)
     assert "## The KKT judge" in text and "boxfddp / ADMM" in text
+
+
+def test_sqp_second_order_correction_moves_the_rows_to_the_trial(circle):
+    """The corrected QP holds the step to the constraints' values at the
+    trial point: at the first step ``p``, its defect rows leave
+    ``-h(z + p)`` and its path rows the trial point's slack to their
+    bounds (Nocedal and Wright, Sec. 18.3)."""
+    from drake_softcto.solvers import sqp
+
+    _, problem, x, u = circle
+    layout = sqp._Layout(problem)
+    block = problem.evaluate_block(x, u, 0)
+    model = problem.calc_diff(x, u)[0]
+    parts = sqp._qp(layout, x, u, block, model, 1e-8)
+    z, _, why = sqp._solve_qp(layout, parts, sqp.SQPOptions())
+    assert z is not None, why
+    dx, du = layout.split(z)
+    x_t, u_t = x + dx, u + du
+    trial = problem.evaluate_values(x_t, u_t)
+    _, _, A_eq, b_eq, A_in, lo_in, hi_in, _, _ = parts
+    assert np.max(np.abs(A_eq @ z - b_eq)) < 1e-6  # the QP's own rows
+    c = sqp._corrected(layout, parts, z, x, x_t, trial)
+    h_t = ((trial["x_next"] - x_t[1:]) / layout.x_unit).reshape(-1)
+    assert np.allclose(A_eq @ z - c[3], -h_t, atol=1e-6)
+    p = layout.p_rows
+    g_t = (trial["g"][:, p] / layout.p_unit[p]).reshape(-1)
+    lower = np.tile(layout.p_lower[p] / layout.p_unit[p], problem.horizon)
+    upper = np.tile(layout.p_upper[p] / layout.p_unit[p], problem.horizon)
+    finite = np.isfinite(lower)
+    assert np.allclose((A_in @ z - c[5])[finite], (g_t - lower)[finite],
+                       atol=1e-9)
+    finite = np.isfinite(upper)
+    assert np.allclose((c[6] - A_in @ z)[finite], (upper - g_t)[finite],
+                       atol=1e-9)
