@@ -542,8 +542,9 @@ def run(suite: str = "tasks", horizons=HORIZONS, solvers=SOLVERS,
     per_knot = sorted({"boxfddp", "csqp"} & set(solvers))
     if warm_start and per_knot:
         raise ValueError(f"--warm-start runs on the paper model (model.kind"
-                         f": paper); {', '.join(per_knot)} need the welded "
-                         "model's per-knot protocol: leave them out")
+                         f": paper); the per-knot peers ({', '.join(per_knot)}"
+                         ") need the welded model's protocol: leave them out"
+                         " of --solvers")
     names = suite_cases(suite)
     if cases:
         unknown = sorted(set(cases) - set(names))
