@@ -112,3 +112,14 @@ def test_a_benchmark_with_no_runnable_case_fails_and_says_why(tmp_path,
     assert last.startswith("error: --horizons: no case could run")
     assert "line N = 1" in last
     assert not (tmp_path / "b" / "benchmark.md").exists()
+
+
+def test_a_warm_start_with_per_knot_peers_is_refused(tmp_path, capsys):
+    """The benchmark's warm start runs on the paper model, which has no
+    per-knot protocol: refused before any solve, no folder left."""
+    out = tmp_path / "bench"
+    _refused(capsys, ["benchmark", "--only", "solvers", "--warm-start",
+                      "--solvers", "admm", "boxfddp", "csqp",
+                      "--reaching-horizons", "--out", str(out)],
+             "--warm-start", "boxfddp, csqp", "--solvers")
+    assert not out.exists()
