@@ -26,6 +26,9 @@ from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
 from drake_softcto.provenance import package_version
 from drake_softcto.robot import state_layout as L
 from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
+from drake_softcto.solvers.crocoddyl_solvers import (
+    SOLVER_NAMES as CROCODDYL_SOLVERS,
+)
 from drake_softcto.solvers.evaluation import evaluate_solution
 from drake_softcto.solvers.kkt import (
     KKTReport,
@@ -38,7 +41,8 @@ SCHEMA_VERSION = 1
 #: ``sqp``: Gauss-Newton SQP with Clarabel QPs, ``sqp_osqp`` with OSQP
 #: (:mod:`~drake_softcto.solvers.sqp`); ``boxfddp``, ``csqp``: Crocoddyl
 #: and mim-solvers (:mod:`~drake_softcto.solvers.crocoddyl_solvers`).
-SOLVERS = ("admm", "sqp", "sqp_osqp", "ipopt", "snopt", "boxfddp", "csqp")
+SQP_SOLVERS = ("sqp", "sqp_osqp")
+SOLVERS = ("admm", *SQP_SOLVERS, "ipopt", "snopt", *CROCODDYL_SOLVERS)
 
 
 @dataclass
@@ -220,14 +224,14 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
                 u_init, x_init, callback=callback, initial_is_rollout=False,
                 on_iterate=on_iterate, duals=duals)
             trace = dataclasses.asdict(result.trace)
-        elif solver in ("sqp", "sqp_osqp"):
+        elif solver in SQP_SOLVERS:
             from drake_softcto.solvers.sqp import solve_sqp
 
             result = solve_sqp(problem, x_init, u_init,
                                sqp_options(config, solver),
                                callback=callback, on_iterate=on_iterate)
             trace = result.trace
-        elif solver in ("boxfddp", "csqp"):
+        elif solver in CROCODDYL_SOLVERS:
             from drake_softcto.solvers.crocoddyl_solvers import (
                 solve_with_crocoddyl,
             )

@@ -86,7 +86,13 @@ from pathlib import Path
 import numpy as np
 
 from drake_softcto.benchmarks.cases import case_config, suite_cases
-from drake_softcto.planning import SOLVERS, kkt_tolerances, make_problem, plan
+from drake_softcto.planning import (
+    CROCODDYL_SOLVERS,
+    SOLVERS,
+    kkt_tolerances,
+    make_problem,
+    plan,
+)
 from drake_softcto.problem.config import load_config
 from drake_softcto.problem.ocp import SoftContactProblem
 from drake_softcto.robot import state_layout as L
@@ -539,7 +545,7 @@ def run(suite: str = "tasks", horizons=HORIZONS, solvers=SOLVERS,
     either way and says how it ran (``executor``).
     """
     log = log or _stderr
-    per_knot = sorted({"boxfddp", "csqp"} & set(solvers))
+    per_knot = [s for s in CROCODDYL_SOLVERS if s in solvers]
     if warm_start and per_knot:
         raise ValueError(f"--warm-start runs on the paper model (model.kind"
                          f": paper); the per-knot peers ({', '.join(per_knot)}"

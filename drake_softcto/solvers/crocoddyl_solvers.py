@@ -88,24 +88,6 @@ class _TimeCapReached(Exception):
     Crocoddyl solve between iterations)."""
 
 
-def available() -> bool:
-    """Whether Crocoddyl (and, for CSQP, mim-solvers) import."""
-    try:
-        import crocoddyl  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def csqp_available() -> bool:
-    try:
-        import crocoddyl  # noqa: F401
-        import mim_solvers  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 class _Sweep:
     """The trajectory the last ``calc`` calls visited, and the batch
     derivatives of it (computed at the first ``calcDiff`` after a

@@ -249,7 +249,7 @@ def _qp(layout: _Layout, x, u, block, model, mu: float) -> tuple:
 
 
 def _corrected(layout: _Layout, parts: tuple, z: np.ndarray,
-               x: np.ndarray, x_t: np.ndarray, trial: dict) -> tuple:
+               x_t: np.ndarray, trial: dict) -> tuple:
     """The QP's parts for a second-order correction of the step ``z``
     (scaled) to the trial point with ``trial`` values: the defects'
     right-hand side ``h(z) + h(z + p)`` and the path rows' bounds moved
@@ -258,17 +258,15 @@ def _corrected(layout: _Layout, parts: tuple, z: np.ndarray,
     L = layout
     h_t = ((trial["x_next"] - x_t[1:]) / L.x_unit).reshape(-1)
     p = L.p_rows
-    shift = np.zeros(lo_in.size)
     if p.size:
+        # The rows' value at the trial point less their linear change
+        # replaces g(z): bounds (bound - g(z + p)) / unit + A p.
+        g_t = trial["g"][:, p]
+        unit = L.p_unit[p]
         g_lin = A_in @ z
-        g_t = (trial["g"][:, p] / L.p_unit[p]).reshape(-1)
-        g_0 = -lo_in + (L.p_lower[p] / L.p_unit[p])[None, :].repeat(
-            L.n, axis=0).reshape(-1)
-        # (lo_in = lower - g(z); the row's value at the trial point less
-        # its linear change replaces g(z).)
-        shift = g_t - g_lin - g_0
-    return (Q, b, A_eq, b_eq + h_t, A_in, lo_in - shift, hi_in - shift,
-            lo_box, hi_box)
+        lo_in = ((L.p_lower[p] - g_t) / unit).reshape(-1) + g_lin
+        hi_in = ((L.p_upper[p] - g_t) / unit).reshape(-1) + g_lin
+    return (Q, b, A_eq, b_eq + h_t, A_in, lo_in, hi_in, lo_box, hi_box)
 
 
 def _solve_qp(layout: _Layout, parts: tuple, options: SQPOptions,
@@ -363,13 +361,20 @@ class _LineSearch:
         # current point; an f-type step (the QP promises a cost decrease
         # and the point is nearly feasible) needs the Armijo decrease of
         # the cost.
-        ok = V_t <= self.V_max and all(
-            V_t <= (1 - o.filter_margin) * V_j
-            or cost_t <= c_j - o.filter_margin * V_j
-            for c_j, V_j in self.filter_ + [(self.cost, self.V)])
+        ok = V_t <= self.V_max and _filter_accepts(
+            o, cost_t, V_t, self.filter_ + [(self.cost, self.V)])
         if ok and self.f_type:
             ok = cost_t <= self.cost + o.armijo * a * self.g_dir
         return ok, trial
+
+
+def _filter_accepts(o: SQPOptions, cost: float, V: float, entries
+                    ) -> bool:
+    """Whether ``(cost, V)`` is acceptable to every filter entry: lower
+    in violation or in cost, by the filter's margin."""
+    return all(V <= (1 - o.filter_margin) * V_j
+               or cost <= c_j - o.filter_margin * V_j
+               for c_j, V_j in entries)
 
 
 def _rollout(problem, x0: np.ndarray, u: np.ndarray) -> np.ndarray | None:
@@ -417,9 +422,10 @@ def solve_sqp(problem, x_init: np.ndarray, u_init: np.ndarray,
     qp_time = 0.0
     status, message, kkt = "max_iterations", "", None
     iteration = 0
+    # The values of the iterate (the accepted trial's, carried over).
+    current = values(x, u)
     for iteration in range(o.max_iterations + 1):  # noqa: B007
         elapsed = time.perf_counter() - start
-        current = values(x, u)
         V, worst = L.violation(x, u, current)
         cost = float(current["cost"])
         trace["cost"].append(cost)
@@ -464,17 +470,14 @@ def solve_sqp(problem, x_init: np.ndarray, u_init: np.ndarray,
         dx, du = L.split(z)
         nu_merit = max(nu_merit, 2.0 * lam)
         trace["merit_penalty"].append(nu_merit)
-        slope = float(np.sum(model.l_x * dx) + np.sum(model.l_u * du)
-                      ) - nu_merit * V
+        g_dir = float(np.sum(model.l_x * dx) + np.sum(model.l_u * du))
+        slope = g_dir - nu_merit * V
         phi = cost + nu_merit * V
-        g_dir = slope + nu_merit * V
         f_type = (o.line_search == "filter" and g_dir < 0.0
                   and V <= o.switching_violation)
-
-        here = _LineSearch(o, L, values, cost, V, phi, slope, g_dir,
-                           f_type, nu_merit, V_max, filter_)
-        acceptable = here.acceptable
-
+        acceptable = _LineSearch(o, L, values, cost, V, phi, slope, g_dir,
+                                 f_type, nu_merit, V_max,
+                                 filter_).acceptable
         a = 1.0
         x_t, u_t = x + dx, u + du
         accept, trial = acceptable(x_t, u_t, 1.0)
@@ -482,15 +485,14 @@ def solve_sqp(problem, x_init: np.ndarray, u_init: np.ndarray,
             # The full step refused: the same QP with the constraints'
             # values at the trial point (Nocedal and Wright, Sec. 18.3).
             t0 = time.perf_counter()
-            z_c, _, _ = _solve_qp(L, _corrected(L, parts, z, x, x_t,
-                                                trial), o)
+            z_c, _, _ = _solve_qp(L, _corrected(L, parts, z, x_t, trial), o)
             qp_time += time.perf_counter() - t0
             if z_c is not None:
                 dx_c, du_c = L.split(z_c)
-                ok, _ = acceptable(x + dx_c, u + du_c, 1.0)
+                ok, trial_c = acceptable(x + dx_c, u + du_c, 1.0)
                 if ok:
                     accept, corrections = True, corrections + 1
-                    x_t, u_t = x + dx_c, u + du_c
+                    x_t, u_t, trial = x + dx_c, u + du_c, trial_c
         while not accept:
             a *= 0.5
             if a < o.min_step:
@@ -512,27 +514,24 @@ def solve_sqp(problem, x_init: np.ndarray, u_init: np.ndarray,
                 "the line search found no decrease of the merit function "
                 f"(step below {o.min_step:g})")
             break
-        x, u = x_t, u_t
-        V_t = (L.violation(x, u, values(x, u))[0]
-               if o.rollout_restoration else 0.0)
-        if o.rollout_restoration and V_t > o.kkt.feasibility:
+        x, u, current = x_t, u_t, trial
+        if (o.rollout_restoration
+                and (V_t := L.violation(x, u, current)[0])
+                > o.kkt.feasibility):
             # Restoration by simulation: the inputs' rollout closes every
             # defect; taken when the filter accepts it (it may leave the
             # path rows' linearization).
             x_r = _rollout(problem, x[0], u)
             if x_r is not None:
-                trial = values(x_r, u)
-                V_r, _ = L.violation(x_r, u, trial)
-                cost_r = float(trial["cost"])
-                if math.isfinite(cost_r) and V_r < V_t and all(
-                        V_r <= (1 - o.filter_margin) * V_j
-                        or cost_r <= c_j - o.filter_margin * V_j
-                        for c_j, V_j in filter_):
-                    x = x_r
+                restored = values(x_r, u)
+                V_r, _ = L.violation(x_r, u, restored)
+                cost_r = float(restored["cost"])
+                if (math.isfinite(cost_r) and V_r < V_t
+                        and _filter_accepts(o, cost_r, V_r, filter_)):
+                    x, current = x_r, restored
                     restorations += 1
     solve_time = time.perf_counter() - start
-    final = values(x, u)
-    V, worst = L.violation(x, u, final)
+    V, worst = L.violation(x, u, current)
     if status != "converged":
         kkt = None  # (an earlier iterate's; the caller judges this one)
     if elastic_steps:
@@ -542,6 +541,6 @@ def solve_sqp(problem, x_init: np.ndarray, u_init: np.ndarray,
     if restorations:
         message += f"; {restorations} rollout restoration(s)"
     return SQPResult(x, u, status, f"sqp ({o.qp_solver}): {message}",
-                     iteration, solve_time, float(final["cost"]), worst,
+                     iteration, solve_time, float(current["cost"]), worst,
                      kkt.stationarity if kkt is not None else math.nan,
                      trace, kkt, f"sqp_{o.qp_solver}", qp_time)

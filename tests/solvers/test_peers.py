@@ -229,7 +229,7 @@ def test_sqp_second_order_correction_moves_the_rows_to_the_trial(circle):
     trial = problem.evaluate_values(x_t, u_t)
     _, _, A_eq, b_eq, A_in, lo_in, hi_in, _, _ = parts
     assert np.max(np.abs(A_eq @ z - b_eq)) < 1e-6  # the QP's own rows
-    c = sqp._corrected(layout, parts, z, x, x_t, trial)
+    c = sqp._corrected(layout, parts, z, x_t, trial)
     h_t = ((trial["x_next"] - x_t[1:]) / layout.x_unit).reshape(-1)
     assert np.allclose(A_eq @ z - c[3], -h_t, atol=1e-6)
     p = layout.p_rows
