@@ -6,7 +6,8 @@ cubic Hermite through the knots with the planned joint rates (so ``q``
 and ``qdot`` are each other's derivative between knots, to the plan's
 discretization), the commanded wrench ``W_u`` and the joint torques held
 over each interval (the plan's zero-order hold), the expected contact
-force and the tip path linear between knots. :func:`sample_plan`
+force and the tip path linear between knots (on a curved surface also
+the path's normal). :func:`sample_plan`
 samples them at a controller's rate (1 kHz for the KUKA FRI by default)
 and :func:`write_export` writes CSV (one header row, SI units) or
 ``.npz``.
@@ -42,6 +43,10 @@ def plan_trajectories(plan: dict) -> dict[str, PiecewisePolynomial]:
         "tau": PiecewisePolynomial.ZeroOrderHold(t, held[L.TAU_U]),
         "force": PiecewisePolynomial.FirstOrderHold(t, x[:, L.F].T),
         "p_WE": PiecewisePolynomial.FirstOrderHold(t, x[:, L.P_E].T),
+        # On a curved surface: the path's normal (the force's frame).
+        **({} if "reference_normal" not in plan else {
+            "normal": PiecewisePolynomial.FirstOrderHold(
+                t, np.asarray(plan["reference_normal"]).T)}),
     }
 
 
@@ -60,14 +65,16 @@ def sample_plan(plan: dict, rate: float = DEFAULT_RATE) -> dict:
     return out
 
 
-def column_names() -> list[str]:
-    """The CSV header (units in the names)."""
+def column_names(normal: bool = False) -> list[str]:
+    """The CSV header (units in the names); with ``normal`` (a plan on
+    a curved surface) the path's unit normal last, ``n_x, n_y, n_z``."""
     return (["time_s"] + [f"q{i + 1}_rad" for i in range(7)]
             + [f"qdot{i + 1}_rad_per_s" for i in range(7)]
             + ["W_tau_x_Nm", "W_tau_y_Nm", "W_tau_z_Nm", "W_f_x_N",
                "W_f_y_N", "W_f_z_N"]
             + [f"tau{i + 1}_Nm" for i in range(7)]
-            + ["F_x_N", "F_y_N", "F_z_N", "p_x_m", "p_y_m", "p_z_m"])
+            + ["F_x_N", "F_y_N", "F_z_N", "p_x_m", "p_y_m", "p_z_m"]
+            + (["n_x", "n_y", "n_z"] if normal else []))
 
 
 def write_export(samples: dict, path: str | Path, fmt: str = "csv"
@@ -79,8 +86,11 @@ def write_export(samples: dict, path: str | Path, fmt: str = "csv"
     if fmt == "npz":
         np.savez(path, **samples)
         return path
+    normal = "normal" in samples
     table = np.column_stack([samples["time"]] + [
-        samples[k] for k in ("q", "qdot", "W_u", "tau", "force", "p_WE")])
-    np.savetxt(path, table, delimiter=",", header=",".join(column_names()),
-               comments="", fmt="%.9g")
+        samples[k] for k in ("q", "qdot", "W_u", "tau", "force", "p_WE")
+        + (("normal",) if normal else ())])
+    np.savetxt(path, table, delimiter=",",
+               header=",".join(column_names(normal)), comments="",
+               fmt="%.9g")
     return path

@@ -119,7 +119,16 @@ class PlanResult:
             "dt": float(self.config.solver.dt),
             "model": self.config.model.kind,
             "kkt": self.kkt.as_dict() if self.kkt is not None else None,
+            **({"surface": {k: v for k, v in self.metrics.items()
+                            if k in SURFACE_METRICS}}
+               if "tool_axis_max_angle_deg" in self.metrics else {}),
         }
+
+
+#: The plan's metrics on a curved surface (``summary.json``'s
+#: ``surface``; :func:`~drake_softcto.problem.welded_ocp.surface_metrics`).
+SURFACE_METRICS = ("path_max_error_on_surface_m", "tool_axis_max_angle_deg",
+                   "max_depth_error_m")
 
 
 def make_problem(config: cfg.Config, workers: int | None = None):

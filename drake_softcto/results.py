@@ -9,7 +9,9 @@ A plan directory holds:
   (N+1, 3), ``state_names``, ``input_names``, ``task`` (string arrays;
   loadable with ``allow_pickle=False``) and the bounds the plan was made
   under, ``limit_q_lower``, ``limit_q_upper``, ``limit_v_limit``,
-  ``limit_effort_limit``, ``limit_wrench_limit``;
+  ``limit_effort_limit``, ``limit_wrench_limit``; on a curved surface
+  also ``reference_normal`` (N+1, 3), the surface's normal along the
+  path, and ``reference_surface_point`` (N+1, 3), the path on it;
 * PNG figures (:mod:`drake_softcto.visualization.figures`) and, on
   request, ``plan.html`` (:mod:`drake_softcto.visualization.meshcat`).
 """
@@ -71,6 +73,9 @@ def write_plan(result, out: str | Path) -> Path:
                 else {"feedback_gains": result.feedback_gains}),
              **({} if getattr(ref, "waypoints_xy", None) is None
                 else {"waypoints": ref.waypoints_xy}),
+             **({} if getattr(ref, "normal", None) is None
+                else {"reference_normal": ref.normal,
+                      "reference_surface_point": ref.p_surface}),
              **{f"limit_{k}": v for k, v in result.limits.items()})
     if getattr(result, "solver_log", ""):
         (out / f"{result.solver}.log").write_text(result.solver_log)

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from drake_softcto.cli.main import EXIT_OK, UsageError, command
 from drake_softcto.identification.fits import LOSSES
+from drake_softcto.problem import config as cfg
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -91,7 +92,8 @@ def run_identify(args: argparse.Namespace) -> int:
     s = result.summary
     if result.indentation_fits is not None:
         indentation_figure(indentation, result.indentation_fits,
-                           config.tool.radius, out / "indentation_fit.png")
+                           cfg.hertz_radius(config),
+                           out / "indentation_fit.png")
         print(f"E = {s['youngs_modulus_Pa']:.5g} +- "
               f"{s['youngs_modulus_Pa_std']:.2g} Pa (E* = "
               f"{s['reduced_modulus_Pa']:.5g} Pa), R^2 "

@@ -253,20 +253,31 @@ def _inverse3(S, inv):
 
 @njit(cache=True)
 def contact_step(prm, F, v_E, v_p, mob_dt, kappa, dt, N, dF_dy,
-                 S_inv_phi, derivatives):
+                 S_inv_phi, derivatives, N_start, depth_loss, dF_dd0,
+                 d0_partials):
     """``F+`` (3,) of the step; with ``derivatives`` also ``dF+/dy`` into
-    ``dF_dy`` (3, 9), ``y = (v_E, F, v_p)``, and ``S^-1 Phi'`` into
-    ``S_inv_phi`` (3, 3) (both zero where contact is lost). Returns
-    ``(F+, keep)``."""
+    ``dF_dy`` (3, 9), ``y = (v_E, F, v_p)``, ``S^-1 Phi'`` into
+    ``S_inv_phi`` (3, 3), ``dF+/dd0`` into ``dF_dd0`` (3,) and ``(dd0/dF_z,
+    dd0/d rate)`` into ``d0_partials`` (2,) (all zero where contact is
+    lost). The start depth is the force's along ``N_start`` less
+    ``depth_loss``; ``Phi`` and ``S`` use ``N`` (on the plane both
+    normals are ``N`` and the loss 0; on a curved surface,
+    :mod:`~drake_softcto.robot.welded_dynamics`, the tip's normal at the
+    start and at the predicted end, and the loss that makes the end depth
+    the geometric one). Returns ``(F+, keep)``."""
     F_next = np.zeros(3)
     if derivatives:
         dF_dy[:] = 0.0
         S_inv_phi[:] = 0.0
-    F_z = N[0] * F[0] + N[1] * F[1] + N[2] * F[2]
-    rate = -(N[0] * v_E[0] + N[1] * v_E[1] + N[2] * v_E[2])
+        dF_dd0[:] = 0.0
+        d0_partials[:] = 0.0
+    F_z = N_start[0] * F[0] + N_start[1] * F[1] + N_start[2] * F[2]
+    rate = -(N_start[0] * v_E[0] + N_start[1] * v_E[1]
+             + N_start[2] * v_E[2])
     if not law_in_contact(prm, F_z, rate):
         return F_next, False
     d0, d0_F, d0_r = depth_with_partials(prm, F_z, rate)
+    d0 -= depth_loss
     pressing, Phi, P = _phi(
         prm, (v_p[0], 1.0, 0.0, 0.0, 0.0), (v_p[1], 0.0, 1.0, 0.0, 0.0),
         (v_p[2], 0.0, 0.0, 1.0, 0.0), (d0, 0.0, 0.0, 0.0, 1.0), N, dt,
@@ -311,11 +322,13 @@ def contact_step(prm, F, v_E, v_p, mob_dt, kappa, dt, N, dF_dy,
                        + inv[i, 2] * rhs[2, m])
         for j in range(3):
             # v_E (through d0's rate), F (direct and through d0), v_p.
-            dF_dy[i, j] = -d_th[3] * d0_r * N[j]
+            dF_dy[i, j] = -d_th[3] * d0_r * N_start[j]
             dF_dy[i, 3 + j] = ((1.0 if i == j else 0.0) - inv[i, j]
-                               + d_th[3] * d0_F * N[j])
+                               + d_th[3] * d0_F * N_start[j])
             dF_dy[i, 6 + j] = d_th[j]
             # S^-1 Phi' = -S^-1 P.
             S_inv_phi[i, j] = -(inv[i, 0] * P[j][0] + inv[i, 1] * P[3 + j][0]
                                 + inv[i, 2] * P[6 + j][0])
+        dF_dd0[i] = d_th[3]
+    d0_partials[0], d0_partials[1] = d0_F, d0_r
     return F_next, True

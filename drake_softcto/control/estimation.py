@@ -150,10 +150,14 @@ class PadEstimator:
         self.samples = 0
 
     def update(self, tip_height: float, normal_force: float,
-               depth_rate: float = 0.0) -> bool:
+               depth_rate: float = 0.0, normal_z: float = 1.0) -> bool:
         """One sample (tip height ``z`` [m], normal force [N], the depth's
         rate [m/s]); False when it was not used (out of contact, or
-        faster than ``max_rate``: the law is quasi-static)."""
+        faster than ``max_rate``: the law is quasi-static). On a curved
+        surface ``z = h_b + phi - R`` (the tool sphere's distance to the
+        belief's surface) and ``normal_z`` the normal's vertical
+        component: a surface ``dh`` higher is ``dh N_z`` nearer along
+        the normal, ``phi = [d_b, N_z]`` (1 on the plane)."""
         F = float(normal_force)
         if not (F >= self.min_force and math.isfinite(tip_height)
                 and abs(depth_rate) <= self.max_rate):
@@ -162,7 +166,8 @@ class PadEstimator:
         self.info = lam * self.info + (1.0 - lam) * self.info0
         self.eta = lam * self.eta + (1.0 - lam) * (self.info0 @ self.theta0)
         y = (F / self.K) ** (1.0 / self.n)
-        phi = np.array([self.h_b - float(tip_height), 1.0])[:self.P.shape[0]]
+        phi = np.array([self.h_b - float(tip_height),
+                        float(normal_z)])[:self.P.shape[0]]
         weight = (self.n * F / (y * self.force_noise)) ** 2  # 1 / sigma_y^2
         self.info = self.info + weight * np.outer(phi, phi)
         self.eta = self.eta + weight * y * phi

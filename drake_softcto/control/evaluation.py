@@ -34,7 +34,11 @@ from drake_softcto.simulation.execute import (
     run_station,
 )
 from drake_softcto.simulation.station import make_station
-from drake_softcto.simulation.validation import rollout_metrics
+from drake_softcto.simulation.validation import (
+    along,
+    reference_normals,
+    rollout_metrics,
+)
 
 MODES = ("mpc", "open_loop", "position_only", "plan_gains")
 
@@ -111,7 +115,7 @@ def compare_modes(config: cfg.Config, world: cfg.Config, trajectory: dict,
                          "max_normal_force_N": m["max_normal_force_N"],
                          "min_normal_force_N": m["min_normal_force_N"],
                          "constraint_violation": closed_loop_violation(
-                             rollouts[mode], sets),
+                             rollouts[mode], sets, trajectory),
                          "simulation_wall_time_s":
                              m["simulation_wall_time_s"]}
         if mode == "mpc":
@@ -193,8 +197,8 @@ def estimate_summary(controller: MpcController, config: cfg.Config,
         "tip_height_at_desired_force": tip_height_check(controller, config),
         "world_modulus_ratio": float(world.pad.hydroelastic_modulus
                                      / config.pad.hydroelastic_modulus),
-        "world_surface_offset_m": float(world.pad.surface_height
-                                        - config.pad.surface_height),
+        "world_surface_offset_m": float(cfg.surface_of(world).top[2]
+                                        - cfg.surface_of(config).top[2]),
     }
 
 
@@ -217,23 +221,31 @@ def feasible_force_rmse(rollout: ExecutedRollout, trajectory: dict,
     mask = rollout.during_plan()
     t = rollout.times[mask]
     knots = np.asarray(trajectory["times"], dtype=float)
-    F_d = np.interp(t, knots, np.asarray(trajectory["reference_force"])[
-        :, 2])
+    N = reference_normals(trajectory, t)
+    F_ref = np.column_stack([np.interp(t, knots, np.asarray(
+        trajectory["reference_force"])[:, j]) for j in range(3)])
+    F_d = along(F_ref, N)
     task = config.task
     F_d = np.clip(F_d, task.min_normal_force, task.max_normal_force)
-    e = rollout.F_W[mask, 2] - F_d
+    e = along(rollout.F_W[mask], N) - F_d
     return float(np.sqrt(np.mean(e * e)))
 
 
-def closed_loop_violation(rollout: ExecutedRollout, sets) -> dict:
+def closed_loop_violation(rollout: ExecutedRollout, sets,
+                          trajectory: dict | None = None) -> dict:
     """The largest violation of each set the closed loop can be judged
     on, over the task (natural units): joint positions and velocities
-    (rad, rad/s), commanded torques (N m), the normal-force bounds (N);
-    the centripetal-friction row needs the path's curvature and is not
+    (rad, rad/s), commanded torques (N m), the normal-force bounds (N;
+    on a curved surface along ``trajectory``'s path normal); the
+    centripetal-friction row needs the path's curvature and is not
     measured here."""
     mask = rollout.during_plan()
     q, v, tau = rollout.q[mask], rollout.v[mask], rollout.tau[mask]
-    f = rollout.F_W[mask] @ np.asarray(sets.normal, dtype=float)
+    if np.ndim(sets.normal) == 1:
+        f = rollout.F_W[mask] @ np.asarray(sets.normal, dtype=float)
+    else:
+        f = along(rollout.F_W[mask],
+                  reference_normals(trajectory, rollout.times[mask]))
 
     def beyond(values, lower, upper):
         return float(max(np.max(values - upper), np.max(lower - values),
@@ -273,6 +285,10 @@ def sweep_cell(config: cfg.Config, trajectory: dict, factor: float,
         hydroelastic_modulus=factor * config.pad.hydroelastic_modulus,
         surface_height=config.pad.surface_height + offset)
     world = dataclasses.replace(config, pad=pad)
+    if config.surface.center is not None:  # a curved surface's own centre
+        c = list(config.surface.center)
+        world = dataclasses.replace(world, surface=dataclasses.replace(
+            config.surface, center=[c[0], c[1], c[2] + offset]))
     metrics, _, controller = compare_modes(config, world, trajectory,
                                            planner)
     return {"modulus_factor": factor, "height_offset_mm": 1e3 * offset,

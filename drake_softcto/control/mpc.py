@@ -164,7 +164,7 @@ class RecedingHorizonPlanner:
         tool off the pad) it could never plan its way back into contact;
         from the seed its plan presses toward the reference force and the
         measurement takes over once the tool touches."""
-        N = np.asarray(self.window.dynamics.N)
+        N = self._normal
         f_min = self.config.task.min_normal_force
         f_n = float(N @ F)
         if f_n >= f_min:
@@ -195,6 +195,7 @@ class RecedingHorizonPlanner:
         the reference at ``t`` at every knot, for the settling)."""
         start = time.perf_counter()
         w = self.window
+        self._normal = w.normal_at(q)
         F, self.seeded = self._seeded(F)
         x0 = np.concatenate([q, v, F])
         w.retarget(x0, t, hold=hold)
@@ -324,7 +325,7 @@ class MpcController(LeafSystem):
         self.estimator = None
         if m.estimate != "off" and fixed_plan is None:
             self.estimator = PadEstimator(
-                planner.full.contact, planner.config.pad.surface_height,
+                planner.full.contact, float(planner.full.surface.top[2]),
                 m.estimate, self.period, m.estimate_time_constant,
                 m.estimate_force_noise, m.estimate_prior_stiffness,
                 m.estimate_prior_height, m.estimate_min_force)
@@ -363,16 +364,23 @@ class MpcController(LeafSystem):
         and the tip's height by forward kinematics)."""
         qv = self._state.Eval(context)
         F = self._force.Eval(context)[:3]
-        dynamics = self.planner.window.dynamics
+        window = self.planner.window
+        dynamics = window.dynamics
         terms = dynamics.arm.terms([0], qv[None, :7], qv[None, 7:])
-        N = np.asarray(dynamics.N)
-        rate = -float(N @ (terms.J[0, 3:] @ qv[7:]))  # J: angular first
-        # The sphere's lowest point along N (p_WE is the tip on the
-        # tool's axis: R (1 - cos(tilt)) above it when tilted).
         R = self.planner.full.contact.radius
-        z = float(N @ (terms.p_WE[0] + R * terms.R_WT[0][:, 2])) - R
+        centre = terms.p_WE[0] + R * terms.R_WT[0][:, 2]  # the tool sphere's
+        if window.surface.kind == "plane":
+            N = np.asarray(dynamics.N)
+            # The sphere's lowest point along N (p_WE is the tip on the
+            # tool's axis: R (1 - cos(tilt)) above it when tilted).
+            z = float(N @ centre) - R
+        else:  # its distance to the surface, as a height over the top
+            phi, N, _ = window.surface.frame(centre)
+            N = N[0]
+            z = self.estimator.h_b + float(phi[0]) - R
+        rate = -float(N @ (terms.J[0, 3:] @ qv[7:]))  # J: angular first
         f_n = float(N @ F)
-        self.estimator.update(z, f_n, rate)
+        self.estimator.update(z, f_n, rate, float(N[2]))
         self.estimates.append((context.get_time(),
                                self.estimator.estimate(), z, f_n, rate))
 

@@ -188,9 +188,13 @@ def sliding_depth(data: SlidingData, reduced_modulus: float,
 
 
 def fit_friction(data: SlidingData, radius: float, poisson_ratio: float,
-                 reduced_modulus: float, loss: str = "cauchy") -> Fit:
-    """mu and k_d of paper Eq. (friction_model) (module docstring)."""
-    d = sliding_depth(data, reduced_modulus, radius)
+                 reduced_modulus: float, loss: str = "cauchy",
+                 hertz_radius: float | None = None) -> Fit:
+    """mu and k_d of paper Eq. (friction_model) (module docstring);
+    ``hertz_radius`` the normal law's (the depth from the force) when it
+    is not the tool's (a curved surface)."""
+    d = sliding_depth(data, reduced_modulus,
+                      radius if hertz_radius is None else hertz_radius)
     X = np.column_stack([
         data.normal_force * np.asarray(friction_factor(d, radius,
                                                        poisson_ratio)),

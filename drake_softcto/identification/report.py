@@ -58,13 +58,15 @@ def identify(config: cfg.Config, indentation: IndentationData | None,
         raise ValueError("identify needs indentation data, sliding data or "
                          "both")
     nu, R = config.material.poisson_ratio, config.tool.radius
-    summary: dict = {"poisson_ratio": nu, "tool_radius_m": R, "loss": loss}
+    R_h = cfg.hertz_radius(config)  # the relative radius on a curved pad
+    summary: dict = {"poisson_ratio": nu, "tool_radius_m": R,
+                     "hertz_radius_m": R_h, "loss": loss}
     material: dict = {}
     ind = fri = None
     E_star = cfg.material_parameters(config).reduced_modulus
     if indentation is not None:
-        ind = fit_indentation(indentation, R, nu, loss)
-        plain = fit_indentation(indentation, R, nu, "linear")
+        ind = fit_indentation(indentation, R_h, nu, loss)
+        plain = fit_indentation(indentation, R_h, nu, "linear")
         hertz = ind["hertz"]
         E_star = hertz.params["reduced_modulus_Pa"]
         chosen = select_normal_model(ind)
@@ -94,8 +96,8 @@ def identify(config: cfg.Config, indentation: IndentationData | None,
         # contact_model); the fit's own name is normal_fit.
         summary["contact_model"] = material["contact_model"]
     if sliding is not None:
-        robust = fit_friction(sliding, R, nu, E_star, loss)
-        plain = fit_friction(sliding, R, nu, E_star, "linear")
+        robust = fit_friction(sliding, R, nu, E_star, loss, R_h)
+        plain = fit_friction(sliding, R, nu, E_star, "linear", R_h)
         fri = {"robust": robust, "plain": plain}
         p, s = robust.params, robust.std
         summary.update({
@@ -173,7 +175,7 @@ def friction_figure(data: SlidingData, fit: Fit, config: cfg.Config,
                     data.normal_force.max(), 20)
     V, FZ = np.meshgrid(v, F)
     d = sliding_depth(SlidingData(V.ravel(), FZ.ravel(), FZ.ravel()),
-                      reduced, R).reshape(V.shape)
+                      reduced, cfg.hertz_radius(config)).reshape(V.shape)
     mu, kd = (fit.params["friction_coefficient"],
               fit.params["damping_Ns_per_m"])
     surface = mu * FZ * np.asarray(friction_factor(d, R, nu)) + kd * V

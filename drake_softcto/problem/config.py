@@ -22,6 +22,7 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
@@ -32,6 +33,7 @@ from drake_softcto.contact.normal_models import (
     HuntCrossleyModel,
     KelvinVoigtModel,
 )
+from drake_softcto.contact.surfaces import Surface, hertz_effective_radius
 from drake_softcto.robot.models import PadParameters
 from drake_softcto.robot.tool import ToolParameters
 from drake_softcto.validation import (
@@ -110,6 +112,29 @@ class PadConfig:
     hydroelastic_modulus: float = 2.0e5
     hunt_crossley_dissipation: float = 5.0
     friction_coefficient: float = 0.45
+
+
+@dataclass
+class SurfaceConfig:
+    """The surface the tool slides on (:mod:`~drake_softcto.contact.
+    surfaces`): ``kind`` ``plane`` (the pad's top, normal ``+z``: the
+    default), ``sphere`` or ``cylinder`` (convex, the tool outside), of
+    ``radius`` [m]; ``center`` the sphere's centre or a point on the
+    cylinder's axis (``null``: ``radius`` below the pad's centre at its
+    height, so the surface's top is where the plane's is); ``axis`` the
+    cylinder's (not vertical). Paths are drawn about the top and carried
+    onto the surface (unrolled on the cylinder, projected along the
+    sphere's radius); the tool's axis follows the normal. Curved
+    surfaces need ``model.kind: welded``.
+    """
+
+    kind: str = "plane"
+    radius: float = 0.3
+    center: list[float] | None = None
+    axis: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])
+
+
+SURFACES = ("plane", "sphere", "cylinder")
 
 
 @dataclass
@@ -350,6 +375,7 @@ class Config:
     material: MaterialConfig = field(default_factory=MaterialConfig)
     tool: ToolConfig = field(default_factory=ToolConfig)
     pad: PadConfig = field(default_factory=PadConfig)
+    surface: SurfaceConfig = field(default_factory=SurfaceConfig)
     task: TaskConfig = field(default_factory=TaskConfig)
     cost: CostConfig = field(default_factory=CostConfig)
     constraints: ConstraintConfig = field(default_factory=ConstraintConfig)
@@ -502,6 +528,7 @@ def resolve(config: Config) -> Config:
     m, k, s = config.material, config.task, config.solver
     _check(lambda: material_parameters(config))
     _check(lambda: tool_parameters(config))
+    _check_surface(config)
     _check(lambda: pad_parameters(config))
     if m.contact_model in CONTACT_MODELS:
         _check(lambda: contact_parameters(config))
@@ -624,9 +651,88 @@ def resolve(config: Config) -> Config:
     duration, horizon, dt = _time_grid(k.duration, s.horizon, s.dt,
                                        default_duration)
     size = DEFAULT_SIZES.get(k.path) if k.size is None else k.size
+    if config.surface.kind != "plane" and size is not None:
+        _check_tilt(config, size)
     return dataclasses.replace(
         config, task=dataclasses.replace(k, duration=duration, size=size),
         solver=dataclasses.replace(s, horizon=horizon, dt=dt))
+
+
+def _check_surface(config: Config) -> None:
+    """``surface.*`` (one line naming the key and the valid range)."""
+    f = config.surface
+    if f.kind not in SURFACES:
+        raise ConfigError(f"surface.kind must be one of "
+                          f"{', '.join(SURFACES)} (got {f.kind!r})")
+    if f.kind == "plane":
+        return
+    _check(lambda: require_in_range("surface.radius", f.radius, 0.02, 10.0,
+                                    low_inclusive=True))
+    for key, value in (("center", f.center), ("axis", f.axis)):
+        if value is not None and len(value) != 3:
+            raise ConfigError(f"surface.{key} must be a list of 3 numbers "
+                              f"(x, y, z) [m] (got {value})")
+    if config.model.kind != "welded":
+        raise ConfigError(f"surface.kind: {f.kind} needs model.kind: welded "
+                          f"(got {config.model.kind!r})")
+    _check(lambda: surface_of(config))
+
+
+#: The largest tilt of a curved surface's normal from vertical a path may
+#: reach [deg] (the tool's axis follows the normal).
+MAX_TILT_DEG = 60.0
+
+
+def _check_tilt(config: Config, size: float) -> None:
+    """The path's farthest point from the top (the line's half length,
+    the circle's radius, the eight's half-width) tilts the normal by at
+    most :data:`MAX_TILT_DEG` (sphere: ``atan(r / R)`` under the central
+    projection; cylinder: ``r / R`` across the axis, unrolled)."""
+    f = config.surface
+    reach = size / 2 if config.task.path == "line" else size
+    tilt = math.degrees(math.atan(reach / f.radius) if f.kind == "sphere"
+                        else reach / f.radius)
+    if tilt > MAX_TILT_DEG:
+        raise ConfigError(
+            f"task.size = {size:g} m tilts the {f.kind}'s normal by "
+            f"{tilt:.0f} deg from vertical (valid <= {MAX_TILT_DEG:.0f}: a "
+            f"task.size <= {_largest_size(config):.3g} m or a larger "
+            "surface.radius)")
+
+
+def _largest_size(config: Config) -> float:
+    f = config.surface
+    theta = math.radians(MAX_TILT_DEG)
+    reach = (f.radius * math.tan(theta) if f.kind == "sphere"
+             else f.radius * theta)
+    return 2 * reach if config.task.path == "line" else reach
+
+
+def hertz_radius(config: Config) -> float:
+    """The Hertz law's radius: the tool's on the plane, the relative one
+    on a curved surface (:func:`~drake_softcto.contact.surfaces.
+    hertz_effective_radius`; identification fits with it too)."""
+    if config.surface.kind == "plane":
+        return config.tool.radius
+    return float(hertz_effective_radius(config.tool.radius,
+                                        surface_of(config)))
+
+
+def surface_of(config: Config) -> Surface:
+    """The :class:`~drake_softcto.contact.surfaces.Surface` of
+    ``config.surface`` (its default centre: the top at the pad's)."""
+    f, pad = config.surface, config.pad
+    top = (pad.center_x, pad.center_y, pad.surface_height)
+    if f.kind == "plane":
+        return Surface("plane", math.inf, top)
+    axis = tuple(float(a) for a in f.axis)
+    if f.center is not None:
+        center = tuple(float(c) for c in f.center)
+    else:
+        up = Surface(f.kind, f.radius, top, axis).up
+        center = tuple(float(c) for c in np.asarray(top)
+                       - float(f.radius) * up)
+    return Surface(f.kind, float(f.radius), center, axis)
 
 
 def _check_waypoints(config: Config) -> float:
@@ -741,7 +847,9 @@ def pad_parameters(config: Config) -> PadParameters:
     return PadParameters((p.center_x, p.center_y), p.surface_height,
                          (p.size_x, p.size_y), p.thickness,
                          p.hydroelastic_modulus, p.hunt_crossley_dissipation,
-                         p.friction_coefficient)
+                         p.friction_coefficient,
+                         None if config.surface.kind == "plane"
+                         else surface_of(config))
 
 
 def contact_parameters(config: Config) -> ContactParameters:
@@ -749,7 +857,7 @@ def contact_parameters(config: Config) -> ContactParameters:
     m, t = config.material, config.tool
     material = material_parameters(config)
     if m.contact_model == "hertz":
-        law = HertzModel(material.reduced_modulus, t.radius)
+        law = HertzModel(material.reduced_modulus, hertz_radius(config))
     else:
         _check(lambda: require_finite_positive("material.normal_stiffness",
                                                m.normal_stiffness))

@@ -53,8 +53,17 @@ class ConstraintSets:
     rolling_friction: float
     tool_mass: float
     kappa: np.ndarray  # (N+1,)
+    #: The surface's normal: (3,), or per knot (N+1, 3) on a curved
+    #: surface (the reference path's: the contact rows in its frame).
     normal: np.ndarray = None
     max_normal_force: float = np.inf
+
+    def normals(self, n: int, knots=None) -> np.ndarray:
+        """The normal at ``knots`` (default ``0..n-1``) (n, 3)."""
+        N = np.asarray(self.normal, dtype=float)
+        if N.ndim == 1:
+            return np.broadcast_to(N, (n, 3))
+        return N[np.arange(n) if knots is None else np.asarray(knots)]
 
     def __post_init__(self) -> None:
         if self.normal is None:
@@ -125,11 +134,11 @@ class ConstraintSets:
                         kappa: np.ndarray, v_scale: float, f_scale: float
                         ) -> tuple[np.ndarray, np.ndarray]:
         """Project (v, F) per knot onto the contact set (module docs)."""
-        N = self.normal
-        v_n = v @ N
-        v_t = v - np.outer(v_n, N)
+        N = self.normals(v.shape[0])
+        v_n = np.sum(v * N, axis=1)
+        v_t = v - v_n[:, None] * N
         s0 = np.linalg.norm(v_t, axis=1)
-        f0 = F @ N
+        f0 = np.sum(F * N, axis=1)
         a = self.tool_mass * np.abs(kappa)
         mu, G, f_min = (self.friction_coefficient, self.rolling_friction,
                         self.min_normal_force)
@@ -137,8 +146,8 @@ class ConstraintSets:
         s, f = _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f,
                                      self.max_normal_force)
         ratio = np.divide(s, s0, out=np.ones_like(s), where=s0 > 0.0)
-        v_new = np.outer(v_n, N) + v_t * ratio[:, None]
-        F_new = F + np.outer(f - f0, N)
+        v_new = v_n[:, None] * N + v_t * ratio[:, None]
+        F_new = F + (f - f0)[:, None] * N
         return v_new, F_new
 
     # -- as nonlinear constraints (for the NLP transcription) ---------------
@@ -148,14 +157,14 @@ class ConstraintSets:
                 np.array([self.max_normal_force, np.inf]))
 
     def contact_constraints(self, v: np.ndarray, F: np.ndarray,
-                            kappa: np.ndarray) -> tuple:
+                            kappa: np.ndarray, knots=None) -> tuple:
         """Rows ``[N.F, mu N.F + G - m |kappa| |v_t|^2]`` per knot, within
         :meth:`contact_bounds` (``[F_min, F_max]`` and ``>= 0``), with
-        ``dg/dv`` and ``dg/dF``: (n, 2), (n, 2, 3) twice."""
-        N = self.normal
-        f = F @ N
-        P = np.eye(3) - np.outer(N, N)
-        v_t = v @ P
+        ``dg/dv`` and ``dg/dF``: (n, 2), (n, 2, 3) twice. ``knots``: which
+        knots the rows are (for a per-knot normal; default ``0..n-1``)."""
+        N = self.normals(v.shape[0], knots)
+        f = np.sum(F * N, axis=1)
+        v_t = v - np.sum(v * N, axis=1)[:, None] * N
         a = self.tool_mass * np.abs(kappa)
         mu = self.friction_coefficient
         g = np.stack([f, mu * f + self.rolling_friction
@@ -206,9 +215,10 @@ class ConstraintSets:
     def _contact_margins(self, x: np.ndarray) -> tuple:
         """``(N.F, mu N.F + G - m |kappa| |v_t|^2, m |kappa|)`` at knots
         1..N of a trajectory."""
-        f = x[1:, L.F] @ self.normal
+        N = self.normals(x.shape[0] - 1, np.arange(1, x.shape[0]))
+        f = np.sum(x[1:, L.F] * N, axis=1)
         v = x[1:, L.V_E]
-        v_t = v - np.outer(v @ self.normal, self.normal)
+        v_t = v - np.sum(v * N, axis=1)[:, None] * N
         a = self.tool_mass * np.abs(self.kappa[1:x.shape[0]])
         margin = (self.friction_coefficient * f + self.rolling_friction
                   - a * np.sum(v_t * v_t, axis=1))

@@ -36,7 +36,9 @@ pose tracking
     smooth norm ``W_p (sqrt(|e|^2 + delta^2) - delta)`` (``delta =
     cost.pose_tracking_smoothing``; quadratic near zero, linear far away,
     convex), and ``1/2 w_R |log(R_FK R_d^T)|^2`` for its orientation
-    (``R_d = I``: tool pointing down);
+    (``R_d = I``: tool pointing down; on a curved surface the local
+    frame ``R_WS`` of the path, the tool's axis along the normal, and the
+    force components in that frame);
 regularization
     ``1/2 w_q |q - q_target|^2`` (the 7-dof arm would otherwise drift in
     its self-motion, which no pose term sees), ``1/2 w |qdot -
@@ -66,17 +68,25 @@ def _weighted_gram(A: np.ndarray, w: np.ndarray, B: np.ndarray
     return np.swapaxes(A, 1, 2) @ (w[:, None] * B)
 
 
+def _orientation_error(R_WT: np.ndarray, R_d: np.ndarray | None
+                       ) -> np.ndarray:
+    """``log(R_WT R_d')`` per knot (``R_d = I`` when None)."""
+    return so3.log(R_WT if R_d is None else R_WT @ np.swapaxes(R_d, 1, 2))
+
+
 def fk_pose_cost(kin: Kinematics, p_target: np.ndarray,
-                 w: CostConfig, orientation_weight: float | None = None
+                 w: CostConfig, orientation_weight: float | None = None,
+                 R_d: np.ndarray | None = None
                  ) -> tuple[np.ndarray, np.ndarray]:
     """Per-knot pose terms of the arm's tool frame (module docstring):
     the smooth norm ``W_p (sqrt(|e|^2 + delta^2) - delta)`` of the tip
-    error, and ``1/2 w_R |log R_WT|^2``."""
+    error, and ``1/2 w_R |log(R_WT R_d')|^2`` (``R_d``: the surface's
+    local frames on a curved surface, else ``I``)."""
     e = kin.p_WE - p_target
     delta = w.pose_tracking_smoothing
     w_R = (w.orientation_tracking if orientation_weight is None
            else orientation_weight)
-    theta = so3.log(kin.R_WT)
+    theta = _orientation_error(kin.R_WT, R_d)
     return (w.pose_tracking * (np.sqrt(np.sum(e * e, axis=1) + delta**2)
                                - delta),
             0.5 * w_R * np.sum(theta * theta, axis=1))
@@ -84,13 +94,13 @@ def fk_pose_cost(kin: Kinematics, p_target: np.ndarray,
 
 def fk_pose_cost_derivatives(kin: Kinematics, p_target: np.ndarray,
                              w: CostConfig,
-                             orientation_weight: float | None = None
-                             ) -> tuple:
+                             orientation_weight: float | None = None,
+                             R_d: np.ndarray | None = None) -> tuple:
     """Derivatives of :func:`fk_pose_cost`'s two terms: the position
     term's gradient (n, 14) and Hessian (n, 14, 14) w.r.t. the arm states
     (the smooth norm's exact, PSD Hessian through ``dp/dx``), the
     orientation term's (n, 7) and (n, 7, 7) w.r.t. ``q`` (Gauss-Newton,
-    ``d log(R) = J_l^-1 J_w dq``)."""
+    ``d log(R R_d') = J_l^-1 J_w dq``: ``R_d`` is constant)."""
     e = kin.p_WE - p_target
     delta = w.pose_tracking_smoothing
     root = np.sqrt(np.sum(e * e, axis=1) + delta**2)
@@ -101,7 +111,7 @@ def fk_pose_cost_derivatives(kin: Kinematics, p_target: np.ndarray,
     J_p = kin.p_WE_x  # (n1, 3, 14)
     g = np.einsum("kij,ki->kj", J_p, g_e)
     H = np.swapaxes(J_p, 1, 2) @ H_e @ J_p
-    theta = so3.log(kin.R_WT)
+    theta = _orientation_error(kin.R_WT, R_d)
     J_theta = so3.left_jacobian_inverse(theta) @ kin.angular_jacobian()
     w_R = (w.orientation_tracking if orientation_weight is None
            else orientation_weight)
@@ -119,6 +129,12 @@ class CostTargets:
     q: np.ndarray  # (N+1, 7)
     qdot: np.ndarray  # (N+1, 7)
     u: np.ndarray  # (N, 13)
+    #: On a curved surface, the local frames ``R_WS`` (N+1, 3, 3): the
+    #: tool's desired orientation and the force components' frame (None:
+    #: the plane's identity).
+    R_WS: np.ndarray | None = None
+    #: Their angular velocity (N+1, 3), the tool's target (None: 0).
+    w_WS: np.ndarray | None = None
 
     @classmethod
     def of(cls, objective: str, reference: Reference,
@@ -129,7 +145,7 @@ class CostTargets:
         if objective == "task_space":
             return cls(ref.force, ref.p_WE, ref.v_WE,
                        np.tile(ref.q_nominal, (n1, 1)), np.zeros((n1, 7)),
-                       np.tile(u_hold, (n1 - 1, 1)))
+                       np.tile(u_hold, (n1 - 1, 1)), ref.R_WS, ref.w_WS)
         if objective == "trajectory":
             return cls(ref.x[:, L.F], ref.p_WE, ref.x[:, L.V_E], ref.q,
                        ref.qdot, ref.u)
@@ -260,6 +276,10 @@ class WeldedTrackingCost(_KnotCost):
         self.R_W, self.R_tau = self.R[:6], self.R[6:]
         self.w_R = weights.orientation_tracking + weights.tool_orientation
 
+    def _R_d(self, k: np.ndarray) -> np.ndarray | None:
+        R_WS = self.ref.R_WS
+        return None if R_WS is None else R_WS[k]
+
     def _residuals(self, x: np.ndarray, kin: Kinematics, k: np.ndarray,
                    jacobians: bool = True):
         """(residual, weight, d residual / d x or None) of the state
@@ -279,16 +299,24 @@ class WeldedTrackingCost(_KnotCost):
             out[:, :, :14] = J14
             return out
 
-        return [
-            (x[:, 14:17] - ref.force[k], self.W_F, eye),
+        force = (x[:, 14:17] - ref.force[k], self.W_F, eye)
+        if ref.R_WS is not None:  # the components in the local frame
+            R_T = np.swapaxes(ref.R_WS[k], 1, 2)
+            force = (np.einsum("kij,kj->ki", R_T, force[0]), self.W_F,
+                     R_T @ eye)
+        terms = [
+            force,
             (kin.p_WE - ref.p_WE[k], w.tip_position, fk(kin.p_WE_x)),
             (kin.v_WE - ref.v_WE[k], w.tip_velocity,
              fk(kin.V_WE_x[:, 3:]) if jacobians else None),
-            (kin.w_WT, w.tool_angular_velocity,
-             fk(kin.V_WE_x[:, :3]) if jacobians else None),
             (x[:, :7] - ref.q[k], w.joint_posture, arm),
             (x[:, 7:14] - ref.qdot[k], w.joint_velocity, rate),
         ]
+        terms.insert(3, (kin.w_WT if ref.w_WS is None
+                         else kin.w_WT - ref.w_WS[k],
+                         w.tool_angular_velocity,
+                         fk(kin.V_WE_x[:, :3]) if jacobians else None))
+        return terms
 
     def calc(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
              wrench: np.ndarray, knots=None) -> np.ndarray:
@@ -298,7 +326,8 @@ class WeldedTrackingCost(_KnotCost):
         cost = np.zeros(x.shape[0])
         for r, weight, _ in self._residuals(x, kin, k, jacobians=False):
             cost += 0.5 * np.sum(weight * r * r, axis=1)
-        cost += sum(fk_pose_cost(kin, self.ref.p_WE[k], self.w, self.w_R))
+        cost += sum(fk_pose_cost(kin, self.ref.p_WE[k], self.w, self.w_R,
+                                 self._R_d(k)))
         cost *= self.knot_weight[k]
         n = u.shape[0]
         e_W = wrench - self.ref.u[k[:n], :6]
@@ -322,7 +351,8 @@ class WeldedTrackingCost(_KnotCost):
             l_xx += _weighted_gram(J, np.broadcast_to(weight, r.shape[1:]),
                                    J)
         g, H, g_R, H_R = fk_pose_cost_derivatives(kin, self.ref.p_WE[k],
-                                                  self.w, self.w_R)
+                                                  self.w, self.w_R,
+                                                  self._R_d(k))
         l_x[:, :14] += g
         l_xx[:, :14, :14] += H
         l_x[:, :7] += g_R

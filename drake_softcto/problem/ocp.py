@@ -64,7 +64,7 @@ def task_reference(config: cfg.Config, robot, contact, pad) -> Reference:
                  if task.path == "waypoints" else None)
     return make_reference(robot, contact, pad, task.path, task.duration,
                           int(config.solver.horizon), profile, task.size,
-                          waypoints)
+                          waypoints, cfg.surface_of(config))
 
 
 def constraint_sets(config: cfg.Config, robot, tool_mass: float,

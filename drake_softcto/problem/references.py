@@ -42,10 +42,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.math import RotationMatrix
 
 from drake_softcto.autodiff import ops
 from drake_softcto.contact.force_model import ContactParameters, contact_force
-from drake_softcto.problem.config import DEFAULT_SIZES
+from drake_softcto.contact.surfaces import Surface, geodesic_curvature
+from drake_softcto.problem.config import DEFAULT_SIZES, MAX_TILT_DEG
 from drake_softcto.problem.waypoints import Waypoints
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.kinematics import (
@@ -115,6 +117,18 @@ class Reference:
     u: np.ndarray | None = None
     #: The waypoints of a ``waypoints`` path in the world's x, y (n, 2).
     waypoints_xy: np.ndarray | None = None
+    #: On a curved surface: the surface's normal at the path (N+1, 3) and
+    #: its local frame ``R_WS`` (N+1, 3, 3; third column the normal), the
+    #: tool's desired orientation; None on the plane (``e_z``, ``I``).
+    normal: np.ndarray | None = None
+    R_WS: np.ndarray | None = None
+    #: The path on the surface itself (N+1, 3), the tip's before it sinks
+    #: in (None on the plane: ``p_WE`` at the surface's height), and the
+    #: local frame's angular velocity (N+1, 3; None on the plane: 0).
+    p_surface: np.ndarray | None = None
+    w_WS: np.ndarray | None = None
+    #: The path's velocity on the surface (N+1, 3; None on the plane).
+    v_surface: np.ndarray | None = None
 
     @property
     def horizon(self) -> int:
@@ -174,13 +188,26 @@ def make_reference(robot: RobotModel, contact: ContactParameters,
                    pad: PadParameters, path: str, duration: float,
                    horizon: int, normal_force: float | ForceProfile,
                    size: float | None = None,
-                   waypoints: Waypoints | None = None) -> Reference:
+                   waypoints: Waypoints | None = None,
+                   surface: Surface | None = None) -> Reference:
     """The task's reference at ``horizon + 1`` knots (module docstring).
 
     ``normal_force``: a constant [N] or a :class:`ForceProfile`;
     ``waypoints`` for ``path = "waypoints"`` (their ``normal_force``
-    column, if any, replaces the profile).
+    column, if any, replaces the profile). On a curved ``surface``
+    (:mod:`~drake_softcto.contact.surfaces`) the planar path about the
+    surface's top is carried onto it (:meth:`~drake_softcto.contact.
+    surfaces.Surface.embed`), the tip sinks in along the local normal,
+    ``p = p_S - d(F_d) N``, ``v = p_S' s' - d' N - d dN/dt``, the
+    curvature is the path's geodesic curvature (its rate by differences
+    along ``s``: only the paper's model, which a curved surface does not
+    use, reads it), the acceleration ``p_S'' s'^2 + p_S' s''`` (without
+    the indentation's), and the tool's axis follows the normal (its
+    desired orientation the local frame ``R_WS``, its angular velocity
+    the frame's, ``w_WS``).
     """
+    if surface is not None and surface.kind == "plane":
+        surface = None
     profile = (normal_force if isinstance(normal_force, ForceProfile)
                else ForceProfile("constant", float(normal_force)))
     times = np.linspace(0.0, duration, horizon + 1)
@@ -192,14 +219,21 @@ def make_reference(robot: RobotModel, contact: ContactParameters,
         p2, d1, d2, d3 = waypoints.geometry(s)
     else:
         size = DEFAULT_SIZES[path] if size is None else size
-        _check_on_pad(path, size, pad, contact.radius)
+        if surface is None:
+            _check_on_pad(path, size, pad, contact.radius)
         p2, d1, d2, d3 = path_geometry(path, size, s)
-    kappa, kappa_ds = signed_curvature(d1, d2, d3)
+    if surface is None:
+        kappa, kappa_ds = signed_curvature(d1, d2, d3)
+    else:
+        p_S, p_S1, p_S2, N_S = surface.embed(p2, d1, d2)
+        _check_tilt(surface, N_S)
+        kappa = geodesic_curvature(N_S, p_S1, p_S2)
+        kappa_ds = np.gradient(kappa, s)
     F_d, F_d_rate = profile(times, duration)
     if waypoints is not None and waypoints.normal_force is not None:
         F_d = waypoints.force(s)
         F_d_rate = np.gradient(F_d, times)
-    if waypoints is not None:
+    if waypoints is not None and surface is None:
         _check_reachable(robot, pad, contact, waypoints, float(F_d[0]))
     if np.any(F_d <= 0.0):
         raise ValueError(
@@ -211,24 +245,54 @@ def make_reference(robot: RobotModel, contact: ContactParameters,
     depth_rate = F_d_rate / np.array([float(law.stiffness(d, 0.0))
                                       for d in depth])
     centre = np.array(pad.center_xy)
-    p_WE = np.column_stack([centre + p2, pad.surface_height - depth])
-    v_WE = np.column_stack([d1 * ds[:, None], -depth_rate])
-    a_WE = np.column_stack([d2 * ds[:, None] ** 2 + d1 * dds[:, None],
-                            np.zeros(s.size)])
-    N = (0.0, 0.0, 1.0)
+    R_WS = None
+    if surface is None:
+        p_WE = np.column_stack([centre + p2, pad.surface_height - depth])
+        v_WE = np.column_stack([d1 * ds[:, None], -depth_rate])
+        a_WE = np.column_stack([d2 * ds[:, None] ** 2 + d1 * dds[:, None],
+                                np.zeros(s.size)])
+        normals = np.tile([0.0, 0.0, 1.0], (s.size, 1))
+    else:
+        centre = surface.top[:2]
+        normals = N_S
+        _, _, dN = surface.frame(p_S)
+        v_S = p_S1 * ds[:, None]
+        p_WE = p_S - depth[:, None] * N_S
+        v_WE = (v_S - depth_rate[:, None] * N_S
+                - depth[:, None] * np.einsum("kij,kj->ki", dN, v_S))
+        a_WE = p_S2 * ds[:, None] ** 2 + p_S1 * dds[:, None]
+        R_WS = surface.local_frames(N_S)
+        w_WS = surface.frame_rates(p_S, v_S)
     force = np.array([ops.stack(contact_force(
-        float(F_d[i]), ops.as_vec3(v_WE[i]), N, float(kappa[i]), contact))
-        for i in range(s.size)])
+        float(F_d[i]), ops.as_vec3(v_WE[i]), tuple(normals[i]),
+        float(kappa[i]), contact)) for i in range(s.size)])
     dt = times[1] - times[0]
-    q, qdot = _arm_reference(robot, p_WE, dt)
+    q, qdot = _arm_reference(robot, p_WE, dt, R_WS)
     context = robot.plant.CreateDefaultContext()
     x = np.array([consistent_state(robot, contact, q[i], qdot[i], F_d[i],
-                                   float(kappa[i]), context=context, dt=dt)
+                                   float(kappa[i]), tuple(normals[i]),
+                                   context=context, dt=dt)
                   for i in range(s.size)])
     return Reference(path, times, p_WE, v_WE, a_WE, F_d, force, kappa,
                      kappa_ds * ds, q, qdot, x, q[0].copy(),
                      waypoints_xy=None if waypoints is None
-                     else centre + np.asarray(waypoints.xy))
+                     else centre + np.asarray(waypoints.xy),
+                     normal=None if surface is None else N_S, R_WS=R_WS,
+                     p_surface=None if surface is None else p_S,
+                     w_WS=None if surface is None else w_WS,
+                     v_surface=None if surface is None else v_S)
+
+
+def _check_tilt(surface: Surface, N: np.ndarray) -> None:
+    """At the knots (the config checks the path's extent): the normal
+    within :data:`~drake_softcto.problem.config.MAX_TILT_DEG` of
+    vertical."""
+    tilt = float(np.degrees(np.arccos(np.clip(np.min(N[:, 2]), -1, 1))))
+    if tilt > MAX_TILT_DEG:
+        raise ValueError(
+            f"the path tilts the {surface.kind}'s normal by {tilt:.0f} deg "
+            f"from vertical (valid <= {MAX_TILT_DEG:.0f}; a smaller "
+            "task.size or a larger surface.radius)")
 
 
 def _check_reachable(robot: RobotModel, pad: PadParameters,
@@ -264,7 +328,8 @@ def _check_on_pad(path: str, size: float, pad: PadParameters,
                 f"{pad_size / 2:.3f} m along {'xy'[axis]})")
 
 
-def _arm_reference(robot: RobotModel, p_WE: np.ndarray, dt: float
+def _arm_reference(robot: RobotModel, p_WE: np.ndarray, dt: float,
+                   R_WT: np.ndarray | None = None
                    ) -> tuple[np.ndarray, np.ndarray]:
     """Drake's IK at the first knot, exact minimum-norm tracking of the
     path from there (:func:`~drake_softcto.robot.kinematics.
@@ -273,8 +338,15 @@ def _arm_reference(robot: RobotModel, p_WE: np.ndarray, dt: float
     the arm's reference is a rollout of the semi-implicit step ``q+ = q +
     dt qdot+``."""
     context = robot.plant.CreateDefaultContext()
-    q_start = solve_tip_ik(robot, p_WE[0], context=context)
-    q = track_tip_path(robot, p_WE, q_start, context=context)
+    if R_WT is None:
+        q_start = solve_tip_ik(robot, p_WE[0], context=context)
+        q = track_tip_path(robot, p_WE, q_start, context=context)
+    else:  # the tool's axis along the surface's normal, knot by knot
+        q_start = solve_tip_ik(robot, p_WE[0], RotationMatrix(R_WT[0]),
+                               context=context)
+        q = track_tip_path(robot, p_WE, q_start,
+                           [RotationMatrix(R) for R in R_WT],
+                           context=context)
     for i in range(1, q.shape[0]):
         if np.max(np.abs(q[i] - q[i - 1])) > 0.2:
             raise ValueError(

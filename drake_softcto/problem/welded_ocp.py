@@ -70,6 +70,9 @@ class WeldedSoftContactProblem:
         self.tool = cfg.tool_parameters(config)
         self.pad = cfg.pad_parameters(config)
         self.contact = cfg.contact_parameters(config)
+        #: The surface (:mod:`~drake_softcto.contact.surfaces`): the
+        #: dynamics' normal at the tip, the reference's path and frames.
+        self.surface = cfg.surface_of(config)
         self.robot = make_welded_plant(self.tool)
         self.horizon = int(solver.horizon)
         self.dt = float(solver.dt)
@@ -92,6 +95,8 @@ class WeldedSoftContactProblem:
         # The paper's sets, for reports on the plan in the paper's layout.
         self.sets = constraint_sets(config, self.robot, self.tool.mass,
                                     self.reference.kappa)
+        if self.reference.normal is not None:  # the rows in the path's frame
+            self.sets.normal = self.reference.normal
         sets = self.sets
         n_box = 14 if sets.v_limit is not None else 7
         self.state_selection = np.arange(n_box)
@@ -128,7 +133,8 @@ class WeldedSoftContactProblem:
             )
 
             return CompiledWeldedDynamics(self.robot, self.contact,
-                                          self.dt, horizon, kappa=kappa)
+                                          self.dt, horizon, kappa=kappa,
+                                          surface=self.surface)
         arm = None
         if self.backend == "pinocchio":
             from drake_softcto.robot.welded_arm_pinocchio import (
@@ -137,7 +143,7 @@ class WeldedSoftContactProblem:
 
             arm = PinocchioWeldedArm(self.robot, horizon + 1)
         return WeldedDynamics(self.robot, self.contact, self.dt, horizon,
-                              kappa=kappa, arm=arm)
+                              kappa=kappa, arm=arm, surface=self.surface)
 
     def close(self) -> None:
         pass
@@ -162,6 +168,14 @@ class WeldedSoftContactProblem:
         w.pad_belief = (1.0, 0.0)
         return w
 
+    def normal_at(self, q: np.ndarray) -> np.ndarray:
+        """The surface's normal at the tip of posture ``q`` (the plane's
+        ``N`` on the plane)."""
+        if self.surface.kind == "plane":
+            return np.asarray(self.dynamics.N, dtype=float)
+        p, _ = self.dynamics.arm.tip_points(np.asarray(q)[None])
+        return self.surface.normal(p)[0]
+
     def set_pad_belief(self, stiffness_ratio: float,
                        surface_offset: float) -> None:
         """Of a :meth:`window`: model the pad's normal law with its
@@ -170,7 +184,9 @@ class WeldedSoftContactProblem:
         :mod:`~drake_softcto.control.estimation`), from the next
         :meth:`retarget` on: the dynamics' law, and the reference's tip
         height ``z = h + dh - d(F_d)`` with the depth of the scaled law,
-        ``d = d_0 s^(-1/n)`` (a power law ``F = s K d^n``)."""
+        ``d = d_0 s^(-1/n)`` (a power law ``F = s K d^n``; on a curved
+        surface, raised by ``dh``, the offset ``dh N_z`` and the depth
+        along the path's normal)."""
         from drake_softcto.control.estimation import scaled_contact
 
         self.pad_belief = (float(stiffness_ratio), float(surface_offset))
@@ -194,20 +210,36 @@ class WeldedSoftContactProblem:
         self.x0 = np.asarray(x0, dtype=float).copy()
         self.kappa[:] = np.interp(t, ref.times, ref.kappa)
         p_WE, v_WE = at(full.p_WE), at(full.v_WE)
+        curved = ref.normal is not None
+        N = R_WS = w_WS = None
+        if curved:  # the window's normals, frames and frame rates
+            N = at(ref.normal)
+            N /= np.linalg.norm(N, axis=1)[:, None]
+            R_WS = self.surface.local_frames(N)
+            w_WS = at(ref.w_WS)
         ratio, offset = self.pad_belief
         if (ratio, offset) != (1.0, 0.0):
             from drake_softcto.control.estimation import power_law
 
             depth_scale = ratio ** (-1.0 / power_law(self._full.contact)[1])
-            h = self.config.pad.surface_height
-            p_WE[:, 2] = h + offset - (h - p_WE[:, 2]) * depth_scale
-            v_WE[:, 2] *= depth_scale
+            if curved:  # along the normal: p = p_S + (dh N_z - s d) N
+                p_S, v_S = at(ref.p_surface), at(ref.v_surface)
+                depth = np.sum((p_S - p_WE) * N, axis=1)
+                p_WE = p_S + (offset * N[:, 2]
+                              - depth_scale * depth)[:, None] * N
+                v_WE = v_S + depth_scale * (v_WE - v_S)
+            else:
+                h = self.config.pad.surface_height
+                p_WE[:, 2] = h + offset - (h - p_WE[:, 2]) * depth_scale
+                v_WE[:, 2] *= depth_scale
         # Posture, rate and effort targets are constant along the task.
         self.cost.ref = CostTargets(
             at(full.force), p_WE, v_WE,
             np.tile(full.q[0], (n + 1, 1)), np.tile(full.qdot[0], (n + 1, 1)),
-            np.tile(full.u[0], (n, 1)))
+            np.tile(full.u[0], (n, 1)), R_WS, w_WS)
         self.sets = dataclasses.replace(self._full.sets, kappa=self.kappa)
+        if curved:
+            self.sets.normal = N
         self._linearized = self._calculated = self._converted = None
         self.dynamics.forget_steps()  # their curvature changed
 
@@ -392,7 +424,7 @@ class WeldedSoftContactProblem:
         cost_x[rows] = l_x
         later = kin.rows(slice(1, None))
         g_c, g_v, g_F = self.sets.contact_constraints(
-            later.v_WE, x[1:, W.F], self.kappa[knots[1:]])
+            later.v_WE, x[1:, W.F], self.kappa[knots[1:]], knots[1:])
         m = PATH_SCALE.size
         g_x = np.zeros((n, m, W.NX))
         g_x[:, :2, W.ARM] = g_v @ later.V_WE_x[:, 3:]
@@ -445,7 +477,7 @@ class WeldedSoftContactProblem:
             kin = kin.rows([0])
         cost = float(self.cost.calc(x[None], u1, kin, wrench, [k])[0])
         g_c, _, _ = self.sets.contact_constraints(
-            kin.v_WE, x[None, W.F], self.kappa[[k]])
+            kin.v_WE, x[None, W.F], self.kappa[[k]], [k])
         g = np.zeros(PATH_SCALE.size)
         g[:2] = g_c[0]
         if not terminal:
@@ -470,14 +502,41 @@ class WeldedSoftContactProblem:
                          f"{', '.join(cfg.INITIAL_GUESSES)} (got {kind!r})")
 
     def metrics(self, x: np.ndarray, u: np.ndarray) -> dict:
+        """Force and path errors against the reference; on a curved
+        surface also :func:`surface_metrics`."""
         ref = self.reference
-        F_z = x[:, W.F] @ self.sets.normal
-        p = self.dynamics.kinematics(x).p_WE
-        return {
+        F_z = np.sum(x[:, W.F] * self.sets.normals(x.shape[0]), axis=1)
+        kin = self.dynamics.kinematics(x)
+        out = {
             "normal_force_rmse_N": float(np.sqrt(np.mean(
                 (F_z - ref.normal_force) ** 2))),
             "path_rmse_m": float(np.sqrt(np.mean(np.sum(
-                (p - ref.p_WE) ** 2, axis=1)))),
+                (kin.p_WE - ref.p_WE) ** 2, axis=1)))),
             "max_normal_force_N": float(np.max(F_z)),
             "min_normal_force_N": float(np.min(F_z)),
         }
+        if self.surface.kind != "plane":
+            out.update(surface_metrics(self.surface, ref, kin.p_WE,
+                                       kin.R_WT))
+        return out
+
+
+def surface_metrics(surface, reference: Reference, p_WE: np.ndarray,
+                    R_WT: np.ndarray) -> dict:
+    """On a curved surface: ``path_max_error_on_surface_m`` (the largest
+    tip error along the surface, the part of ``p - p_d`` in the tangent
+    plane of the path's normal), ``tool_axis_max_angle_deg`` (the largest
+    angle between the tool's axis and the surface's normal at the tip)
+    and ``max_depth_error_m`` (the tip's signed distance against the
+    reference's, ``-d(F_d)``)."""
+    N = reference.normal
+    e = p_WE - reference.p_WE
+    e_t = e - np.sum(e * N, axis=1)[:, None] * N
+    phi, N_tip, _ = surface.frame(p_WE)
+    phi_ref, _, _ = surface.frame(reference.p_WE)
+    cos = np.clip(np.sum(R_WT[:, :, 2] * N_tip, axis=1), -1.0, 1.0)
+    return {"path_max_error_on_surface_m": float(np.max(np.linalg.norm(
+                e_t, axis=1))),
+            "tool_axis_max_angle_deg": float(np.degrees(np.max(np.arccos(
+                cos)))),
+            "max_depth_error_m": float(np.max(np.abs(phi - phi_ref)))}

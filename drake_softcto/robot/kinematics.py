@@ -67,10 +67,11 @@ def solve_tip_ik(robot: RobotModel, p_WE: np.ndarray,
 
 
 def track_tip_path(robot: RobotModel, p_WE: np.ndarray, q_start: np.ndarray,
-                   R_WT: RotationMatrix | None = None,
+                   R_WT: RotationMatrix | list | None = None,
                    tolerance: float = 1e-12, max_steps: int = 20,
                    context=None) -> np.ndarray:
-    """Joint angles along a tip path, each exact to ``tolerance``.
+    """Joint angles along a tip path, each exact to ``tolerance``
+    (``R_WT``: one orientation, or one per knot).
 
     From ``q_start`` (e.g. :func:`solve_tip_ik` at the first point), each
     knot starts at the previous one and takes Gauss-Newton steps ``dq =
@@ -84,6 +85,8 @@ def track_tip_path(robot: RobotModel, p_WE: np.ndarray, q_start: np.ndarray,
     plant = robot.plant
     context = context or plant.CreateDefaultContext()
     R_WT = R_WT if R_WT is not None else RotationMatrix()
+    targets = (R_WT if isinstance(R_WT, (list, tuple))
+               else [R_WT] * len(p_WE))
     lower = plant.GetPositionLowerLimits()
     upper = plant.GetPositionUpperLimits()
     world = plant.world_frame()
@@ -93,7 +96,7 @@ def track_tip_path(robot: RobotModel, p_WE: np.ndarray, q_start: np.ndarray,
         for _ in range(max_steps):
             plant.SetPositions(context, q)
             X = robot.tip_frame.CalcPoseInWorld(context)
-            rotation = (R_WT @ X.rotation().inverse()).ToAngleAxis()
+            rotation = (targets[i] @ X.rotation().inverse()).ToAngleAxis()
             e = np.concatenate([rotation.angle() * rotation.axis(),
                                 p - X.translation()])
             if np.max(np.abs(e)) <= tolerance:

@@ -51,18 +51,26 @@ _EYE = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 def linearly_implicit_force(F: tuple, v_start: tuple, v_pred: tuple,
                             mobility_dt: tuple, kappa, dt: float,
                             contact: ContactParameters,
-                            N: tuple = (0.0, 0.0, 1.0)) -> tuple:
+                            N: tuple = (0.0, 0.0, 1.0),
+                            depth_loss=None, N_start=None) -> tuple:
     """``(F+, S, Phi_v)`` of the step (module docstring).
 
     ``F`` the force at the start, ``v_start`` the tip velocity at the
     start (the depth implied by the force uses its rate), ``v_pred`` the
     predicted end-of-step tip velocity ``v_p``, ``mobility_dt`` the 3x3
     ``dt Lambda`` (plain values: its derivatives are the caller's).
+    On a curved surface (:mod:`~drake_softcto.robot.welded_dynamics`)
+    the start depth is the force's along ``N_start`` (the normal at the
+    start) less ``depth_loss``, and ``N`` the normal at the predicted
+    end (``None``, 0: ``N`` and no loss, the plane).
     Returns ``F+`` and the plain-valued ``S`` and ``Phi'(v_p)``.
     """
-    active, F_s, rate_s = safe_contact_state(ops.dot(N, F),
-                                             ops.dot(N, v_start), contact)
+    N0 = N if N_start is None else N_start
+    active, F_s, rate_s = safe_contact_state(ops.dot(N0, F),
+                                             ops.dot(N0, v_start), contact)
     depth0 = contact.normal_model.depth_from_force(F_s, rate_s)
+    if depth_loss is not None:
+        depth0 = depth0 - depth_loss
     problem = _StepProblem(_ZERO3, v_pred, depth0, dt, N, kappa, contact)
     # With H0 = 0 the step problem's Jacobian is -Phi'.
     phi, minus_phi_v = problem.force_and_jacobian(v_pred)
@@ -87,7 +95,9 @@ def linearly_implicit_force_float(F: Sequence[float],
                                   mobility_dt: Sequence[Sequence[float]],
                                   kappa: float, dt: float,
                                   contact: ContactParameters,
-                                  N: tuple = (0.0, 0.0, 1.0)) -> tuple:
+                                  N: tuple = (0.0, 0.0, 1.0),
+                                  depth_loss: float = 0.0,
+                                  N_start: tuple | None = None) -> tuple:
     """``F+`` of :func:`linearly_implicit_force` at one knot in Python
     floats, the rollouts' hot path (~4x faster than the generic code on
     floats; equal to it to round-off, tested).
@@ -99,15 +109,17 @@ def linearly_implicit_force_float(F: Sequence[float],
     contact.force_model.contact_force_with_partials` (with ``(dPhi/dv_t)
     P_t`` expanded: ``v_t`` and ``N x v_t`` are normal to ``N``); one
     3x3 solve by Cramer's rule. Vectors as 3 floats (tuples or lists),
-    ``mobility_dt`` as rows of ``dt Lambda``.
+    ``mobility_dt`` as rows of ``dt Lambda``; ``depth_loss`` and
+    ``N_start`` as in :func:`linearly_implicit_force`.
     """
     law = contact.normal_model
+    s0, s1, s2 = N if N_start is None else N_start
+    F_z = s0 * F[0] + s1 * F[1] + s2 * F[2]
+    rate = -(s0 * v_start[0] + s1 * v_start[1] + s2 * v_start[2])
     n0, n1, n2 = N
-    F_z = n0 * F[0] + n1 * F[1] + n2 * F[2]
-    rate = -(n0 * v_start[0] + n1 * v_start[1] + n2 * v_start[2])
     if not in_contact(law, F_z, rate):
         return (0.0, 0.0, 0.0)
-    depth0 = law.depth_from_force(F_z, rate)
+    depth0 = law.depth_from_force(F_z, rate) - depth_loss
     v0, v1, v2 = v_pred
     v_n = n0 * v0 + n1 * v1 + n2 * v2
     depth = depth0 - dt * v_n

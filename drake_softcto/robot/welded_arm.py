@@ -157,6 +157,23 @@ class DrakeWeldedArm:
         out.M_inv[i] = m_inv
         out.qddot[i] = m_inv @ (tau - tau_id + out.J[i, 3:].T @ F)
 
+    def tip_points(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The tip ``p_WE`` (n, 3) and its Jacobian ``J_v`` (n, 3, 7) at
+        postures ``q`` (n, 7), on a context of their own (the knots' are
+        left as they are)."""
+        plant = self.plant
+        if not hasattr(self, "_tip_context"):
+            self._tip_context = plant.CreateDefaultContext()
+        context = self._tip_context
+        p, J = np.empty((q.shape[0], 3)), np.empty((q.shape[0], 3, 7))
+        for i in range(q.shape[0]):
+            plant.SetPositions(context, q[i])
+            p[i] = self._tip.CalcPoseInWorld(context).translation()
+            J[i] = plant.CalcJacobianTranslationalVelocity(
+                context, JacobianWrtVariable.kV, self._tip, np.zeros(3),
+                self._world, self._world)
+        return p, J
+
     def terms(self, knots, q, v, tau=None, F=None) -> WeldedArmTerms:
         """Float terms at several knots (``tau``, ``F`` per knot or None
         for the kinematics only)."""

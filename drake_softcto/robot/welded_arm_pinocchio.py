@@ -132,6 +132,30 @@ class PinocchioWeldedArm:
             generalized += J[:3].T @ F
         out.qddot[i] = m_inv @ generalized
 
+    def tip_points(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """As :meth:`DrakeWeldedArm.tip_points` (a Data of their own)."""
+        pin, model = self.pin, self.model
+        if not hasattr(self, "_tip_data"):
+            self._tip_data = model.createData()
+        data = self._tip_data
+        p, J = np.empty((q.shape[0], 3)), np.empty((q.shape[0], 3, 7))
+        for i in range(q.shape[0]):
+            J[i] = pin.computeFrameJacobian(model, data, q[i], self._tip,
+                                            self._LWA)[:3]
+            p[i] = pin.updateFramePlacement(model, data,
+                                            self._tip).translation
+        return p, J
+
+    def tip_point(self, q: np.ndarray) -> np.ndarray:
+        """The tip at one posture (the compiled rollout's predicted
+        end-of-step point: forward kinematics only)."""
+        pin, model = self.pin, self.model
+        if not hasattr(self, "_tip_data"):
+            self._tip_data = model.createData()
+        pin.forwardKinematics(model, self._tip_data, q)
+        return pin.updateFramePlacement(model, self._tip_data,
+                                        self._tip).translation
+
     def terms(self, knots, q, v, tau=None, F=None) -> WeldedArmTerms:
         knots = list(knots)
         out = WeldedArmTerms.empty(len(knots))

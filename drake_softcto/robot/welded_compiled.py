@@ -30,6 +30,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from drake_softcto.contact.compiled import law_parameters
+from drake_softcto.contact.surfaces import Surface
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot import welded_kernels as kernels
 from drake_softcto.robot import welded_layout as W
@@ -53,14 +54,20 @@ class CompiledWeldedDynamics(WeldedDynamics):
     methods are the parent's, on the Pinocchio arm backend."""
 
     def __init__(self, robot, contact, dt: float, horizon: int,
-                 kappa=None, surface_normal=(0.0, 0.0, 1.0), arm=None):
+                 kappa=None, surface_normal=(0.0, 0.0, 1.0), arm=None,
+                 surface: Surface | None = None):
         arm = arm or PinocchioWeldedArm(robot, horizon + 1)
         if not isinstance(arm, PinocchioWeldedArm):
             raise ValueError("the compiled welded model needs the "
                              "Pinocchio arm (model.derivatives: compiled)")
         super().__init__(robot, contact, dt, horizon, kappa,
-                         surface_normal, arm)
+                         surface_normal, arm, surface)
         self._prm = law_parameters(contact)
+        #: The surface for the kernels (:meth:`~drake_softcto.contact.
+        #: surfaces.Surface.parameters`; kind 0: the plane's ``N``).
+        self._surf = (Surface().parameters() * 0.0 if self.surface is None
+                      else self.surface.parameters())
+        self._q_pred, self._p_pred = np.zeros(7), np.zeros(3)
         self._normal = np.array(self.N)
         pin = arm.pin
         self._pin, self._model, self._data = pin, arm.model, arm.data
@@ -122,11 +129,17 @@ class CompiledWeldedDynamics(WeldedDynamics):
         nle = pin.nonLinearEffects(model, data, q, x_trj[i, 7:14])
         lower, upper = bounds if bounds is not None else (_NO_BOUND,
                                                           _NO_BOUND)
-        ok = kernels.step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff,
-                          x_bar, _NO_GAIN if K is None else K,
-                          K is not None, lower, upper, bounds is not None,
-                          self._consts, self.kappa, self._prm,
-                          self._buf)
+        args = (M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar,
+                _NO_GAIN if K is None else K, K is not None, lower, upper,
+                bounds is not None, self._consts, self.kappa, self._prm,
+                self._buf, self._surf)
+        q_pred, p_pred = self._q_pred, self._p_pred
+        mode = 0
+        if self.surface is not None:  # the tip at the predicted end
+            kernels.step(*args, 1, q_pred, p_pred)
+            p_pred[:] = self.arm.tip_point(q_pred)
+            mode = 2
+        ok = kernels.step(*args, mode, q_pred, p_pred)
         self._stepped_keys[knot] = (x_trj[i].tobytes(),
                                     u_trj[i].tobytes())
         return ok
@@ -253,10 +266,21 @@ class CompiledWeldedDynamics(WeldedDynamics):
         w_pred = np.empty((n, 7))
         dF_dy, S_inv_phi = np.empty((n, 3, 9)), np.empty((n, 3, 3))
         keep = np.empty(n, dtype=np.bool_)
+        N_k, N_e = np.empty((n, 3)), np.empty((n, 3))
+        dN_k, dN_e = np.empty((n, 3, 3)), np.empty((n, 3, 3))
+        dF_dd0, d0_part = np.empty((n, 3)), np.empty((n, 2))
+        curved = self.surface is not None
+        if curved:  # the tips at the predicted end postures
+            p_pred, J_pred = self.arm.tip_points(
+                x[:, :7] + dt * (x[:, 7:14] + dt * terms.qddot))
+        else:
+            p_pred, J_pred = terms.p_WE, np.empty((n, 3, 7))
         kernels.contact_stage(terms.M_inv, terms.qddot, terms.J, x,
                               np.ascontiguousarray(self.kappa[knots]), dt,
                               self._normal, self._prm, F_next, qddot_next,
-                              B, mob, w_pred, dF_dy, S_inv_phi, keep)
+                              B, mob, w_pred, dF_dy, S_inv_phi, keep,
+                              self._surf, terms.p_WE, p_pred, N_k, dN_k,
+                              N_e, dN_e, dF_dd0, d0_part)
         dtau_dq, dtau_dv = np.empty((n, 7, 7)), np.empty((n, 7, 7))
         for i in range(n):
             dtau_dq[i], dtau_dv[i], _ = pin.computeRNEADerivatives(
@@ -269,7 +293,8 @@ class CompiledWeldedDynamics(WeldedDynamics):
         kernels.chain_rule(x, terms.J, terms.M_inv, D, dt, ddq_dq, ddq_dv,
                            dtau_dq, dtau_dv, F_next, qddot_next, B, mob,
                            w_pred, dF_dy, S_inv_phi, keep, Z, d_qddot,
-                           dF_next, J_q, terms.bias, bias_x)
+                           dF_next, J_q, terms.bias, bias_x, curved, N_k,
+                           dN_k, N_e, dN_e, dF_dd0, d0_part, J_pred)
         last = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
                               x_trj[n:, W.V])
         kernels.jacobian_derivative(last.J[0], J_q[n])

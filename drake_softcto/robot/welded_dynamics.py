@@ -13,6 +13,20 @@ make_welded_plant`); the state is ``[q, qdot, F_e]``
   ``Lambda = J_v M^-1 J_v^T``; ``F+`` is one Newton step of the implicit
   contact equation from ``F``, a single 3x3 solve per knot.
 
+On a curved surface (``surface``, :mod:`~drake_softcto.contact.
+surfaces`; the plane takes none of this): the start depth is the force's
+component along the normal at the tip ``N(p)``, the normal law and the
+friction use the normal at the tip's predicted end of step ``N_e =
+N(p(q + dt w_pred))`` (``w_pred = qdot + dt qddot_F``), and the end depth
+at ``v_p`` is the geometric one, ``d0 - (phi(p_pred) - phi(p))``: a depth
+loss ``L = phi(p_pred) - phi(p) - dt N_e.v_p`` (the surface's curvature
+and the arm's second-order motion over the step) subtracted ahead of the
+linearly implicit step, whose matrix ``S`` stays the plane's at ``N_e``
+(the loss is explicit). With ``N(p)`` alone and a first-order depth, the
+force-implied depth of a circle on a 0.12 m cylinder drifted 1.4 mm from
+the geometric one in 4 s (docs/results/surfaces.md). The plane's model
+leaves the arm's second-order motion out (kept as it was).
+
 Stability bound. The contact's spring and dampers are implicit, so they
 bound nothing; the joint damping ``D`` of the URDF is explicit, stable for
 ``dt < 2 / lambda_max(M^-1 D)`` (:meth:`WeldedDynamics.max_time_step`,
@@ -26,7 +40,9 @@ the contact step by BatchDual on its task-space inputs ``(v_E, F, v_p)``
 with the mobility's derivative contracted in closed form
 (``d(Lambda delta) = dJ_v (M^-1 J_v^T delta) + J_v (d qddot+ - d
 qddot_F)``, both from the inverse-dynamics passes), and the chain rule
-vectorized over knots. The flange wrench the plan needs (the commanded
+vectorized over knots (on a curved surface BatchDual also through the
+geometry: the tip and its predicted end seeded, ``dp_pred = J_v(q_pred)
+(dq + dt dw_pred)``). The flange wrench the plan needs (the commanded
 FRI wrench ``W_u`` of the paper's model) is the tool's inverse dynamics
 (:func:`tool_wrench`), with its derivatives.
 """
@@ -41,6 +57,7 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_softcto.autodiff import BatchDual, ops
 from drake_softcto.contact.force_model import ContactParameters
+from drake_softcto.contact.surfaces import Surface, generic_frame
 from drake_softcto.robot import state_layout as L
 from drake_softcto.robot import welded_layout as W
 from drake_softcto.robot.frame_kinematics import Kinematics
@@ -139,6 +156,9 @@ class _Step:
     qddot_next: np.ndarray
     x_next: np.ndarray
     contact: tuple  # (F+ duals or values, S, Phi_v, keep)
+    #: On a curved surface: the tip's Jacobian at the predicted end
+    #: posture ``q + dt w_pred`` (n, 3, 7); else None.
+    J_pred: np.ndarray | None = None
 
 
 class WeldedDynamics:
@@ -151,16 +171,21 @@ class WeldedDynamics:
         dt: time step [s] (``solver.dt``).
         horizon: number of intervals N (contexts for N+1 knots).
         kappa: signed path curvature at the knots (zeros if None).
-        surface_normal: N in world.
+        surface_normal: N in world (the plane's).
         arm: the arm backend (default :class:`~.welded_arm.
             DrakeWeldedArm`).
+        surface: a curved :class:`~drake_softcto.contact.surfaces.
+            Surface` (the normal then is the surface's at the tip and the
+            step keeps the curvature's depth loss); None or a plane:
+            ``surface_normal``.
     """
 
     nx, nu = W.NX, W.NU
 
     def __init__(self, robot: RobotModel, contact: ContactParameters,
                  dt: float, horizon: int, kappa=None,
-                 surface_normal=(0.0, 0.0, 1.0), arm=None):
+                 surface_normal=(0.0, 0.0, 1.0), arm=None,
+                 surface: Surface | None = None):
         if not (isinstance(horizon, int) and horizon >= 1):
             raise ValueError(f"solver.horizon must be an integer >= 1 "
                              f"(got {horizon!r})")
@@ -171,6 +196,8 @@ class WeldedDynamics:
         self.tool = ToolInertia.from_parameters(robot.tool)
         self.arm = arm or DrakeWeldedArm(robot, horizon + 1)
         self.N = tuple(float(c) for c in surface_normal)
+        self.surface = (None if surface is None or surface.kind == "plane"
+                        else surface)
         kappa = np.zeros(horizon + 1) if kappa is None else np.asarray(
             kappa, dtype=float)
         if kappa.shape[0] == horizon:
@@ -251,13 +278,27 @@ class WeldedDynamics:
         w_pred = v + dt * terms.qddot
         v_pred = (J_v @ w_pred[:, :, None])[:, :, 0]
         mob, kappa = _mat(mobility_dt), self.kappa[knots]
+        J_pred = None
+        tips = np.zeros((x.shape[0], 0))
+        if self.surface is not None:
+            p_pred, J_pred = self.arm.tip_points(x[:, W.Q] + dt * w_pred)
+            tips = np.hstack([terms.p_WE, p_pred])
         if seed:
-            y = BatchDual.seed(np.hstack([v_E, F, v_pred]))
+            y = BatchDual.seed(np.hstack([v_E, F, v_pred, tips]))
             args = (tuple(y[3:6]), tuple(y[0:3]), tuple(y[6:9]))
+            tips = y[9:]
         else:
             args = (_vec(F), _vec(v_E), _vec(v_pred))
-        out = linearly_implicit_force(args[0], args[1], args[2], mob, kappa,
-                                      dt, self.contact, self.N)
+            tips = tuple(tips.T)
+        if self.surface is None:
+            out = linearly_implicit_force(args[0], args[1], args[2], mob,
+                                          kappa, dt, self.contact, self.N)
+        else:
+            N_k, N_e, loss = self._surface_terms(tuple(tips[:3]),
+                                                 tuple(tips[3:]), args[2])
+            out = linearly_implicit_force(args[0], args[1], args[2], mob,
+                                          kappa, dt, self.contact, N_e,
+                                          loss, N_k)
         F_next = (BatchDual.values(list(out[0])) if seed
                   else np.array(out[0], dtype=float).reshape(3, -1).T)
         qddot_next = terms.qddot + (B @ (F_next - F)[:, :, None])[:, :, 0]
@@ -266,7 +307,22 @@ class WeldedDynamics:
         x_next[:, W.Q] = x[:, W.Q] + dt * x_next[:, W.V]
         x_next[:, W.F] = F_next
         return _Step(terms, B, mobility_dt, v_E, w_pred, v_pred, F_next,
-                     qddot_next, x_next, out)
+                     qddot_next, x_next, out, J_pred)
+
+    def _surface_terms(self, p: tuple, p_pred: tuple, v_pred: tuple
+                       ) -> tuple:
+        """``(N_k, N_e, L)`` of a step on a curved surface: the normals at
+        the tip ``p`` and at its predicted end ``p_pred = p(q + dt
+        w_pred)``, and the depth loss ``L = phi(p_pred) - phi(p) - dt
+        N_e.v_pred`` that makes the end-of-step depth at ``v_pred`` the
+        geometric one, ``d0 - (phi(p_pred) - phi(p))`` (module doc).
+        Scalar-generic."""
+        surface = self.surface
+        N_k, inv_k = generic_frame(surface, p)
+        N_e, inv_e = generic_frame(surface, p_pred)
+        loss = (1.0 / inv_e - 1.0 / inv_k
+                - self.dt * ops.dot(N_e, v_pred))
+        return N_k, N_e, loss
 
     def _step_terms(self, knots, x: np.ndarray, u: np.ndarray
                     ) -> WeldedArmTerms:
@@ -303,10 +359,17 @@ class WeldedDynamics:
         dt = self.dt
         J_v, qddot = rows.J[knot, 3:], rows.qddot[knot]
         B = rows.M_inv[knot] @ J_v.T
+        v_pred = (J_v @ (v + dt * qddot)).tolist()
+        N, loss, N_k = self.N, 0.0, None
+        if self.surface is not None:
+            p_pred = self.arm.tip_points((q + dt * (v + dt * qddot))[None])[0]
+            N_k, N, loss = self._surface_terms(
+                tuple(rows.p_WE[knot].tolist()), tuple(p_pred[0].tolist()),
+                tuple(v_pred))
         F_next = np.array(linearly_implicit_force_float(
-            F.tolist(), (J_v @ v).tolist(), (J_v @ (v + dt * qddot)).tolist(),
+            F.tolist(), (J_v @ v).tolist(), v_pred,
             (dt * (J_v @ B)).tolist(), float(self.kappa[knot]), dt,
-            self.contact, self.N))
+            self.contact, N, loss, N_k))
         qddot_next = qddot + B @ (F_next - F)
         self._step_F_next[knot], self._step_qddot_next[knot] = (
             F_next, qddot_next)
@@ -450,7 +513,16 @@ class WeldedDynamics:
         J_v_q = d.J_q[:, 3:]
         # Inputs of the contact step w.r.t. z = (q, qdot, F, tau).
         nz = W.NX + W.NU
-        dy = np.zeros((n, 9, nz))
+        dy = np.zeros((n, 9 if s.J_pred is None else 15, nz))
+        if s.J_pred is not None:  # the tips now and at the predicted end
+            dy[:, 9:12, 0:7] = J_v
+            dq_pred = np.zeros((n, 7, nz))  # d(q + dt w_pred) / dz
+            dq_pred[:, :, :14] = dt * dt * d_a0
+            dq_pred[:, :, 7:14] += dt * np.eye(7)
+            dq_pred[:, :, 0:7] += np.eye(7)
+            dq_pred[:, :, 14:17] = dt * dt * s.B
+            dq_pred[:, :, 17:] = dt * dt * M_inv
+            dy[:, 12:15] = s.J_pred @ dq_pred
         dy[:, 0:3, 0:7] = np.einsum("nrjk,nj->nrk", J_v_q, v)
         dy[:, 0:3, 7:14] = J_v
         dy[:, 3:6, 14:17] = _EYE3

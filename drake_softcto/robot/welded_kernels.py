@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from drake_softcto.contact.compiled import contact_step
+from drake_softcto.contact.surfaces import frame_at
 from drake_softcto.linalg import cho_solve, cholesky
 
 
@@ -115,7 +116,8 @@ BUF_BIAS, BUF_F_NEXT, BUF_P, BUF_R, BUF_WIDTH = 105, 111, 114, 117, 126
 
 @njit(cache=True)
 def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
-         feedback, lower, upper, bounded, consts, kappa, prm, buf):
+         feedback, lower, upper, bounded, consts, kappa, prm, buf, surf,
+         mode, q_pred, p_pred):
     """Step ``i`` of a trajectory at ``knot`` (module doc): ``u_trj[i]``
     (``u_ff[i] + K[i] (x_trj[i] - x_bar[i])`` with ``feedback``, then
     clipped to ``[lower, upper]`` when ``bounded``; else ``u_ff[i]``)
@@ -123,6 +125,11 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
     ``M^-1``, ``qddot`` at the start force, ``qddot+``, the bias ``Jdot
     qdot``, ``F+``, ``p_WE``, ``R_WT``) into row ``knot`` of ``buf``
     (:data:`BUF_WIDTH` columns). ``consts = [dt, N (3), damping (7)]``.
+    ``mode`` 0: the plane (normal ``N``); on a curved ``surf``
+    (:meth:`~drake_softcto.contact.surfaces.Surface.parameters`) mode 1
+    only writes the predicted end posture ``q + dt w_pred`` into
+    ``q_pred`` (for the caller's forward kinematics), mode 2 steps with
+    the tip's predicted end ``p_pred`` (:func:`surface_step_terms`).
     False when ``M`` is not positive definite or the new state is not
     finite."""
     x = x_trj[i]
@@ -138,7 +145,6 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
         u[a] = acc
     row = buf[knot]
     dt = consts[0]
-    N = consts[1:4]
     J = np.empty((6, 7))
     angular_first(J_pin, J)
     L = np.empty((7, 7))
@@ -156,6 +162,10 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
             rhs[a, 1 + r] = J[3 + r, a]
         rhs[a, 0] = acc
     cho_solve(L, rhs)  # [qddot_F, B]
+    if mode == 1:
+        for a in range(7):
+            q_pred[a] = x[a] + dt * (x[7 + a] + dt * rhs[a, 0])
+        return True
     v_E, v_p = np.empty(3), np.empty(3)
     mob = np.empty((3, 3))
     for r in range(3):
@@ -172,8 +182,15 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
             mob[r, s] = dt * acc
     dF = np.empty((3, 9))
     Sp = np.empty((3, 3))
+    N_k, N_e = consts[1:4].copy(), consts[1:4].copy()
+    loss = 0.0
+    if mode == 2:
+        loss = surface_step_terms(surf, X[:3, 3].copy(), p_pred, v_p, dt,
+                                  N_k, np.empty((3, 3)), N_e,
+                                  np.empty((3, 3)))
     F_next, _ = contact_step(prm, x[14:17], v_E, v_p, mob, kappa[knot], dt,
-                             N, dF, Sp, False)
+                             N_e, dF, Sp, False, N_k, loss, np.empty(3),
+                             np.empty(2))
     x_next = x_trj[i + 1]
     finite = True
     for a in range(7):
@@ -208,12 +225,31 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
 
 
 @njit(cache=True)
+def surface_step_terms(surf, p, p_pred, v_p, dt, N_k, dN_k, N_e, dN_e):
+    """The step's surface terms (:meth:`~drake_softcto.robot.
+    welded_dynamics.WeldedDynamics._surface_terms`): the normals and
+    their ``dN/dp`` at the tip ``p`` and its predicted end ``p_pred``
+    into the buffers, and the depth loss ``L = phi(p_pred) - phi(p) - dt
+    N_e.v_p`` returned."""
+    inv_k = frame_at(surf, p, N_k, dN_k)
+    inv_e = frame_at(surf, p_pred, N_e, dN_e)
+    return (1.0 / inv_e - 1.0 / inv_k
+            - dt * (N_e[0] * v_p[0] + N_e[1] * v_p[1] + N_e[2] * v_p[2]))
+
+
+@njit(cache=True)
 def contact_stage(M_inv, qddot0, J, x, kappa, dt, N, prm, F_next,
-                  qddot_next, B, mob, w_pred, dF_dy, S_inv_phi, keep):
+                  qddot_next, B, mob, w_pred, dF_dy, S_inv_phi, keep, surf,
+                  p_WE, p_pred, N_k, dN_k, N_e, dN_e, dF_dd0, d0_part):
     """Per knot, from ``M^-1`` and the start acceleration ``qddot0``
     (Pinocchio's ABA): ``B = M^-1 J_v^T``, ``dt Lambda``, the predicted
-    velocities, the contact step with its partials and ``qddot+``."""
+    velocities, the contact step with its partials and ``qddot+``. On a
+    curved ``surf`` also the normals at the tips ``p_WE`` and their
+    predicted ends ``p_pred`` with ``dN/dp``, ``dF+/dd0`` and ``dd0/d(F_z,
+    rate)`` (for :func:`surface_partials`); on the plane ``N_k = N_e =
+    N``."""
     n = x.shape[0]
+    curved = int(surf[0]) != 0
     for i in range(n):
         for a in range(7):
             for r in range(3):
@@ -235,8 +271,16 @@ def contact_stage(M_inv, qddot0, J, x, kappa, dt, N, prm, F_next,
                 for c in range(7):
                     acc += J[i, 3 + r, c] * B[i, c, s]
                 mob[i, r, s] = dt * acc
+        loss = 0.0
+        if curved:
+            loss = surface_step_terms(surf, p_WE[i], p_pred[i], v_p, dt,
+                                      N_k[i], dN_k[i], N_e[i], dN_e[i])
+        else:
+            N_k[i], N_e[i] = N, N
+            dN_k[i], dN_e[i] = 0.0, 0.0
         F, ok = contact_step(prm, x[i, 14:17], v_E, v_p, mob[i], kappa[i],
-                             dt, N, dF_dy[i], S_inv_phi[i], True)
+                             dt, N_e[i], dF_dy[i], S_inv_phi[i], True,
+                             N_k[i], loss, dF_dd0[i], d0_part[i])
         keep[i] = ok
         F_next[i] = F
         for a in range(7):
@@ -249,15 +293,18 @@ def contact_stage(M_inv, qddot0, J, x, kappa, dt, N, prm, F_next,
 @njit(cache=True)
 def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
                dtau_dv, F_next, qddot_next, B, mob, w_pred, dF_dy,
-               S_inv_phi, keep, Z, d_qddot, dF_next, J_q, b, b_x):
+               S_inv_phi, keep, Z, d_qddot, dF_next, J_q, b, b_x, curved,
+               N_k, dN_k, N_e, dN_e, dF_dd0, d0_part, J_pred):
     """The step's Jacobian ``Z = d x+ / d(x, u)`` (n, 17, 24) and its
     parts (:meth:`~drake_softcto.robot.welded_dynamics.WeldedDynamics.
     linearize`): ``d qddot0`` from ABA's derivatives at the torques ``tau
     - D qdot + J_v^T F`` held fixed (plus ``M^-1 dJ_v^T F`` and ``-M^-1
     D``), ``d qddot+`` from RNEA's at ``qddot+`` (``-M^-1 (dRNEA -
     dJ_v^T F+, dRNEA/dqdot + D)``), the contact's partials, the
-    mobility's derivative contracted with ``F+ - F``; also ``dJ/dq`` and
-    the bias with its partials."""
+    mobility's derivative contracted with ``F+ - F``; on a ``curved``
+    surface the tips' (:func:`surface_partials`, through ``J_v`` and the
+    predicted end's ``J_pred (dq + dt dw_pred)``); also ``dJ/dq`` and the
+    bias with its partials."""
     n = x.shape[0]
     d_a0 = np.empty((7, 14))
     d_qn = np.empty((7, 14))
@@ -346,6 +393,44 @@ def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
                     for s in range(3):
                         acc += S_inv_phi[i, r, s] * dL[s, k]
                     dFn[r, k] += acc
+        if curved:
+            v_E, v_p = np.empty(3), np.empty(3)
+            for r in range(3):
+                e = 0.0
+                c = 0.0
+                for k in range(7):
+                    e += Ji[3 + r, k] * x[i, 7 + k]
+                    c += Ji[3 + r, k] * w_pred[i, k]
+                v_E[r], v_p[r] = e, c
+            G_p, G_e = np.empty((3, 3)), np.empty((3, 3))
+            surface_partials(N_k[i], dN_k[i], N_e[i], dN_e[i], x[i, 14:17],
+                             F_next[i], v_E, v_p, mob[i], dF_dy[i],
+                             S_inv_phi[i], dF_dd0[i], d0_part[i], dt, G_p,
+                             G_e)
+            # d(q + dt w_pred)/dz and the predicted end's d p / dz.
+            dqp = np.zeros((7, 24))
+            for a in range(7):
+                for k in range(14):
+                    dqp[a, k] = dt * dt * d_a0[a, k]
+                dqp[a, a] += 1.0
+                dqp[a, 7 + a] += dt
+                for r in range(3):
+                    dqp[a, 14 + r] = dt * dt * B[i, a, r]
+                for k in range(7):
+                    dqp[a, 17 + k] = dt * dt * Mi[a, k]
+            for r in range(3):
+                for k in range(24):
+                    acc = 0.0
+                    for s in range(3):
+                        # dF+/dv_p through the loss: dt dF+/dd0 N_e.
+                        acc += dt * dF_dd0[i, r] * N_e[i, s] * dy[6 + s, k]
+                        dpp = 0.0
+                        for a in range(7):
+                            dpp += J_pred[i, s, a] * dqp[a, k]
+                        acc += G_e[r, s] * dpp
+                        if k < 7:
+                            acc += G_p[r, s] * Ji[3 + s, k]
+                    dFn[r, k] += acc
         dq = d_qddot[i]
         for a in range(7):
             for k in range(24):
@@ -366,6 +451,61 @@ def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
         for r in range(3):
             for k in range(24):
                 Zi[14 + r, k] = dFn[r, k]
+
+
+@njit(cache=True)
+def surface_partials(N_k, dN_k, N_e, dN_e, F, F_next, v_E, v_p, mob, dF_dy,
+                     S_inv_phi, dF_dd0, d0_part, dt, G_p, G_e):
+    """``G_p = dF+/dp`` and ``G_e = dF+/dp_pred`` (3, 3 each) of a step on
+    a curved surface at fixed ``y = (v_E, F, v_p)`` (the loss's ``v_p``
+    term is the caller's). ``N_k`` enters the start depth alone:
+    ``dF+/dN_k = dF+/dd0 (d0_F F - d0_r v_E)'``. The step is equivariant
+    under rotations of ``N_k, N_e``, the vectors ``y``, the mobility and
+    the cylinder's axis (which the rotations here keep: ``dN`` lies
+    across it) at a fixed loss: a rotation ``omega`` moves ``F+`` by
+    ``omega x F+ - dF+/dy (omega x y) + S^-1 Phi' (M [omega]x -
+    [omega]x M) delta`` (``M = dt Lambda``, ``delta = F+ - F``), and
+    ``omega = N_e x dN_e`` moves ``N_e`` by ``dN_e``, so ``dF+/dN_e dN_e``
+    is that less ``dF+/dN_k (omega x N_k)``. The loss ``L = phi(p_pred)
+    - phi(p) - dt N_e.v_p`` lowers the start depth: ``dL/dp = -N_k``,
+    ``dL/dp_pred = N_e - dt dN_e/dp v_p``."""
+    delta = np.empty(3)
+    Md = np.empty(3)
+    g = np.empty(3)  # dd0/dN_k
+    for r in range(3):
+        delta[r] = F_next[r] - F[r]
+        g[r] = d0_part[0] * F[r] - d0_part[1] * v_E[r]
+    for r in range(3):
+        Md[r] = mob[r, 0] * delta[0] + mob[r, 1] * delta[1] + mob[
+            r, 2] * delta[2]
+    for j in range(3):
+        # p: the start normal moves by dN_k[:, j], the loss by -N_k[j].
+        dn = dN_k[0, j] * g[0] + dN_k[1, j] * g[1] + dN_k[2, j] * g[2]
+        for r in range(3):
+            G_p[r, j] = dF_dd0[r] * (dn + N_k[j])
+        # p_pred: rotate N_e by dN_e[:, j].
+        w = _cross(N_e[0], N_e[1], N_e[2], dN_e[0, j], dN_e[1, j],
+                   dN_e[2, j])
+        col = _cross(w[0], w[1], w[2], F_next[0], F_next[1], F_next[2])
+        wE = _cross(w[0], w[1], w[2], v_E[0], v_E[1], v_E[2])
+        wF = _cross(w[0], w[1], w[2], F[0], F[1], F[2])
+        wP = _cross(w[0], w[1], w[2], v_p[0], v_p[1], v_p[2])
+        wd = _cross(w[0], w[1], w[2], delta[0], delta[1], delta[2])
+        wM = _cross(w[0], w[1], w[2], Md[0], Md[1], Md[2])
+        wN = _cross(w[0], w[1], w[2], N_k[0], N_k[1], N_k[2])
+        start = g[0] * wN[0] + g[1] * wN[1] + g[2] * wN[2]
+        Hv = dN_e[j, 0] * v_p[0] + dN_e[j, 1] * v_p[1] + dN_e[j, 2] * v_p[2]
+        dL = N_e[j] - dt * Hv
+        a = np.empty(3)
+        for r in range(3):
+            a[r] = (mob[r, 0] * wd[0] + mob[r, 1] * wd[1] + mob[r, 2] * wd[2]
+                    - wM[r])
+        for r in range(3):
+            acc = col[r] - dF_dd0[r] * (start + dL)
+            for s in range(3):
+                acc += (S_inv_phi[r, s] * a[s] - dF_dy[r, s] * wE[s]
+                        - dF_dy[r, 3 + s] * wF[s] - dF_dy[r, 6 + s] * wP[s])
+            G_e[r, j] = acc
 
 
 @njit(cache=True)

@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RotationMatrix
+from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_softcto.contact.hertz import indentation_depth
 from drake_softcto.problem import config as cfg
@@ -56,18 +56,28 @@ class SlidingProtocol:
 
 
 def _desired(robot, times: np.ndarray, p_WE: np.ndarray,
-             W_force: np.ndarray) -> DesiredTrajectory:
-    R_WT = RotationMatrix()
-    q0 = solve_tip_ik(robot, p_WE[0], R_WT)
-    q = track_tip_path(robot, p_WE, q0, R_WT)
+             W_force: np.ndarray, R_WS: np.ndarray | None = None
+             ) -> DesiredTrajectory:
+    """Tool pointing down (or, with ``R_WS``, along the local normals:
+    its orientations per knot)."""
+    n = len(times)
+    if R_WS is None:
+        R_WT = RotationMatrix()
+        q0 = solve_tip_ik(robot, p_WE[0], R_WT)
+        q = track_tip_path(robot, p_WE, q0, R_WT)
+        rpy = np.zeros((n, 3))
+    else:
+        R_WT = [RotationMatrix(R) for R in R_WS]
+        q0 = solve_tip_ik(robot, p_WE[0], R_WT[0])
+        q = track_tip_path(robot, p_WE, q0, R_WT)
+        rpy = np.array([RollPitchYaw(R).vector() for R in R_WT])
     dt = np.diff(times)[:, None]
     v = np.vstack([np.diff(q, axis=0) / dt, np.zeros((1, 7))])
     v_WE = np.vstack([np.diff(p_WE, axis=0) / dt, np.zeros((1, 3))])
-    n = len(times)
+    rpy_dot = np.vstack([np.diff(rpy, axis=0) / dt, np.zeros((1, 3))])
     W_u = np.zeros((n - 1, 6))
     W_u[:, 3:] = W_force
-    return DesiredTrajectory(times, p_WE, np.zeros((n, 3)), v_WE,
-                             np.zeros((n, 3)), q, W_u, v)
+    return DesiredTrajectory(times, p_WE, rpy, v_WE, rpy_dot, q, W_u, v)
 
 
 def _subsample(rollout, rate: float) -> np.ndarray:
@@ -83,17 +93,17 @@ def indentation_experiment(config: cfg.Config,
                            ) -> dict[str, np.ndarray]:
     """Columns ``time, cycle, depth, normal_force`` (module docstring)."""
     p = protocol or IndentationProtocol()
-    pad = cfg.pad_parameters(config)
     robot = make_arm_plant(cfg.tool_parameters(config))
-    top = pad.surface_height + p.start_height
-    bottom = pad.surface_height - p.max_depth
+    # On a curved surface, at its top: the normal there is vertical.
+    x, y, height = cfg.surface_of(config).top
+    top = height + p.start_height
+    bottom = height - p.max_depth
     half = (top - bottom) / p.speed
     knots_per_half = 40
     z = np.concatenate([np.linspace(top, bottom, knots_per_half + 1)[:-1],
                         np.linspace(bottom, top, knots_per_half + 1)[:-1]])
     z = np.concatenate([np.tile(z, p.cycles), [top]])
     times = np.arange(z.size) * (half / knots_per_half)
-    x, y = pad.center_xy
     p_WE = np.column_stack([np.full_like(z, x), np.full_like(z, y), z])
     desired = _desired(robot, times, p_WE,
                        np.tile(-config.tool.mass * GRAVITY,
@@ -102,12 +112,12 @@ def indentation_experiment(config: cfg.Config,
                       translational_stiffness=p.stiffness,
                       settle_time=config.controller.settle_time)
     idx = _subsample(rollout, p.sample_rate)
-    depth = pad.surface_height - rollout.p_WE[idx, 2]
+    depth = height - rollout.p_WE[idx, 2]
     idx = idx[depth >= 0.0]  # the format's depth is >= 0: tip above the
     t = rollout.times[idx]   # surface (a gap) is not written
     return {"time": t, "cycle": np.floor(t / (2 * half)).clip(0, p.cycles
                                                               - 1),
-            "depth": pad.surface_height - rollout.p_WE[idx, 2],
+            "depth": height - rollout.p_WE[idx, 2],
             "normal_force": rollout.F_W[idx, 2]}
 
 
@@ -123,10 +133,12 @@ def sliding_experiment(config: cfg.Config,
     columns: dict[str, list] = {k: [] for k in (
         "pass", "speed", "normal_force", "friction_force", "depth")}
     number = 0
+    surface = (None if config.surface.kind == "plane"
+               else cfg.surface_of(config))
     for F_n in p.normal_forces:
         # Preload depth guess from the planner's Hertz law; the normal
         # force itself is fed forward, the depth is measured.
-        d0 = float(indentation_depth(F_n, reduced, config.tool.radius))
+        d0 = float(indentation_depth(F_n, reduced, cfg.hertz_radius(config)))
         for speed in p.speeds:
             number += 1
             if progress:
@@ -136,6 +148,26 @@ def sliding_experiment(config: cfg.Config,
             times = np.linspace(0.0, T, 60)
             s = _ramped_distance(times, speed, p.ramp_time, p.steady_time)
             length = s[-1]
+            if surface is not None:
+                rollout = _curved_pass(config, robot, surface, times, s,
+                                       d0, F_n)
+                idx = _subsample(rollout, p.sample_rate)
+                t = rollout.times[idx]
+                idx = idx[(t > p.ramp_time + 0.2 * p.steady_time)
+                          & (t < p.ramp_time + p.steady_time)]
+                _, N, _ = surface.frame(rollout.p_WE[idx])
+                along = _tangents(rollout.p_WE, N, idx)
+                v = np.sum(np.gradient(rollout.p_WE, rollout.times,
+                                       axis=0)[idx] * along, axis=1)
+                F = rollout.F_W[idx]
+                columns["pass"] += [number] * idx.size
+                columns["speed"] += list(np.abs(v))
+                columns["normal_force"] += list(np.sum(F * N, axis=1))
+                columns["friction_force"] += list(
+                    -np.sign(v) * np.sum(F * along, axis=1))
+                columns["depth"] += list(
+                    -surface.frame(rollout.p_WE[idx])[0])
+                continue
             x0 = pad.center_xy[0] - length / 2
             p_WE = np.column_stack([x0 + s, np.full_like(s, pad.center_xy[1]),
                                     np.full_like(s, pad.surface_height - d0)])
@@ -158,6 +190,32 @@ def sliding_experiment(config: cfg.Config,
             columns["depth"] += list(pad.surface_height
                                      - rollout.p_WE[idx, 2])
     return {k: np.asarray(v, dtype=float) for k, v in columns.items()}
+
+
+def _curved_pass(config: cfg.Config, robot, surface, times: np.ndarray,
+                 s: np.ndarray, d0: float, F_n: float):
+    """A sliding pass on a curved surface: the line along x through the
+    top carried onto it (:meth:`~drake_softcto.contact.surfaces.Surface.
+    embed`, centred on the top), the tip ``d0`` deep along the normal,
+    the tool along the normal, ``F_n`` fed forward along ``-N``."""
+    xy = np.column_stack([s - s[-1] / 2, np.zeros_like(s)])
+    one = np.column_stack([np.ones_like(s), np.zeros_like(s)])
+    p_S, _, _, N = surface.embed(xy, one, np.zeros_like(xy))
+    p_WE = p_S - d0 * N
+    force = -F_n * 0.5 * (N[1:] + N[:-1]) - config.tool.mass * GRAVITY
+    return execute(config, _desired(robot, times, p_WE, force,
+                                    surface.local_frames(N)),
+                   "position_wrench",
+                   settle_time=config.controller.settle_time)
+
+
+def _tangents(p_WE: np.ndarray, N: np.ndarray, idx: np.ndarray
+              ) -> np.ndarray:
+    """Unit directions of the tip's motion in the tangent planes at the
+    samples ``idx`` (normals ``N``)."""
+    d = np.gradient(p_WE, axis=0)[idx]
+    d = d - np.sum(d * N, axis=1)[:, None] * N
+    return d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None]
 
 
 def _ramped_distance(t: np.ndarray, speed: float, ramp: float,

@@ -5,15 +5,18 @@ paper's results figure ("position + wrench": the plan's feedforward
 ``W_u`` plus feedback; "position only": feedback alone) and measures,
 over plan time [0, T] at the controller rate:
 
-* ``normal_force_rmse_N``: simulated F_z against the desired F_d(t);
-* ``path_rmse_m``: the tip's horizontal distance to the desired path
-  (the path lies on the surface; depth shows in the force instead);
+* ``normal_force_rmse_N``: simulated F_z against the desired F_d(t)
+  (on a curved surface the components along the path's normal,
+  ``reference_normal``);
+* ``path_rmse_m``: the tip's distance to the desired path along the
+  surface (horizontal on the plane; the path lies on the surface, depth
+  shows in the force instead);
 * ``max_normal_force_N``;
 * for "position + wrench", ``prediction_rmse_N``: the planner's predicted
   contact force (its state F, linear between knots) against the simulated
-  one, split into ``normal`` (pad normal z), ``tangential`` (along the
-  desired horizontal tip velocity) and ``lateral`` (horizontal, normal to
-  it) components, plus ``total`` (vector norm);
+  one, split into ``normal`` (the surface's normal), ``tangential``
+  (along the planned tip velocity in the tangent plane) and ``lateral``
+  (in the tangent plane, normal to it) components, plus ``total`` (vector norm);
 * ``stiffness_sweep``: both modes' force RMSE at several translational
   stiffnesses (``controller.stiffness_sweep``), so the comparison does not
   rest on one gain.
@@ -53,19 +56,39 @@ def _interp(times: np.ndarray, knot_times: np.ndarray,
                             for j in range(values.shape[1])])
 
 
-def _directions(v_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Horizontal unit tangents along ``v_W`` (kept through stops) and
-    their horizontal normals."""
+def _directions(v_W: np.ndarray, N: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Unit tangents along ``v_W``'s part normal to ``N`` (kept through
+    stops) and their normals in the tangent plane, ``N x t``."""
     t_hat = np.zeros_like(v_W)
     last = np.array([1.0, 0.0, 0.0])
     for i, v in enumerate(v_W):
-        h = np.array([v[0], v[1], 0.0])
+        h = v - (v @ N[i]) * N[i]
         n = np.linalg.norm(h)
         if n > 1e-6:
             last = h / n
         t_hat[i] = last
-    lateral = np.cross(np.array([0.0, 0.0, 1.0]), t_hat)
+    lateral = np.cross(N, t_hat)
     return t_hat, lateral
+
+
+def reference_normals(trajectory: dict, times: np.ndarray) -> np.ndarray:
+    """The surface's normal along the path at ``times`` (``+z`` on the
+    plane, whose plans carry no ``reference_normal``), renormalized."""
+    if "reference_normal" not in trajectory:
+        N = np.zeros((times.size, 3))
+        N[:, 2] = 1.0
+        return N
+    N = _interp(times, np.asarray(trajectory["times"], dtype=float),
+                np.asarray(trajectory["reference_normal"], dtype=float))
+    return N / np.linalg.norm(N, axis=1)[:, None]
+
+
+def along(a: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """Components of ``a`` (n, 3) along the unit normals ``N`` (n, 3)."""
+    if N[:, :2].any():
+        return np.sum(a * N, axis=1)
+    return a[:, 2]  # the plane: exactly the z components
 
 
 def _rmse(e: np.ndarray) -> float:
@@ -80,14 +103,17 @@ def rollout_metrics(rollout: ExecutedRollout, trajectory: dict) -> dict:
     F = rollout.F_W[mask]
     F_d = _interp(t, knots, np.asarray(trajectory["reference_force"]))
     p_d = _interp(t, knots, np.asarray(trajectory["reference_tip_position"]))
-    path_error = np.linalg.norm(rollout.p_WE[mask, :2] - p_d[:, :2], axis=1)
+    N = reference_normals(trajectory, t)
+    e_p = rollout.p_WE[mask] - p_d
+    path_error = np.linalg.norm(e_p - along(e_p, N)[:, None] * N, axis=1)
+    F_n = along(F, N)
     metrics = {
-        "normal_force_rmse_N": _rmse(F[:, 2] - F_d[:, 2]),
+        "normal_force_rmse_N": _rmse(F_n - along(F_d, N)),
         "path_rmse_m": _rmse(path_error),
         "max_path_error_m": float(path_error.max()),
-        "max_normal_force_N": float(F[:, 2].max()),
-        "min_normal_force_N": float(F[:, 2].min()),
-        "mean_normal_force_N": float(F[:, 2].mean()),
+        "max_normal_force_N": float(F_n.max()),
+        "min_normal_force_N": float(F_n.min()),
+        "mean_normal_force_N": float(F_n.mean()),
         "translational_stiffness": rollout.translational_stiffness,
         "simulation_wall_time_s": rollout.wall_time,
     }
@@ -95,10 +121,10 @@ def rollout_metrics(rollout: ExecutedRollout, trajectory: dict) -> dict:
         states = np.asarray(trajectory["states"])
         F_plan = _interp(t, knots, states[:, L.F])
         v_plan = _interp(t, knots, states[:, L.V_E])
-        t_hat, lateral = _directions(v_plan)
+        t_hat, lateral = _directions(v_plan, N)
         e = F - F_plan
         metrics["prediction_rmse_N"] = {
-            "normal": _rmse(e[:, 2]),
+            "normal": _rmse(along(e, N)),
             "tangential": _rmse(np.sum(e * t_hat, axis=1)),
             "lateral": _rmse(np.sum(e * lateral, axis=1)),
             "total": float(np.sqrt(np.mean(np.sum(e * e, axis=1)))),
@@ -121,8 +147,9 @@ def validate(config: cfg.Config, trajectory: dict, task: str,
         modes[mode] = rollout_metrics(rollouts[mode], trajectory)
     summary = {
         "task": task,
-        "desired_normal_force_N": float(np.max(np.asarray(
-            trajectory["reference_force"])[:, 2])),
+        "desired_normal_force_N": float(np.max(along(
+            np.asarray(trajectory["reference_force"]), reference_normals(
+                trajectory, np.asarray(trajectory["times"], dtype=float))))),
         "modes": modes,
         "normal_force_rmse_ratio": (
             modes["position_only"]["normal_force_rmse_N"]

@@ -21,6 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from drake_softcto.contact.surfaces import Surface  # noqa: E402
 from drake_softcto.results import read_summary, read_trajectory  # noqa: E402
 from drake_softcto.robot import state_layout as L  # noqa: E402
 
@@ -51,12 +52,25 @@ def _path_axes(ax, states, reference, title, waypoints=None):
     ax.legend(loc="best", fontsize=8)
 
 
-def _force_axes(axes, times, states, reference, label="planned"):
-    for i, (ax, name) in enumerate(zip(axes, ("F_x", "F_y", "F_z"),
-                                       strict=True)):
-        ax.plot(times, reference[:, i], "k--", lw=1.2, label="reference")
-        ax.plot(times, states[:, L.F][:, i], "C1", lw=1.2, label=label)
-        ax.set_ylabel(f"${name[0]}_{name[2]}$ [N]")
+def _local(F: np.ndarray, normal: np.ndarray | None) -> np.ndarray:
+    """Forces (n, 3) in the surface's local frames along the path (two
+    tangents, the normal; :meth:`~drake_softcto.contact.surfaces.Surface.
+    local_frames`), or as they are on the plane (``normal`` None)."""
+    if normal is None:
+        return F
+    R = Surface("sphere", 1.0).local_frames(normal)
+    return np.einsum("kji,kj->ki", R, F)
+
+
+def _force_axes(axes, times, states, reference, label="planned",
+                normal=None):
+    names = (("F_x", "F_y", "F_z") if normal is None
+             else ("F_t1", "F_t2", "F_n"))
+    F_ref, F = _local(reference, normal), _local(states[:, L.F], normal)
+    for i, (ax, name) in enumerate(zip(axes, names, strict=True)):
+        ax.plot(times, F_ref[:, i], "k--", lw=1.2, label="reference")
+        ax.plot(times, F[:, i], "C1", lw=1.2, label=label)
+        ax.set_ylabel(f"${name[0]}_{{{name[2:]}}}$ [N]")
         ax.grid(alpha=0.3)
         # No offset notation (1e-11+5) on a nearly constant force.
         ax.ticklabel_format(axis="y", useOffset=False, style="plain")
@@ -81,7 +95,7 @@ def plan_figures(out: str | Path) -> list[Path]:
     written.append(_save(fig, out / "path.png", dpi=120))
 
     fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
-    _force_axes(axes, times, x, F_ref)
+    _force_axes(axes, times, x, F_ref, normal=traj.get("reference_normal"))
     axes[0].set_title(f"{task}: contact force (normal-force RMSE "
                       f"{summary['normal_force_rmse_N']:.2e} N)")
     written.append(_save(fig, out / "forces.png", dpi=120))
@@ -281,15 +295,30 @@ def validation_figure(task_directories: list[str | Path],
                   bbox_to_anchor=(0.5, -0.18), ncol=2)
         ax = axes[1, col]
         m = wrench["times"] >= 0.0
-        ax.plot(t, F_ref[:, 2], "k--", lw=1.2, label="desired $F_z$")
-        ax.plot(t, x[:, L.F][:, 2], "C0", lw=1.2, label="predicted $F_z$")
-        ax.plot(wrench["times"][m], wrench["F_W"][m, 2], "C1", lw=0.8,
-                label="simulated $F_z$")
-        F_t_plan = np.linalg.norm(x[:, L.F][:, :2], axis=1)
-        F_t_sim = np.linalg.norm(wrench["F_W"][m, :2], axis=1)
-        ax.plot(t, F_t_plan, "C0:", lw=1.2, label="predicted $|F_{xy}|$")
+        normal = traj.get("reference_normal")
+        n, t_name = ("z", "xy") if normal is None else ("n", "t")
+
+        def along(times, F, normal=normal, knots=t):
+            """(normal, tangential magnitude) at ``times``."""
+            if normal is None:
+                return F[:, 2], np.linalg.norm(F[:, :2], axis=1)
+            N = np.column_stack([np.interp(times, knots, normal[:, j])
+                                 for j in range(3)])
+            N /= np.linalg.norm(N, axis=1)[:, None]
+            f = np.sum(F * N, axis=1)
+            return f, np.linalg.norm(F - f[:, None] * N, axis=1)
+
+        f_ref = along(t, F_ref)[0]
+        f_plan, F_t_plan = along(t, x[:, L.F])
+        f_sim, F_t_sim = along(wrench["times"][m], wrench["F_W"][m])
+        ax.plot(t, f_ref, "k--", lw=1.2, label=f"desired $F_{n}$")
+        ax.plot(t, f_plan, "C0", lw=1.2, label=f"predicted $F_{n}$")
+        ax.plot(wrench["times"][m], f_sim, "C1", lw=0.8,
+                label=f"simulated $F_{n}$")
+        ax.plot(t, F_t_plan, "C0:", lw=1.2,
+                label=f"predicted $|F_{{{t_name}}}|$")
         ax.plot(wrench["times"][m], F_t_sim, "C3", lw=0.6, alpha=0.8,
-                label="simulated $|F_{xy}|$")
+                label=f"simulated $|F_{{{t_name}}}|$")
         ax.set_title("position + wrench")
         ax.set_xlabel("t [s]")
         ax.set_ylabel("force [N]")
@@ -297,9 +326,10 @@ def validation_figure(task_directories: list[str | Path],
         ax.legend(fontsize=7, loc="best")
         ax = axes[2, col]
         m = position["times"] >= 0.0
-        ax.plot(t, F_ref[:, 2], "k--", lw=1.2, label="desired $F_z$")
-        ax.plot(position["times"][m], position["F_W"][m, 2], "C2", lw=0.8,
-                label="simulated $F_z$")
+        ax.plot(t, f_ref, "k--", lw=1.2, label=f"desired $F_{n}$")
+        ax.plot(position["times"][m],
+                along(position["times"][m], position["F_W"][m])[0], "C2",
+                lw=0.8, label=f"simulated $F_{n}$")
         ax.set_title("position only")
         ax.set_xlabel("t [s]")
         ax.set_ylabel("force [N]")

@@ -35,6 +35,18 @@ def test_mpc_in_the_loop(tmp_path):
     assert "MPC updates" in out and "open loop" in out
 
 
+def test_curved_surface(tmp_path):
+    """A short line across the cylinder: planned (KKT judge), executed in
+    the station's compliant cylinder, recorded."""
+    out = _run("curved_surface.py", "--surface", "cylinder", "--paths",
+               "line", "--duration", "1.0", "--size", "0.04", "--out",
+               str(tmp_path), cwd=tmp_path)
+    assert "cylinder line: converged, KKT passed" in out
+    assert "executed: normal-force RMSE" in out
+    for name in ("planned.html", "executed.html", "summary.json"):
+        assert (tmp_path / "line" / name).stat().st_size > 1000
+
+
 def test_every_example_config_loads():
     """The README's configs (planner and world files alike) are valid."""
     from drake_softcto.problem.config import load_config

@@ -11,6 +11,7 @@ from drake_softcto.contact.normal_models import (
     HuntCrossleyModel,
     KelvinVoigtModel,
 )
+from drake_softcto.contact.surfaces import Surface
 from drake_softcto.robot import welded_kernels as kernels
 from drake_softcto.robot.linearly_implicit_contact import (
     linearly_implicit_force,
@@ -53,13 +54,20 @@ def test_compiled_contact_step_equals_the_generic_step(law):
         A = rng.standard_normal((3, 3))
         mob = 0.04 * (0.1 * A @ A.T + 0.05 * np.eye(3))
         kappa = float(rng.uniform(-20.0, 20.0))
+        # A curved surface's step: another start normal, a depth loss.
+        N_start, loss = N, 0.0
+        if trial % 4 == 1:
+            N_start = N + 0.05 * rng.standard_normal(3)
+            N_start /= np.linalg.norm(N_start)
+            loss = float(rng.uniform(-3e-4, 3e-4))
         F_next, keep = contact_step(prm, F, v_E, v_p, mob, kappa, 0.04, N,
-                                    dF, S_phi, True)
+                                    dF, S_phi, True, N_start, loss,
+                                    np.zeros(3), np.zeros(2))
         y = BatchDual.seed(np.hstack([v_E, F, v_p])[None])
         out = linearly_implicit_force(
             tuple(y[3:6]), tuple(y[0:3]), tuple(y[6:9]),
             tuple(map(tuple, mob[:, :, None])), np.array([kappa]), 0.04,
-            contact, tuple(N))
+            contact, tuple(N), loss, tuple(N_start))
         assert keep == bool(np.asarray(out[3]).reshape(-1)[0])
         exact = BatchDual.values(list(out[0]))[0]
         assert np.max(np.abs(F_next - exact)) <= 1e-12 * (1 + np.max(
@@ -141,21 +149,25 @@ def test_bias_and_its_partials_equal_drake_autodiff(robot):
         assert np.max(np.abs(b_x - exact.bias_x[i])) < 1e-10
 
 
+def _check_against_differences(dynamics, x, u, h=1e-6):
+    """Every step's Jacobians against central differences of the step."""
+    lin = dynamics.linearize(x, u)
+    for i in range(u.shape[0]):
+        z = np.concatenate([x[i], u[i]])
+        jac = np.stack([(dynamics.step((z + e)[:17], (z + e)[17:], i)
+                         - dynamics.step((z - e)[:17], (z - e)[17:], i))
+                        / (2 * h) for e in h * np.eye(24)], axis=1)
+        scale = np.max(np.abs(jac))
+        assert np.max(np.abs(lin.F_x[i] - jac[:, :17])) < 1e-6 * scale
+        assert np.max(np.abs(lin.F_u[i] - jac[:, 17:])) < 1e-6 * scale
+
+
 def test_compiled_linearization_matches_finite_differences(robot):
     n = 3
     compiled = CompiledWeldedDynamics(robot, HERTZ, 0.04, n,
                                       kappa=np.full(n, 10.0))
     x, u = _trajectory(compiled, n, seed=7)
-    lin = compiled.linearize(x, u)
-    h = 1e-6
-    for i in range(n):
-        z = np.concatenate([x[i], u[i]])
-        jac = np.stack([(compiled.step((z + e)[:17], (z + e)[17:], i)
-                         - compiled.step((z - e)[:17], (z - e)[17:], i))
-                        / (2 * h) for e in h * np.eye(24)], axis=1)
-        scale = np.max(np.abs(jac))
-        assert np.max(np.abs(lin.F_x[i] - jac[:, :17])) < 1e-6 * scale
-        assert np.max(np.abs(lin.F_u[i] - jac[:, 17:])) < 1e-6 * scale
+    _check_against_differences(compiled, x, u)
 
 
 def test_no_kernel_compiles_inside_a_solve():
@@ -182,3 +194,80 @@ def test_no_kernel_compiles_inside_a_solve():
     after = signatures()
     assert {k: (before.get(k), v) for k, v in after.items()
             if before.get(k) != v} == {}
+
+
+def _curved(reference, x, kind):
+    """A sphere (0.3 m) or a cylinder (0.12 m, axis skewed in the
+    horizontal plane) under the trajectory's first tip, tilted so that
+    the normals are not vertical."""
+    p = reference.kinematics(x).p_WE[0]
+    if kind == "sphere":
+        return Surface("sphere", 0.3, tuple(p + [0.05, 0.02, -0.3]))
+    return Surface("cylinder", 0.12, tuple(p + [0.0, 0.03, -0.12]),
+                   (1.0, 0.2, 0.0))
+
+
+@pytest.mark.parametrize("kind", ["sphere", "cylinder"])
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_curved_surface_step_equals_drake_autodiff(robot, law, kind):
+    """On a curved surface (normals at the tip and its predicted end, the
+    geometric depth loss): the compiled model's rollout and Jacobians
+    (their normal terms by rotation equivariance, :func:`~drake_softcto.
+    robot.welded_kernels.surface_partials`) against the Drake AutoDiffXd
+    model, whose contact step carries BatchDual through the surface's
+    geometry; and the step differs from the plane's."""
+    n, dt = 5, 0.04
+    kappa = np.linspace(-15.0, 20.0, n)
+    plane = WeldedDynamics(robot, LAWS[law], dt, n, kappa=kappa)
+    x, u = _trajectory(plane, n, seed=8)
+    surface = _curved(plane, x, kind)
+    reference = WeldedDynamics(robot, LAWS[law], dt, n, kappa=kappa,
+                               surface=surface)
+    compiled = CompiledWeldedDynamics(robot, LAWS[law], dt, n, kappa=kappa,
+                                      surface=surface)
+    rolled = reference.rollout(x[0], u)
+    assert np.max(np.abs(compiled.rollout(x[0], u) - rolled)) < 1e-11
+    assert np.max(np.abs(rolled - plane.rollout(x[0], u))) > 1e-3
+    for cached in (False, True):
+        if cached:
+            for i in range(n):
+                compiled.step(x[i], u[i], i)
+        a, b = reference.linearize(x, u), compiled.linearize(x, u)
+        for name in ("F_x", "F_u", "x_next", "wrench_x", "wrench_u"):
+            A, B = getattr(a, name), getattr(b, name)
+            assert np.max(np.abs(A - B)) <= 1e-10 * (1 + np.max(np.abs(A)))
+
+
+@pytest.mark.parametrize("kind", ["sphere", "cylinder"])
+def test_curved_surface_linearization_matches_finite_differences(robot,
+                                                                 kind):
+    n = 3
+    plane = WeldedDynamics(robot, HERTZ, 0.04, n)
+    x, u = _trajectory(plane, n, seed=9)
+    compiled = CompiledWeldedDynamics(robot, HERTZ, 0.04, n,
+                                      kappa=np.full(n, 10.0),
+                                      surface=_curved(plane, x, kind))
+    _check_against_differences(compiled, x, u)
+
+
+def test_large_spheres_converge_and_the_plane_is_kept(robot):
+    """Spheres of 1 km and 10 km under the tip step alike (the curvature's
+    share vanishes as 1/R); they differ from the plane by the arm's
+    second-order motion in the depth (geometric on a curved surface, left
+    out of the plane's model, which is kept bit for bit: ``surface``
+    None takes no surface code)."""
+    n = 4
+    plane = CompiledWeldedDynamics(robot, HERTZ, 0.04, n)
+    assert plane.surface is None
+    x, u = _trajectory(plane, n, seed=10)
+    p = plane.kinematics(x).p_WE[0]
+
+    def sphere(R):
+        return CompiledWeldedDynamics(
+            robot, HERTZ, 0.04, n,
+            surface=Surface("sphere", R, tuple(p - [0.0, 0.0, R - 3e-3])))
+
+    a, b = sphere(1e3).rollout(x[0], u), sphere(1e4).rollout(x[0], u)
+    flat = plane.rollout(x[0], u)
+    assert np.max(np.abs(a - b)) < 2e-3 * np.max(np.abs(a - flat))
+    assert np.max(np.abs(a - flat)) < 1e-2 * np.max(np.abs(flat))
