@@ -16,6 +16,9 @@ or inputs is here a function of them:
 
 Constraint sets. The joint-position and joint-rate boxes and the effort
 box are the projection block's (linear selections of ``x`` and ``u``);
+on a curved surface the contact rows and the wrench box are in the
+path's local frame at each knot (:meth:`WeldedSoftContactProblem.
+_local_wrench`);
 the contact set (normal force within ``[F_min, F_max]``, centripetal
 friction on the FK tip velocity) and the wrench boxes on the recovered
 ``W_u`` are nonlinear path constraints ``c(x, u)`` with bounds, which the
@@ -268,7 +271,7 @@ class WeldedSoftContactProblem:
             kin.v_WE, x[:, W.F], self.kappa[:x.shape[0]])
         c = np.zeros((x.shape[0], PATH_SCALE.size))
         c[:, :2] = g
-        c[:-1, 2:] = wrench
+        c[:-1, 2:] = self._local_wrench(wrench)
         return c / PATH_SCALE
 
     def calc(self, x: np.ndarray, u: np.ndarray) -> tuple[float, np.ndarray]:
@@ -296,9 +299,9 @@ class WeldedSoftContactProblem:
             kin.v_WE, x[:, W.F], self.kappa[:n1])
         c_x[:, :2, W.ARM] = g_v @ kin.V_WE_x[:, 3:]
         c_x[:, :2, W.F] = g_F
-        c_x[:-1, 2:] = lin.wrench_x
+        c_x[:-1, 2:] = self._local_wrench(lin.wrench_x)
         c_u = np.zeros((n1 - 1, PATH_SCALE.size, W.NU))
-        c_u[:, 2:] = lin.wrench_u
+        c_u[:, 2:] = self._local_wrench(lin.wrench_u)
         return (model, c, (c_x / PATH_SCALE[None, :, None],
                            c_u / PATH_SCALE[None, :, None]))
 
@@ -352,14 +355,38 @@ class WeldedSoftContactProblem:
         return self.dynamics.to_paper_layout(
             x, u, *self._calculated_kinematics(key), orientation=False)
 
+    def _local_wrench(self, W: np.ndarray, knots=None) -> np.ndarray:
+        """Flange wrenches (n, 6, ...: values or Jacobian rows) at
+        ``knots`` (default ``0..n-1``) as the wrench box reads them: in
+        the world on the plane, in the path's local frames ``R_WS`` on a
+        curved surface (torque and force each ``R_WS' w``)."""
+        R_WS = self.cost.ref.R_WS
+        if R_WS is None:
+            return W
+        k = np.arange(W.shape[0]) if knots is None else np.asarray(knots)
+        R_T = np.swapaxes(R_WS[k], 1, 2)
+        out = np.empty_like(W)
+        for part in (slice(0, 3), slice(3, 6)):
+            out[:, part] = np.einsum("kij,kj...->ki...", R_T, W[:, part])
+        return out
+
+    def _sets_layout(self, x: np.ndarray, u: np.ndarray) -> tuple:
+        """:meth:`_constrained_layout` with the wrench in the frames the
+        box reads it in (:meth:`_local_wrench`)."""
+        x29, u13 = self._constrained_layout(x, u)
+        if self.cost.ref.R_WS is not None:
+            u13 = u13.copy()
+            u13[:, L.W_U] = self._local_wrench(u13[:, L.W_U])
+        return x29, u13
+
     def violations(self, x: np.ndarray, u: np.ndarray) -> dict:
-        return self.sets.violation(*self._constrained_layout(x, u))
+        return self.sets.violation(*self._sets_layout(x, u))
 
     def constraint_violation(self, x: np.ndarray, u: np.ndarray) -> float:
         return float(max(self.violations(x, u).values()))
 
     def active_counts(self, x: np.ndarray, u: np.ndarray) -> dict:
-        return self.sets.active_counts(*self._constrained_layout(x, u))
+        return self.sets.active_counts(*self._sets_layout(x, u))
 
     # -- the transcription protocol (solvers.mathematical_program) --------
     #: Units of the path rows of :meth:`evaluate_block` (natural units:
@@ -430,12 +457,14 @@ class WeldedSoftContactProblem:
         g_x[:, :2, W.ARM] = g_v @ later.V_WE_x[:, 3:]
         g_x[:, :2, W.F] = g_F
         g_x_start = np.zeros((n, m, W.NX))
-        g_x_start[:, 2:] = lin.wrench_x
+        g_x_start[:, 2:] = self._local_wrench(lin.wrench_x, knots[:n])
         g_u = np.zeros((n, m, W.NU))
-        g_u[:, 2:] = lin.wrench_u
+        g_u[:, 2:] = self._local_wrench(lin.wrench_u, knots[:n])
         return {"cost": float(np.sum(cost)), "cost_x": cost_x,
                 "cost_u": l_u, "x_next": lin.x_next, "F_x": lin.F_x,
-                "F_u": lin.F_u, "g": np.hstack([g_c, lin.wrench]),
+                "F_u": lin.F_u,
+                "g": np.hstack([g_c, self._local_wrench(lin.wrench,
+                                                        knots[:n])]),
                 "g_x": g_x, "g_x_start": g_x_start, "g_u": g_u}
 
     def evaluate_values(self, x: np.ndarray, u: np.ndarray) -> dict:
@@ -481,7 +510,7 @@ class WeldedSoftContactProblem:
         g = np.zeros(PATH_SCALE.size)
         g[:2] = g_c[0]
         if not terminal:
-            g[2:] = wrench[0]
+            g[2:] = self._local_wrench(wrench, [k])[0]
         return {"x_next": x_next, "cost": cost, "g": g}
 
     # -- starting point and reports ----------------------------------------

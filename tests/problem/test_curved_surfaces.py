@@ -227,3 +227,35 @@ def test_export_carries_the_normal(tmp_path):
     table = np.loadtxt(path, delimiter=",", skiprows=1)
     assert np.allclose(table[0, -3:], ref.normal[0])
     assert column_names() == column_names(normal=True)[:-3]
+
+
+def test_wrench_rows_are_in_the_local_frame():
+    """On a curved surface the wrench box reads the flange wrench in the
+    path's local frame: the path rows are ``R_WS' W`` per knot, in every
+    evaluation (``calc``, the transcription's block, the per-knot
+    terms), and their input Jacobian matches differences."""
+    problem = make_problem(_config("cylinder", "line", 0.05))
+    x, u = problem.initial_guess("ik")
+    u = u + np.random.default_rng(1).normal(0.0, 0.3, u.shape)
+    _, c = problem.calc(x, u)
+    kin, W = problem.dynamics.kinematics_and_wrench(x, u)
+    R = problem.reference.R_WS[:-1]
+    local = np.concatenate([np.einsum("kji,kj->ki", R, W[:, :3]),
+                            np.einsum("kji,kj->ki", R, W[:, 3:])], axis=1)
+    from drake_softcto.problem.welded_ocp import PATH_SCALE
+
+    assert np.allclose(c[:-1, 2:] * PATH_SCALE[2:], local)
+    assert not np.allclose(local, W, atol=1e-3)  # the frames do turn
+    block = problem.evaluate_block(x, u, 0)
+    assert np.allclose(block["g"][:, 2:], local)
+    k = 7
+    terms = problem.knot_terms(x[k], u[k], k)
+    assert np.allclose(terms["g"][2:], local[k])
+    _, _, (c_x, c_u) = problem.calc_diff(x, u)
+    h = 1e-6
+    for j in range(7):
+        up, um = u.copy(), u.copy()
+        up[k, j] += h
+        um[k, j] -= h
+        fd = (problem.calc(x, up)[1][k] - problem.calc(x, um)[1][k]) / (2 * h)
+        assert np.allclose(fd[2:], c_u[k, 2:, j], atol=1e-6)
