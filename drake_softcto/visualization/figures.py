@@ -392,11 +392,23 @@ def mpc_figure(rollouts: dict, trajectory: dict, updates: np.ndarray,
     ref_p = np.asarray(trajectory["reference_tip_position"])
     t_end = float(knots[-1])
     ax = axes[0]
-    ax.plot(knots, ref_F[:, 2], "k-", lw=2.5, alpha=0.3, label="desired")
+    normal = trajectory.get("reference_normal")
+
+    def normal_force(times, F):
+        """Along the path's normal (``z`` on the plane)."""
+        if normal is None:
+            return F[:, 2]
+        N = np.column_stack([np.interp(times, knots, normal[:, j])
+                             for j in range(3)])
+        return np.sum(F * N, axis=1) / np.linalg.norm(N, axis=1)
+
+    ax.plot(knots, normal_force(knots, ref_F), "k-", lw=2.5, alpha=0.3,
+            label="desired")
     for mode, r in rollouts.items():
         style, label = _MODE_STYLES[mode]
         m = r.during_plan()
-        ax.plot(r.times[m], r.F_W[m, 2], style, lw=1.1, label=label)
+        ax.plot(r.times[m], normal_force(r.times[m], r.F_W[m]), style,
+                lw=1.1, label=label)
     ax.set_xlabel("plan time [s]")
     ax.set_ylabel("normal force [N]")
     ax.set_title("normal force")
