@@ -233,8 +233,9 @@ def make_reference(robot: RobotModel, contact: ContactParameters,
     if waypoints is not None and waypoints.normal_force is not None:
         F_d = waypoints.force(s)
         F_d_rate = np.gradient(F_d, times)
-    if waypoints is not None and surface is None:
-        _check_reachable(robot, pad, contact, waypoints, float(F_d[0]))
+    if waypoints is not None:
+        _check_reachable(robot, pad, contact, waypoints, float(F_d[0]),
+                         surface)
     if np.any(F_d <= 0.0):
         raise ValueError(
             f"task.force_amplitude: the {profile.kind} profile reaches "
@@ -297,21 +298,33 @@ def _check_tilt(surface: Surface, N: np.ndarray) -> None:
 
 def _check_reachable(robot: RobotModel, pad: PadParameters,
                      contact: ContactParameters, waypoints: Waypoints,
-                     normal_force: float) -> None:
-    """Each waypoint within the arm's reach, tool down at the depth of
-    ``normal_force`` (``ValueError`` naming the row)."""
+                     normal_force: float, surface: Surface | None = None
+                     ) -> None:
+    """Each waypoint within the arm's reach, tool down (on a curved
+    ``surface``: the waypoint carried onto it, the tool along its normal)
+    at the depth of ``normal_force`` (``ValueError`` naming the row)."""
     depth = float(contact.normal_model.depth_from_force(normal_force, 0.0))
     context = robot.plant.CreateDefaultContext()
     centre = np.array(pad.center_xy)
-    for row, xy in enumerate(waypoints.xy, start=1):
-        target = np.append(centre + xy, pad.surface_height - depth)
+    xy_all = np.asarray(waypoints.xy, dtype=float)
+    if surface is not None:
+        zero = np.zeros_like(xy_all)
+        p_S, _, _, N = surface.embed(xy_all, zero, zero)
+        targets, frames = p_S - depth * N, surface.local_frames(N)
+    for row, xy in enumerate(xy_all, start=1):
+        R_WT = None
+        if surface is None:
+            target = np.append(centre + xy, pad.surface_height - depth)
+        else:
+            target, R_WT = targets[row - 1], RotationMatrix(frames[row - 1])
         try:
-            solve_tip_ik(robot, target, context=context)
+            solve_tip_ik(robot, target, R_WT, context=context)
         except ValueError:
             raise ValueError(
                 f"{waypoints.source}: row {row}: waypoint ({xy[0]:g}, "
                 f"{xy[1]:g}) m is out of the iiwa14's reach with the tool "
-                "pointing down") from None
+                + ("pointing down" if surface is None else
+                   f"along the {surface.kind}'s normal")) from None
 
 
 def _check_on_pad(path: str, size: float, pad: PadParameters,

@@ -259,3 +259,24 @@ def test_wrench_rows_are_in_the_local_frame():
         um[k, j] -= h
         fd = (problem.calc(x, up)[1][k] - problem.calc(x, um)[1][k]) / (2 * h)
         assert np.allclose(fd[2:], c_u[k, 2:, j], atol=1e-6)
+
+
+def test_waypoints_on_the_sphere(tmp_path):
+    """A waypoint file on a curved surface: each row is carried onto it
+    and checked for reach with the tool along the normal; the path
+    passes through the rows on the surface and the plan converges."""
+    csv = tmp_path / "square.csv"
+    csv.write_text("x,y\n-0.02,-0.02\n0.02,-0.02\n0.02,0.02\n-0.02,0.02\n")
+    config = load_config(text=SURFACES["sphere"] + "task: {path: waypoints, "
+                         f"waypoints_file: {csv}}}\nsolver: {{horizon: 60}}\n")
+    result = plan(config)
+    assert result.status == "converged", result.message
+    assert result.kkt.passed
+    surface = surface_of(config)
+    rows = np.array([[-0.02, -0.02], [0.02, -0.02], [0.02, 0.02],
+                     [-0.02, 0.02]])
+    zero = np.zeros_like(rows)
+    on, _, _, _ = surface.embed(rows, zero, zero)
+    p_S = result.reference.p_surface
+    assert max(np.min(np.linalg.norm(p_S - p, axis=1)) for p in on) < 2e-3
+    assert result.summary()["surface"]["tool_axis_max_angle_deg"] < 1.0
