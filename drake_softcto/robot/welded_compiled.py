@@ -29,6 +29,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from drake_softcto.contact import surfaces
 from drake_softcto.contact.compiled import law_parameters
 from drake_softcto.contact.surfaces import Surface
 from drake_softcto.robot import state_layout as L
@@ -65,7 +66,8 @@ class CompiledWeldedDynamics(WeldedDynamics):
         self._prm = law_parameters(contact)
         #: The surface for the kernels (:meth:`~drake_softcto.contact.
         #: surfaces.Surface.parameters`; kind 0: the plane's ``N``).
-        self._surf = (Surface().parameters() * 0.0 if self.surface is None
+        self._surf = (np.zeros(surfaces.NUM_PARAMETERS)
+                      if self.surface is None
                       else self.surface.parameters())
         self._q_pred, self._p_pred = np.zeros(7), np.zeros(3)
         self._normal = np.array(self.N)
