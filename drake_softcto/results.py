@@ -82,6 +82,33 @@ def write_plan(result, out: str | Path) -> Path:
     return out
 
 
+def knot_values(times: np.ndarray, knot_times: np.ndarray,
+                values: np.ndarray) -> np.ndarray:
+    """Per-knot ``values`` (n, k) linear between knots at ``times``."""
+    return np.column_stack([np.interp(times, knot_times, values[:, j])
+                            for j in range(values.shape[1])])
+
+
+def reference_normals(trajectory: dict, times: np.ndarray) -> np.ndarray:
+    """A plan's surface normal along its path at ``times``
+    (``reference_normal`` linear between knots, renormalized; ``+z`` on
+    the plane, whose plans carry none)."""
+    if "reference_normal" not in trajectory:
+        N = np.zeros((times.size, 3))
+        N[:, 2] = 1.0
+        return N
+    N = knot_values(times, np.asarray(trajectory["times"], dtype=float),
+                    np.asarray(trajectory["reference_normal"], dtype=float))
+    return N / np.linalg.norm(N, axis=1)[:, None]
+
+
+def along(a: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """Components of ``a`` (n, 3) along the unit normals ``N`` (n, 3)."""
+    if N[:, :2].any():
+        return np.sum(a * N, axis=1)
+    return a[:, 2]  # the plane: exactly the z components
+
+
 def read_summary(out: str | Path) -> dict:
     path = Path(out) / "summary.json"
     if not path.is_file():

@@ -25,9 +25,11 @@ The Hertz law of a tool sphere of radius ``r`` on the surface
 principal relative radii ``R' = r`` (along the axis) and ``R'' = r R /
 (r + R)``, and ``F = 4/3 E* sqrt(R_e) d^(3/2)`` holds exactly with the
 load-independent ``R_e`` of :func:`elliptical_effective_radius` (the
-eccentricity depends on the curvatures only, Johnson Eq. 4.34-4.36 with
-the complete elliptic integrals). Johnson's equivalent sphere ``sqrt(R'
-R'')`` is the approximation; its error is tested, not used.
+eccentricity depends on the curvatures only, Johnson Sec. 4.2, with the
+complete elliptic integrals). Johnson's equivalent sphere ``sqrt(R'
+R'')`` is the approximation; its error is tested (0.17 % of the force for
+the 40 mm tool on a 0.12 m cylinder, 5.1 % at a curvature ratio of 5),
+not used.
 
 Surface coordinates (:meth:`Surface.embed`): a path ``(x, y)`` drawn in
 the world's x-y plane about the surface's top point ``o`` (the pad's
@@ -140,21 +142,14 @@ class Surface:
         return self.frame(p)[1]
 
     def local_frames(self, N: np.ndarray) -> np.ndarray:
-        """Rotations ``R_WS`` (n, 3, 3) whose third column is ``N`` and
-        whose first is the surface's x direction (``e_x`` with its normal
-        part removed; the cylinder's axis when it is the x direction):
-        the identity on the plane. The tool points along ``-N``: its
-        desired orientation is ``R_WS`` (the tool frame's z down the
-        tool's axis is the world's -z at ``R_WT = I``)."""
+        """:func:`tangent_frames` of the normals ``N`` (n, 3); the
+        identity on the plane. The tool points along ``-N``: its desired
+        orientation is ``R_WS`` (the tool frame's z down the tool's axis
+        is the world's -z at ``R_WT = I``)."""
         N = np.atleast_2d(N)
-        n = N.shape[0]
         if self.kind == "plane":
-            return np.tile(np.eye(3), (n, 1, 1))
-        ex = np.array([1.0, 0.0, 0.0])
-        t1 = ex - (N @ ex)[:, None] * N
-        t1 /= np.linalg.norm(t1, axis=1)[:, None]
-        t2 = np.cross(N, t1)
-        return np.stack([t1, t2, N], axis=2)
+            return np.tile(np.eye(3), (N.shape[0], 1, 1))
+        return tangent_frames(N)
 
     def frame_rates(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The angular velocity (n, 3) of :meth:`local_frames` at the
@@ -165,14 +160,13 @@ class Surface:
         if self.kind == "plane":
             return np.zeros((n, 3))
         _, N, dN = self.frame(p)
+        R = tangent_frames(N)
+        t1, t2 = R[:, :, 0], R[:, :, 1]
         N_dot = np.einsum("kij,kj->ki", dN, v)
         ex = np.array([1.0, 0.0, 0.0])
-        u = ex - (N @ ex)[:, None] * N
         u_dot = -(N_dot @ ex)[:, None] * N - (N @ ex)[:, None] * N_dot
-        norm = np.linalg.norm(u, axis=1)[:, None]
-        t1 = u / norm
+        norm = np.linalg.norm(ex - (N @ ex)[:, None] * N, axis=1)[:, None]
         t1_dot = (u_dot - t1 * np.sum(t1 * u_dot, axis=1)[:, None]) / norm
-        t2 = np.cross(N, t1)
         t2_dot = np.cross(N_dot, t1) + np.cross(N, t1_dot)
         return 0.5 * (np.cross(t1, t1_dot) + np.cross(t2, t2_dot)
                       + np.cross(N, N_dot))
@@ -203,6 +197,17 @@ class Surface:
                       np.column_stack([c.d1 for c in p]),
                       np.column_stack([c.d2 for c in p])])
         return P[0], P[1], P[2], self.normal(P[0])
+
+
+def tangent_frames(N: np.ndarray) -> np.ndarray:
+    """Rotations ``R_WS`` (n, 3, 3) whose third column is the unit normal
+    ``N`` (n, 3) and whose first is the world's x direction with its
+    normal part removed (a cylinder's axis when that is x)."""
+    N = np.atleast_2d(N)
+    ex = np.array([1.0, 0.0, 0.0])
+    t1 = ex - (N @ ex)[:, None] * N
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    return np.stack([t1, np.cross(N, t1), N], axis=2)
 
 
 def geodesic_curvature(N: np.ndarray, d1: np.ndarray, d2: np.ndarray
@@ -259,9 +264,6 @@ class _Jet:
 
     def _chain(self, f, df, ddf):
         return _Jet(f, df * self.d1, ddf * self.d1**2 + df * self.d2)
-
-    def __truediv__(self, o):
-        return self * self._lift(o).reciprocal()
 
     def reciprocal(self):
         v = self.value

@@ -27,6 +27,7 @@ from drake_softcto.control.mpc import (
     RecedingHorizonPlanner,
 )
 from drake_softcto.problem import config as cfg
+from drake_softcto.results import along, knot_values, reference_normals
 from drake_softcto.simulation.execute import (
     ExecutedRollout,
     desired_from_plan,
@@ -34,11 +35,7 @@ from drake_softcto.simulation.execute import (
     run_station,
 )
 from drake_softcto.simulation.station import make_station
-from drake_softcto.simulation.validation import (
-    along,
-    reference_normals,
-    rollout_metrics,
-)
+from drake_softcto.simulation.validation import rollout_metrics
 
 MODES = ("mpc", "open_loop", "position_only", "plan_gains")
 
@@ -222,9 +219,8 @@ def feasible_force_rmse(rollout: ExecutedRollout, trajectory: dict,
     t = rollout.times[mask]
     knots = np.asarray(trajectory["times"], dtype=float)
     N = reference_normals(trajectory, t)
-    F_ref = np.column_stack([np.interp(t, knots, np.asarray(
-        trajectory["reference_force"])[:, j]) for j in range(3)])
-    F_d = along(F_ref, N)
+    F_d = along(knot_values(t, knots, np.asarray(
+        trajectory["reference_force"])), N)
     task = config.task
     F_d = np.clip(F_d, task.min_normal_force, task.max_normal_force)
     e = along(rollout.F_W[mask], N) - F_d

@@ -33,7 +33,11 @@ from drake_softcto.contact.normal_models import (
     HuntCrossleyModel,
     KelvinVoigtModel,
 )
-from drake_softcto.contact.surfaces import Surface, hertz_effective_radius
+from drake_softcto.contact.surfaces import (
+    KINDS,
+    Surface,
+    hertz_effective_radius,
+)
 from drake_softcto.robot.models import PadParameters
 from drake_softcto.robot.tool import ToolParameters
 from drake_softcto.validation import (
@@ -134,7 +138,8 @@ class SurfaceConfig:
     axis: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])
 
 
-SURFACES = ("plane", "sphere", "cylinder")
+#: Values of ``surface.kind``.
+SURFACES = tuple(KINDS)
 
 
 @dataclass

@@ -117,10 +117,9 @@ class Reference:
     u: np.ndarray | None = None
     #: The waypoints of a ``waypoints`` path in the world's x, y (n, 2).
     waypoints_xy: np.ndarray | None = None
-    #: On a curved surface: the surface's normal at the path (N+1, 3) and
-    #: its local frame ``R_WS`` (N+1, 3, 3; third column the normal), the
-    #: tool's desired orientation; None on the plane (``e_z``, ``I``).
-    normal: np.ndarray | None = None
+    #: On a curved surface: the surface's local frame along the path
+    #: ``R_WS`` (N+1, 3, 3; third column the normal, :attr:`normal`), the
+    #: tool's desired orientation; None on the plane (``I``).
     R_WS: np.ndarray | None = None
     #: The path on the surface itself (N+1, 3), the tip's before it sinks
     #: in (None on the plane: ``p_WE`` at the surface's height), and the
@@ -129,6 +128,12 @@ class Reference:
     w_WS: np.ndarray | None = None
     #: The path's velocity on the surface (N+1, 3; None on the plane).
     v_surface: np.ndarray | None = None
+
+    @property
+    def normal(self) -> np.ndarray | None:
+        """The surface's normal along the path (N+1, 3; None on the
+        plane: ``e_z``)."""
+        return None if self.R_WS is None else self.R_WS[:, :, 2]
 
     @property
     def horizon(self) -> int:
@@ -278,7 +283,7 @@ def make_reference(robot: RobotModel, contact: ContactParameters,
                      kappa_ds * ds, q, qdot, x, q[0].copy(),
                      waypoints_xy=None if waypoints is None
                      else centre + np.asarray(waypoints.xy),
-                     normal=None if surface is None else N_S, R_WS=R_WS,
+                     R_WS=R_WS,
                      p_surface=None if surface is None else p_S,
                      w_WS=None if surface is None else w_WS,
                      v_surface=None if surface is None else v_S)

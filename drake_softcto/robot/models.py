@@ -257,6 +257,7 @@ def _curved_pad_geometry(pad: PadParameters) -> tuple[str, str, float,
     pressure gradient ``E_h / (thickness / 2)`` at the surface: the same
     material on every surface. The mesh resolution ``R / 20`` keeps the
     facets' sagitta under 0.1 mm at R = 0.3 m."""
+    from pydrake.common.eigen_geometry import AngleAxis
     from pydrake.math import RollPitchYaw, RotationMatrix
 
     surface = pad.surface
@@ -272,20 +273,13 @@ def _curved_pad_geometry(pad: PadParameters) -> tuple[str, str, float,
         k = np.cross(z, a)
         angle = float(np.arctan2(np.linalg.norm(k), z @ a))
         axis = k / np.linalg.norm(k) if np.linalg.norm(k) > 0 else z
-        rpy = RollPitchYaw(RotationMatrix(
-            _angle_axis(angle, axis))).vector()
+        rpy = RollPitchYaw(RotationMatrix(AngleAxis(angle, axis))).vector()
         length = max(pad.size_xy)
         geometry = (f"<cylinder><radius>{R:.6g}</radius>"
                     f"<length>{length:.6g}</length></cylinder>")
     pose = (f"{c[0]:.9g} {c[1]:.9g} {c[2]:.9g} {rpy[0]:.9g} {rpy[1]:.9g} "
             f"{rpy[2]:.9g}")
     return pose, geometry, modulus, R / 20.0
-
-
-def _angle_axis(angle: float, axis: np.ndarray):
-    from pydrake.common.eigen_geometry import AngleAxis
-
-    return AngleAxis(angle, axis)
 
 
 def pad_sdf(pad: PadParameters) -> str:

@@ -121,6 +121,7 @@ class DrakeWeldedArm:
         self._forces = MultibodyForces_[float](self.plant)
         self._ad_context = self.ad_plant.CreateDefaultContext()
         self._ad_forces = MultibodyForces_[AutoDiffXd](self.ad_plant)
+        self._tip_context = self.plant.CreateDefaultContext()
         self.allocate(num_knots)
 
     def allocate(self, num_knots: int) -> None:
@@ -161,10 +162,7 @@ class DrakeWeldedArm:
         """The tip ``p_WE`` (n, 3) and its Jacobian ``J_v`` (n, 3, 7) at
         postures ``q`` (n, 7), on a context of their own (the knots' are
         left as they are)."""
-        plant = self.plant
-        if not hasattr(self, "_tip_context"):
-            self._tip_context = plant.CreateDefaultContext()
-        context = self._tip_context
+        plant, context = self.plant, self._tip_context
         p, J = np.empty((q.shape[0], 3)), np.empty((q.shape[0], 3, 7))
         for i in range(q.shape[0]):
             plant.SetPositions(context, q[i])

@@ -93,6 +93,8 @@ class PinocchioWeldedArm:
             "tool_tip", joint, X_JE, pin.FrameType.OP_FRAME))
         self._joint, self._X_JE = joint, X_JE
         self.model, self.data = model, model.createData()
+        #: The tip's own Data (:meth:`tip_points`: the knots' is left).
+        self._tip_data = model.createData()
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._zero = np.zeros(7)
         self._lower = np.tril_indices(7, -1)
@@ -134,10 +136,7 @@ class PinocchioWeldedArm:
 
     def tip_points(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """As :meth:`DrakeWeldedArm.tip_points` (a Data of their own)."""
-        pin, model = self.pin, self.model
-        if not hasattr(self, "_tip_data"):
-            self._tip_data = model.createData()
-        data = self._tip_data
+        pin, model, data = self.pin, self.model, self._tip_data
         p, J = np.empty((q.shape[0], 3)), np.empty((q.shape[0], 3, 7))
         for i in range(q.shape[0]):
             J[i] = pin.computeFrameJacobian(model, data, q[i], self._tip,
@@ -150,8 +149,6 @@ class PinocchioWeldedArm:
         """The tip at one posture (the compiled rollout's predicted
         end-of-step point: forward kinematics only)."""
         pin, model = self.pin, self.model
-        if not hasattr(self, "_tip_data"):
-            self._tip_data = model.createData()
         pin.forwardKinematics(model, self._tip_data, q)
         return pin.updateFramePlacement(model, self._tip_data,
                                         self._tip).translation

@@ -175,9 +175,9 @@ class WeldedDynamics:
         arm: the arm backend (default :class:`~.welded_arm.
             DrakeWeldedArm`).
         surface: a curved :class:`~drake_softcto.contact.surfaces.
-            Surface` (the normal then is the surface's at the tip and the
-            step keeps the curvature's depth loss); None or a plane:
-            ``surface_normal``.
+            Surface` (the step then takes the surface's normals at the tip
+            and at its predicted end and the geometric end depth, module
+            docstring); None or a plane: ``surface_normal``.
     """
 
     nx, nu = W.NX, W.NU

@@ -418,16 +418,20 @@ def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
                     dqp[a, 14 + r] = dt * dt * B[i, a, r]
                 for k in range(7):
                     dqp[a, 17 + k] = dt * dt * Mi[a, k]
+            dpp = np.zeros((3, 24))
+            for s in range(3):
+                for k in range(24):
+                    acc = 0.0
+                    for a in range(7):
+                        acc += J_pred[i, s, a] * dqp[a, k]
+                    dpp[s, k] = acc
             for r in range(3):
                 for k in range(24):
                     acc = 0.0
                     for s in range(3):
                         # dF+/dv_p through the loss: dt dF+/dd0 N_e.
                         acc += dt * dF_dd0[i, r] * N_e[i, s] * dy[6 + s, k]
-                        dpp = 0.0
-                        for a in range(7):
-                            dpp += J_pred[i, s, a] * dqp[a, k]
-                        acc += G_e[r, s] * dpp
+                        acc += G_e[r, s] * dpp[s, k]
                         if k < 7:
                             acc += G_p[r, s] * Ji[3 + s, k]
                     dFn[r, k] += acc

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_softcto.problem import config as cfg
+from drake_softcto.results import along, knot_values, reference_normals
 from drake_softcto.robot import state_layout as L
 from drake_softcto.simulation.execute import (
     ExecutedRollout,
@@ -50,12 +51,6 @@ class Validation:
     sweep: list[dict] = field(default_factory=list)
 
 
-def _interp(times: np.ndarray, knot_times: np.ndarray,
-            values: np.ndarray) -> np.ndarray:
-    return np.column_stack([np.interp(times, knot_times, values[:, j])
-                            for j in range(values.shape[1])])
-
-
 def _directions(v_W: np.ndarray, N: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Unit tangents along ``v_W``'s part normal to ``N`` (kept through
@@ -72,25 +67,6 @@ def _directions(v_W: np.ndarray, N: np.ndarray
     return t_hat, lateral
 
 
-def reference_normals(trajectory: dict, times: np.ndarray) -> np.ndarray:
-    """The surface's normal along the path at ``times`` (``+z`` on the
-    plane, whose plans carry no ``reference_normal``), renormalized."""
-    if "reference_normal" not in trajectory:
-        N = np.zeros((times.size, 3))
-        N[:, 2] = 1.0
-        return N
-    N = _interp(times, np.asarray(trajectory["times"], dtype=float),
-                np.asarray(trajectory["reference_normal"], dtype=float))
-    return N / np.linalg.norm(N, axis=1)[:, None]
-
-
-def along(a: np.ndarray, N: np.ndarray) -> np.ndarray:
-    """Components of ``a`` (n, 3) along the unit normals ``N`` (n, 3)."""
-    if N[:, :2].any():
-        return np.sum(a * N, axis=1)
-    return a[:, 2]  # the plane: exactly the z components
-
-
 def _rmse(e: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(e)))) if e.size else float("nan")
 
@@ -101,8 +77,9 @@ def rollout_metrics(rollout: ExecutedRollout, trajectory: dict) -> dict:
     t = rollout.times[mask]
     knots = np.asarray(trajectory["times"], dtype=float)
     F = rollout.F_W[mask]
-    F_d = _interp(t, knots, np.asarray(trajectory["reference_force"]))
-    p_d = _interp(t, knots, np.asarray(trajectory["reference_tip_position"]))
+    F_d = knot_values(t, knots, np.asarray(trajectory["reference_force"]))
+    p_d = knot_values(t, knots,
+                      np.asarray(trajectory["reference_tip_position"]))
     N = reference_normals(trajectory, t)
     e_p = rollout.p_WE[mask] - p_d
     path_error = np.linalg.norm(e_p - along(e_p, N)[:, None] * N, axis=1)
@@ -119,8 +96,8 @@ def rollout_metrics(rollout: ExecutedRollout, trajectory: dict) -> dict:
     }
     if rollout.mode == "position_wrench":
         states = np.asarray(trajectory["states"])
-        F_plan = _interp(t, knots, states[:, L.F])
-        v_plan = _interp(t, knots, states[:, L.V_E])
+        F_plan = knot_values(t, knots, states[:, L.F])
+        v_plan = knot_values(t, knots, states[:, L.V_E])
         t_hat, lateral = _directions(v_plan, N)
         e = F - F_plan
         metrics["prediction_rmse_N"] = {

@@ -21,8 +21,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_softcto.contact.surfaces import Surface  # noqa: E402
-from drake_softcto.results import read_summary, read_trajectory  # noqa: E402
+from drake_softcto.contact.surfaces import tangent_frames  # noqa: E402
+from drake_softcto.results import (  # noqa: E402
+    along,
+    read_summary,
+    read_trajectory,
+    reference_normals,
+)
 from drake_softcto.robot import state_layout as L  # noqa: E402
 
 
@@ -54,12 +59,21 @@ def _path_axes(ax, states, reference, title, waypoints=None):
 
 def _local(F: np.ndarray, normal: np.ndarray | None) -> np.ndarray:
     """Forces (n, 3) in the surface's local frames along the path (two
-    tangents, the normal; :meth:`~drake_softcto.contact.surfaces.Surface.
-    local_frames`), or as they are on the plane (``normal`` None)."""
+    tangents, the normal; :func:`~drake_softcto.contact.surfaces.
+    tangent_frames`), or as they are on the plane (``normal`` None)."""
     if normal is None:
         return F
-    R = Surface("sphere", 1.0).local_frames(normal)
-    return np.einsum("kji,kj->ki", R, F)
+    return np.einsum("kji,kj->ki", tangent_frames(normal), F)
+
+
+def _normal_and_tangential(trajectory: dict, times: np.ndarray,
+                           F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Forces (n, 3) at ``times``: their component along the plan's path
+    normal and the magnitude of the rest (``z`` and ``|F_xy|`` on the
+    plane)."""
+    N = reference_normals(trajectory, times)
+    f = along(F, N)
+    return f, np.linalg.norm(F - f[:, None] * N, axis=1)
 
 
 def _force_axes(axes, times, states, reference, label="planned",
@@ -295,22 +309,12 @@ def validation_figure(task_directories: list[str | Path],
                   bbox_to_anchor=(0.5, -0.18), ncol=2)
         ax = axes[1, col]
         m = wrench["times"] >= 0.0
-        normal = traj.get("reference_normal")
-        n, t_name = ("z", "xy") if normal is None else ("n", "t")
-
-        def along(times, F, normal=normal, knots=t):
-            """(normal, tangential magnitude) at ``times``."""
-            if normal is None:
-                return F[:, 2], np.linalg.norm(F[:, :2], axis=1)
-            N = np.column_stack([np.interp(times, knots, normal[:, j])
-                                 for j in range(3)])
-            N /= np.linalg.norm(N, axis=1)[:, None]
-            f = np.sum(F * N, axis=1)
-            return f, np.linalg.norm(F - f[:, None] * N, axis=1)
-
-        f_ref = along(t, F_ref)[0]
-        f_plan, F_t_plan = along(t, x[:, L.F])
-        f_sim, F_t_sim = along(wrench["times"][m], wrench["F_W"][m])
+        n, t_name = (("z", "xy") if "reference_normal" not in traj
+                     else ("n", "t"))
+        f_ref = _normal_and_tangential(traj, t, F_ref)[0]
+        f_plan, F_t_plan = _normal_and_tangential(traj, t, x[:, L.F])
+        f_sim, F_t_sim = _normal_and_tangential(traj, wrench["times"][m],
+                                                wrench["F_W"][m])
         ax.plot(t, f_ref, "k--", lw=1.2, label=f"desired $F_{n}$")
         ax.plot(t, f_plan, "C0", lw=1.2, label=f"predicted $F_{n}$")
         ax.plot(wrench["times"][m], f_sim, "C1", lw=0.8,
@@ -327,9 +331,9 @@ def validation_figure(task_directories: list[str | Path],
         ax = axes[2, col]
         m = position["times"] >= 0.0
         ax.plot(t, f_ref, "k--", lw=1.2, label=f"desired $F_{n}$")
-        ax.plot(position["times"][m],
-                along(position["times"][m], position["F_W"][m])[0], "C2",
-                lw=0.8, label=f"simulated $F_{n}$")
+        ax.plot(position["times"][m], _normal_and_tangential(
+                    traj, position["times"][m], position["F_W"][m])[0],
+                "C2", lw=0.8, label=f"simulated $F_{n}$")
         ax.set_title("position only")
         ax.set_xlabel("t [s]")
         ax.set_ylabel("force [N]")
@@ -392,23 +396,14 @@ def mpc_figure(rollouts: dict, trajectory: dict, updates: np.ndarray,
     ref_p = np.asarray(trajectory["reference_tip_position"])
     t_end = float(knots[-1])
     ax = axes[0]
-    normal = trajectory.get("reference_normal")
-
-    def normal_force(times, F):
-        """Along the path's normal (``z`` on the plane)."""
-        if normal is None:
-            return F[:, 2]
-        N = np.column_stack([np.interp(times, knots, normal[:, j])
-                             for j in range(3)])
-        return np.sum(F * N, axis=1) / np.linalg.norm(N, axis=1)
-
-    ax.plot(knots, normal_force(knots, ref_F), "k-", lw=2.5, alpha=0.3,
-            label="desired")
+    ax.plot(knots, _normal_and_tangential(trajectory, knots, ref_F)[0],
+            "k-", lw=2.5, alpha=0.3, label="desired")
     for mode, r in rollouts.items():
         style, label = _MODE_STYLES[mode]
         m = r.during_plan()
-        ax.plot(r.times[m], normal_force(r.times[m], r.F_W[m]), style,
-                lw=1.1, label=label)
+        ax.plot(r.times[m],
+                _normal_and_tangential(trajectory, r.times[m], r.F_W[m])[0],
+                style, lw=1.1, label=label)
     ax.set_xlabel("plan time [s]")
     ax.set_ylabel("normal force [N]")
     ax.set_title("normal force")

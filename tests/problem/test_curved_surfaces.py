@@ -148,7 +148,7 @@ def test_executed_on_the_compliant_cylinder():
 def test_validation_reads_the_plane_as_before():
     """Plans without ``reference_normal`` (the plane's) are measured along
     ``z`` exactly as before."""
-    from drake_softcto.simulation.validation import along, reference_normals
+    from drake_softcto.results import along, reference_normals
 
     N = reference_normals({"times": np.array([0.0, 1.0])},
                           np.linspace(0.0, 1.0, 5))
