@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_softcto.interpolation import linear_rows
 from drake_softcto.robot import state_layout as L
 
 
@@ -85,8 +86,7 @@ def write_plan(result, out: str | Path) -> Path:
 def knot_values(times: np.ndarray, knot_times: np.ndarray,
                 values: np.ndarray) -> np.ndarray:
     """Per-knot ``values`` (n, k) linear between knots at ``times``."""
-    return np.column_stack([np.interp(times, knot_times, values[:, j])
-                            for j in range(values.shape[1])])
+    return linear_rows(times, knot_times, values)
 
 
 def reference_normals(trajectory: dict, times: np.ndarray) -> np.ndarray:

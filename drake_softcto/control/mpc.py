@@ -4,10 +4,13 @@
 plan time ``t``, from the measured arm state and contact force, it plans
 ``mpc.horizon`` knots of ``solver.dt`` of the welded model toward the
 task's reference from ``t`` (:meth:`~drake_softcto.problem.welded_ocp.
-WeldedSoftContactProblem.window`), warm-started from the previous
-solution shifted by the elapsed time (its inputs rolled out from the
-measurement), with at most ``mpc.iterations`` ADMM iterations of
-``mpc.ddp_iterations`` DDP iterations (no polish, no stationarity test:
+WeldedSoftContactProblem.window`; with ``mpc.limit_reference`` the force
+profile limited to the task's force bounds), warm-started from the
+previous solution shifted by the elapsed time (rolled out from the
+measurement with that solution's DDP gains, ``mpc.warm_start``:
+:meth:`RecedingHorizonPlanner._warm_start`), with at most
+``mpc.iterations`` ADMM iterations of ``mpc.ddp_iterations`` DDP
+iterations (no polish, no stationarity test:
 the budget, not a tolerance, ends the solve), its splitting (scaled
 duals, projections, penalties) carried from the last update to the new
 knot times (:meth:`~drake_softcto.solvers.admm.ADMMDuals.at_times`):
@@ -76,6 +79,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_softcto.control.estimation import PadEstimator
+from drake_softcto.interpolation import linear_rows
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
 from drake_softcto.solvers.admm import ADMMSolver
@@ -125,8 +129,9 @@ class RecedingHorizonPlanner:
                 "MPC needs model.kind: welded (the paper's model has an "
                 "unstable free-tool mode open loop and solves ~3x slower)")
         self.config = config
-        self.full = problem or WeldedSoftContactProblem(config)
         m = config.mpc
+        self.full = problem or WeldedSoftContactProblem(
+            config, limit_reference=m.limit_reference)
         self.window = self.full.window(m.horizon)
         if m.force_margin > 0.0:
             # Constraint tightening of the normal-force row (row 0 of the
@@ -176,16 +181,46 @@ class RecedingHorizonPlanner:
         if self._previous is None:
             u = np.tile(w.dynamics.quasi_static_input(x0), (w.horizon, 1))
             return np.tile(x0, (w.horizon + 1, 1)), u
-        t_prev, x_prev, u_prev = self._previous
-
-        def at(t, values):
-            return np.stack([np.interp(t, t_prev[:values.shape[0]],
-                                       values[:, j])
-                             for j in range(values.shape[1])], axis=1)
-
-        x, u = at(times, x_prev), at(times[:-1], u_prev)
+        t_prev, x_prev, u_prev, _ = self._previous
+        x = linear_rows(times, t_prev, x_prev)
+        u = linear_rows(times[:-1], t_prev[:u_prev.shape[0]], u_prev)
         x[0] = x0
         return x, u
+
+    def _warm_start(self, x0: np.ndarray, x_bar: np.ndarray,
+                    u_bar: np.ndarray, times: np.ndarray, hold: bool
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """The guess ``(x, u)`` from the measured ``x0`` and the last plan
+        at the new knot times ``(x_bar, u_bar)`` (``mpc.warm_start``):
+        ``u_bar`` rolled out, or ``u_bar + K (x - x_bar)`` with the last
+        plan's gains ``K`` (of the knot interval each new knot falls in)
+        during the task. The welded model has no unstable mode, so an
+        open-loop rollout stays finite; but its force state integrates
+        the inputs' error, and over the horizon the guess drifted from
+        the plan (the maximum-force case's settling plans reached 10 N at
+        their end)."""
+        w = self.window
+        t_prev, _, _, K = self._previous
+        if (self.config.mpc.warm_start == "open_loop" or hold
+                or K is None):
+            return w.dynamics.rollout(x0, u_bar), u_bar
+        knot = np.clip(np.searchsorted(t_prev[:K.shape[0]],
+                                       times[:-1] + 1e-9, side="right") - 1,
+                       0, K.shape[0] - 1)
+        K = K[knot]
+        closed_loop = getattr(w.dynamics, "rollout_closed_loop", None)
+        if closed_loop is not None:
+            out = closed_loop(x0, u_bar, x_bar, K)
+        else:  # the per-knot backends
+            x, u = np.empty_like(x_bar), np.empty_like(u_bar)
+            x[0] = x0
+            for i in range(u.shape[0]):
+                u[i] = u_bar[i] + K[i] @ (x[i] - x_bar[i])
+                x[i + 1] = w.dynamics.step(x[i], u[i], i)
+            out = (x, u) if np.all(np.isfinite(x)) else None
+        if out is None:  # not finite: the inputs as they were
+            return w.dynamics.rollout(x0, u_bar), u_bar
+        return out
 
     def plan_at(self, t: float, q: np.ndarray, v: np.ndarray,
                 F: np.ndarray, converge: bool = False, hold: bool = False
@@ -203,9 +238,7 @@ class RecedingHorizonPlanner:
         x, u = self._guess(x0, times)
         options = self._converged_options if converge else self.options
         if self._previous is not None:
-            # The welded model has no unstable mode: the shifted inputs
-            # rolled out from the measurement are the warm start.
-            x = w.dynamics.rollout(x0, u)
+            x, u = self._warm_start(x0, x, u, times, hold)
         duals = None
         if self._duals is not None and self.config.mpc.carry_duals:
             duals = self._duals[1].at_times(self._duals[0], times)
@@ -217,8 +250,8 @@ class RecedingHorizonPlanner:
             self._duals = (times, result.duals)
         if result.x_trj is not None and np.all(np.isfinite(result.x_trj)):
             x, u = result.x_trj, result.u_trj
-        self._previous = (times, x, u)
         K = result.feedback_gains
+        self._previous = (times, x, u, K)
         return MpcPlan(times, x, u,
                        np.zeros((w.horizon, 7, 17)) if K is None else K,
                        result.status, result.iterations,

@@ -93,6 +93,14 @@ class MaterialConfig:
     normal_stiffness: float = 0.0
     normal_exponent: float = 1.5
     normal_damping: float = 0.0
+    #: The friction law's regularized speed ``v_eps = sqrt(|v_t|^2 +
+    #: eps^2)`` [m/s] (``eps``; :mod:`drake_softcto.contact.force_model`).
+    #: Measured (docs/results/friction_minima.md): 1e-2 leaves one
+    #: minimum where 1e-3 has several (the circle 3 in 16 perturbed
+    #: starts, the eight's default plan 7.9 % above another) and plans the
+    #: circle in half the time, but predicts the station's friction worse
+    #: (tangential RMSE +7 % circle, +39 % line); the default keeps 1e-3.
+    friction_regularization_speed: float = 1e-3
 
 
 @dataclass
@@ -368,10 +376,24 @@ class MpcConfig:
     #: closed loop overshoots a plan that touches a bound; measured in
     #: ``mpc.json`` against the true bounds).
     force_margin: float = 0.0
+    #: Each update's initial guess: the last plan shifted to the new knot
+    #: times and rolled out from the measurement, its inputs as they were
+    #: (``open_loop``) or with the last plan's DDP gains on the state's
+    #: departure from it (``closed_loop``, during the task; the settling
+    #: keeps ``open_loop``). Measurements in :mod:`drake_softcto.control.
+    #: mpc`.
+    warm_start: str = "closed_loop"
+    #: Plan toward the force profile limited to ``[task.min_normal_force,
+    #: task.max_normal_force]`` (the force term's constrained optimum knot
+    #: by knot; the profile ``feasible_normal_force_rmse_N`` is measured
+    #: against) instead of the task's profile.
+    limit_reference: bool = True
 
 
 #: Values of ``mpc.estimate``.
 ESTIMATES = ("off", "stiffness", "stiffness_height")
+#: Values of ``mpc.warm_start``.
+WARM_STARTS = ("open_loop", "closed_loop")
 
 
 @dataclass
@@ -585,6 +607,10 @@ def resolve(config: Config) -> Config:
             raise ConfigError(f"mpc.{name} must be >= "
                               f"{2 if name == 'horizon' else 1} (got "
                               f"{value})")
+    if config.mpc.warm_start not in WARM_STARTS:
+        raise ConfigError(f"mpc.warm_start must be one of "
+                          f"{', '.join(WARM_STARTS)} (got "
+                          f"{config.mpc.warm_start!r})")
     if config.mpc.estimate not in ESTIMATES:
         raise ConfigError(f"mpc.estimate must be one of "
                           f"{', '.join(ESTIMATES)} (got "
@@ -875,5 +901,9 @@ def contact_parameters(config: Config) -> ContactParameters:
                                             m.normal_exponent, 1.0, 3.0))
             law = HuntCrossleyModel(m.normal_stiffness, m.normal_exponent,
                                     m.normal_damping)
+    _check(lambda: require_in_range(
+        "material.friction_regularization_speed",
+        m.friction_regularization_speed, 1e-5, 0.1, low_inclusive=True))
     return ContactParameters(law, m.friction_coefficient, m.damping,
-                             m.poisson_ratio, t.radius, t.mass)
+                             m.poisson_ratio, t.radius, t.mass,
+                             m.friction_regularization_speed)

@@ -24,6 +24,8 @@ feedback (``initial_is_rollout = False``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from drake_softcto.problem import config as cfg
@@ -54,12 +56,18 @@ from drake_softcto.solvers.ddp import QuadraticModel
 NLP_COUPLING_ROWS = slice(6, 12)
 
 
-def task_reference(config: cfg.Config, robot, contact, pad) -> Reference:
+def task_reference(config: cfg.Config, robot, contact, pad,
+                   limited: bool = False) -> Reference:
     """The reference of ``config.task`` (path, force profile, waypoints
-    file) on ``robot``'s tool tip, for either model."""
+    file) on ``robot``'s tool tip, for either model; ``limited``: the
+    force profile limited to ``[task.min_normal_force,
+    task.max_normal_force]``."""
     task = config.task
+    bounds = ((task.min_normal_force, task.max_normal_force) if limited
+              else (-math.inf, math.inf))
     profile = ForceProfile(task.force_profile, task.desired_normal_force,
-                           task.force_amplitude, task.force_period)
+                           task.force_amplitude, task.force_period,
+                           *bounds)
     waypoints = (read_waypoints(task.waypoints_file)
                  if task.path == "waypoints" else None)
     return make_reference(robot, contact, pad, task.path, task.duration,

@@ -71,22 +71,36 @@ class ForceProfile:
     base: float = 5.0
     amplitude: float = 0.0
     period: float = 1.0
+    #: Force bounds [N] the profile is limited to (``-inf, inf``: none;
+    #: the MPC's ``mpc.limit_reference``).
+    lower: float = -math.inf
+    upper: float = math.inf
 
     def __call__(self, t: np.ndarray, duration: float
                  ) -> tuple[np.ndarray, np.ndarray]:
         """``(F_d, dF_d/dt)`` at times ``t``."""
         t = np.asarray(t, dtype=float)
         if self.kind == "constant":
-            return np.full(t.shape, self.base), np.zeros(t.shape)
-        if self.kind == "ramp":
-            return (self.base + self.amplitude * t / duration,
-                    np.full(t.shape, self.amplitude / duration))
-        if self.kind == "sine":
+            F, rate = np.full(t.shape, self.base), np.zeros(t.shape)
+        elif self.kind == "ramp":
+            F, rate = (self.base + self.amplitude * t / duration,
+                       np.full(t.shape, self.amplitude / duration))
+        elif self.kind == "sine":
             w = 2.0 * math.pi / self.period
-            return (self.base + self.amplitude * np.sin(w * t),
-                    self.amplitude * w * np.cos(w * t))
-        raise ValueError("task.force_profile must be constant, ramp or sine "
-                         f"(got {self.kind!r})")
+            F, rate = (self.base + self.amplitude * np.sin(w * t),
+                       self.amplitude * w * np.cos(w * t))
+        else:
+            raise ValueError("task.force_profile must be constant, ramp or "
+                             f"sine (got {self.kind!r})")
+        return self.limited(F, rate)
+
+    def limited(self, F: np.ndarray, rate: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """``F`` limited to ``[lower, upper]``, its rate zero where it
+        is."""
+        inside = (F >= self.lower) & (F <= self.upper)
+        return (np.clip(F, self.lower, self.upper),
+                np.where(inside, rate, 0.0))
 
 
 @dataclass
@@ -236,8 +250,8 @@ def make_reference(robot: RobotModel, contact: ContactParameters,
         kappa_ds = np.gradient(kappa, s)
     F_d, F_d_rate = profile(times, duration)
     if waypoints is not None and waypoints.normal_force is not None:
-        F_d = waypoints.force(s)
-        F_d_rate = np.gradient(F_d, times)
+        F_d, F_d_rate = profile.limited(
+            waypoints.force(s), np.gradient(waypoints.force(s), times))
     if waypoints is not None:
         _check_reachable(robot, pad, contact, waypoints, float(F_d[0]),
                          surface)

@@ -41,6 +41,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from drake_softcto.interpolation import linear_rows
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.costs import CostTargets, WeldedTrackingCost
 from drake_softcto.problem.ocp import constraint_sets, task_reference
@@ -63,7 +64,11 @@ class WeldedSoftContactProblem:
     evaluation_errors: tuple = ()
     model_kind = "welded"
 
-    def __init__(self, config: cfg.Config, workers: int | None = None):
+    def __init__(self, config: cfg.Config, workers: int | None = None,
+                 limit_reference: bool = False):
+        """``limit_reference``: track the force profile limited to the
+        task's force bounds (:func:`~drake_softcto.problem.ocp.
+        task_reference`; the MPC's ``mpc.limit_reference``)."""
         self.config = config
         solver = config.solver
         if config.cost.objective != "task_space":
@@ -79,8 +84,8 @@ class WeldedSoftContactProblem:
         self.robot = make_welded_plant(self.tool)
         self.horizon = int(solver.horizon)
         self.dt = float(solver.dt)
-        self.reference: Reference = task_reference(config, self.robot,
-                                                   self.contact, self.pad)
+        self.reference: Reference = task_reference(
+            config, self.robot, self.contact, self.pad, limit_reference)
         self.backend = (config.model.derivatives
                         or cfg.DEFAULT_DERIVATIVES["welded"])
         self.kappa = self.reference.kappa
@@ -206,8 +211,7 @@ class WeldedSoftContactProblem:
         t = t0 + (0.0 if hold else self.dt) * np.arange(n + 1)
 
         def at(values):
-            return np.stack([np.interp(t, ref.times, values[:, j])
-                             for j in range(values.shape[1])], axis=1)
+            return linear_rows(t, ref.times, values)
 
         full = self._full.cost.ref
         self.x0 = np.asarray(x0, dtype=float).copy()

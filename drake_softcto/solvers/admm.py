@@ -150,6 +150,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_softcto.interpolation import linear_rows
 from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
 from drake_softcto.solvers.kkt import (
     KKTReport,
@@ -277,12 +278,8 @@ class ADMMDuals:
         def at(a):
             if a is None:
                 return None
-            a = np.asarray(a, dtype=float)
-            t, s = times[:a.shape[0]], new_times[:a.shape[0]]
-            flat = a.reshape(a.shape[0], -1)
-            out = np.stack([np.interp(s, t, flat[:, j])
-                            for j in range(flat.shape[1])], axis=1)
-            return out.reshape((s.size,) + a.shape[1:])
+            n = np.shape(a)[0]
+            return linear_rows(new_times[:n], times[:n], a)
 
         return ADMMDuals(at(self.w_x), at(self.w_u), at(self.y),
                          self.rho.copy(), float(self.rho_c), at(self.z_x),

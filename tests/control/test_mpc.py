@@ -190,3 +190,60 @@ def test_force_margin_tightens_the_plans_normal_force_bounds():
     assert w.sets.max_normal_force == config.task.max_normal_force
     with pytest.raises(ValueError, match="mpc.force_margin"):
         load_config(text="mpc: {force_margin: 3.0}\n")
+
+
+@pytest.mark.parametrize("derivatives", ["pinocchio", "compiled"])
+def test_warm_start_closes_the_loop_with_the_last_plans_gains(derivatives):
+    """``mpc.warm_start: closed_loop``: the shifted guess rolled out from
+    a measurement off the last plan under ``u + K (x - x_bar)``, the gains
+    of the interval each new knot falls in (both backends, against a
+    loop written here); ``open_loop`` and the settling: the inputs as
+    they were."""
+    config = load_config(text=LINE.replace("pinocchio", derivatives))
+    planner = RecedingHorizonPlanner(config)
+    x = planner.full.x0.copy()
+    plan = planner.plan_at(0.0, x[:7], x[7:14], x[14:], converge=True)
+    dt = planner.dt
+    times = plan.times + 0.5 * dt  # half a knot later
+    x_bar, u_bar = planner._guess(x, times)
+    x0 = plan.model_x[0].copy()
+    x0[16] += 0.3  # the measured force 0.3 N off the plan
+    x0[7:14] += 0.01
+    K = plan.K
+    x_cl, u_cl = planner._warm_start(x0, x_bar, u_bar, times, hold=False)
+    step = planner.window.dynamics.step
+    x_ref, u_ref = np.empty_like(x_bar), np.empty_like(u_bar)
+    x_ref[0] = x0
+    for i in range(u_bar.shape[0]):
+        gains = K[min(i, K.shape[0] - 1)]  # t_i + dt/2 is in interval i
+        u_ref[i] = u_bar[i] + gains @ (x_ref[i] - x_bar[i])
+        x_ref[i + 1] = step(x_ref[i], u_ref[i], i)
+    np.testing.assert_allclose(u_cl, u_ref, rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(x_cl, x_ref, rtol=1e-10, atol=1e-12)
+    assert np.max(np.abs(u_cl - u_bar)) > 0.1  # the gains acted
+    x_open = planner.window.dynamics.rollout(x0, u_bar)
+    x_h, u_h = planner._warm_start(x0, x_bar, u_bar, times, hold=True)
+    np.testing.assert_array_equal(u_h, u_bar)
+    np.testing.assert_array_equal(x_h, x_open)
+    open_config = load_config(text="mpc: {warm_start: open_loop}",
+                              defaults=config)
+    planner.config = open_config
+    x_o, u_o = planner._warm_start(x0, x_bar, u_bar, times, hold=False)
+    np.testing.assert_array_equal(u_o, u_bar)
+    np.testing.assert_array_equal(x_o, x_open)
+
+
+def test_mpc_warm_start_and_limited_reference_keys():
+    from drake_softcto.problem.config import ConfigError
+
+    with pytest.raises(ConfigError, match="mpc.warm_start must be one of "
+                                          "open_loop, closed_loop"):
+        load_config(text="mpc: {warm_start: shifted}")
+    capped = load_config(text="task: {force_profile: sine, force_amplitude: "
+                         "1.0, max_normal_force: 5.5}",
+                         defaults=load_config(text=LINE))
+    assert capped.task.path == "line"
+    planner = RecedingHorizonPlanner(capped)
+    assert planner.full.reference.normal_force.max() == pytest.approx(5.5)
+    off = load_config(text="mpc: {limit_reference: false}", defaults=capped)
+    assert RecedingHorizonPlanner(off).full.reference.normal_force.max() > 5.9

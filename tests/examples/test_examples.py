@@ -47,6 +47,21 @@ def test_curved_surface(tmp_path):
         assert (tmp_path / "line" / name).stat().st_size > 1000
 
 
+def test_friction_minima(tmp_path):
+    """Two perturbed starts of the line at the default regularization:
+    each solved, the minima listed, the JSON written."""
+    import json
+
+    out = _run("friction_minima.py", "--task", "line", "--speeds", "1e-3",
+               "--starts", "2", "--scale", "0.1", "--out", str(tmp_path),
+               cwd=tmp_path)
+    assert "eps 0.001: default cost" in out
+    run = json.loads((tmp_path / "minima.json").read_text())["runs"][0]
+    assert len(run["starts"]) == 2
+    assert run["converged_starts"] >= 1  # a 0.1 N m noise is recovered
+    assert run["minima_costs"][0] <= run["default_cost"]
+
+
 def test_every_example_config_loads():
     """The README's configs (planner and world files alike) are valid."""
     from drake_softcto.problem.config import load_config

@@ -64,3 +64,15 @@ def test_printed_default_config_loads_back_identically():
     c = load_config()
     again = load_config(text=config_to_yaml(c))
     assert again == c
+
+
+def test_friction_regularization_speed_reaches_the_contact_law():
+    from drake_softcto.problem.config import contact_parameters
+
+    c = load_config(text="material: {friction_regularization_speed: 0.01}")
+    assert contact_parameters(c).speed_regularization == 0.01
+    assert contact_parameters(load_config()).speed_regularization == 1e-3
+    with pytest.raises(ConfigError,
+                       match=r"material.friction_regularization_speed must "
+                             r"be in \[1e-05, 0.1\]"):
+        load_config(text="material: {friction_regularization_speed: 0}")

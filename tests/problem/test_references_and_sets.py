@@ -8,7 +8,7 @@ from drake_softcto.contact import hertz
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.constraints import _project_friction_set
 from drake_softcto.problem.coupling import coupling, coupling_jacobian
-from drake_softcto.problem.ocp import SoftContactProblem
+from drake_softcto.problem.ocp import SoftContactProblem, task_reference
 from drake_softcto.problem.references import (
     ForceProfile,
     make_reference,
@@ -75,6 +75,33 @@ def test_force_profiles_and_the_depth_that_follows_them(kind, amplitude):
     assert np.max(np.abs(ref.v_WE[:, 2])) > 1e-4
     # One nominal posture: the start of the IK trajectory.
     np.testing.assert_allclose(ref.q_nominal, ref.q[0])
+
+
+def test_a_limited_profile_and_its_depth():
+    """The MPC's reference (``mpc.limit_reference``): the sine limited to
+    the task's force bounds, flat (rate 0) where limited, the tip's depth
+    that of the limited force; the unlimited reference is unchanged."""
+    c = cfg.load_config(text="task: {duration: 2.0, force_profile: sine, "
+                             "force_amplitude: 1.5, force_period: 0.8, "
+                             "max_normal_force: 5.8, min_normal_force: 4.0}"
+                             "\nsolver: {horizon: 40}")
+    robot = make_arm_plant(cfg.tool_parameters(c))
+    contact, pad = cfg.contact_parameters(c), cfg.pad_parameters(c)
+    full = task_reference(c, robot, contact, pad)
+    ref = task_reference(c, robot, contact, pad, limited=True)
+    np.testing.assert_allclose(ref.normal_force,
+                               np.clip(full.normal_force, 4.0, 5.8))
+    assert full.normal_force.max() > 6.4 and full.normal_force.min() < 3.6
+    held = (full.normal_force > 5.8) | (full.normal_force < 4.0)
+    assert held.sum() > 5
+    np.testing.assert_array_equal(ref.v_WE[held, 2], 0.0)
+    E_star = c.material.youngs_modulus / (1 - 0.49**2)
+    depth = np.array([hertz.indentation_depth(f, E_star, c.tool.radius)
+                      for f in ref.normal_force])
+    np.testing.assert_allclose(ref.p_WE[:, 2], pad.surface_height - depth,
+                               atol=1e-12)
+    free = ~held
+    np.testing.assert_array_equal(ref.p_WE[free], full.p_WE[free])
 
 
 def test_a_profile_that_asks_the_pad_to_pull_is_refused():
