@@ -58,3 +58,11 @@ def sliding_window(config, reference) -> SlidingWindow:
     high = min(float(config.task.max_normal_force), weight + limit,
                (limit - damping * speed) / mu if mu > 0.0 else np.inf)
     return SlidingWindow(low, float(high), speed, limit)
+
+
+def infeasibility_evidence(config, reference) -> str | None:
+    """The :class:`SlidingWindow` message when the window is empty (the
+    evidence that the sets cannot be met at the path's speed), else
+    None."""
+    window = sliding_window(config, reference)
+    return window.message() if window.empty else None

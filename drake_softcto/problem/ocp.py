@@ -37,6 +37,7 @@ from drake_softcto.problem.coupling import (
     coupling,
     coupling_jacobian,
 )
+from drake_softcto.problem.feasibility import infeasibility_evidence
 from drake_softcto.problem.references import (
     ForceProfile,
     Reference,
@@ -218,6 +219,11 @@ class SoftContactProblem:
         product in :meth:`calc_diff`).
         """
         return self.dynamics.hessians(x, u)
+
+    def infeasibility_evidence(self) -> str | None:
+        """As :meth:`~drake_softcto.problem.welded_ocp.
+        WeldedSoftContactProblem.infeasibility_evidence`."""
+        return infeasibility_evidence(self.config, self.reference)
 
     def project(self, zx: np.ndarray, zu: np.ndarray) -> tuple:
         # With input_bounds the input boxes are the DDP block's.

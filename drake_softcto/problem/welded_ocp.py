@@ -44,6 +44,7 @@ import numpy as np
 from drake_softcto.interpolation import linear_rows
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.costs import CostTargets, WeldedTrackingCost
+from drake_softcto.problem.feasibility import infeasibility_evidence
 from drake_softcto.problem.ocp import constraint_sets, task_reference
 from drake_softcto.problem.references import Reference
 from drake_softcto.robot import state_layout as L
@@ -175,6 +176,13 @@ class WeldedSoftContactProblem:
         w._full = self
         w.pad_belief = (1.0, 0.0)
         return w
+
+    def infeasibility_evidence(self) -> str | None:
+        """Why no plan can meet the sets, when the bound analysis shows
+        it (:func:`~drake_softcto.problem.feasibility.sliding_window`: no
+        normal force lets the tool slide at the path's speed within the
+        limits), else None (the ADMM's ``infeasible`` needs it)."""
+        return infeasibility_evidence(self.config, self.reference)
 
     def normal_at(self, q: np.ndarray) -> np.ndarray:
         """The surface's normal at the tip of posture ``q`` (the plane's

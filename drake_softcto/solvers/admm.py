@@ -126,9 +126,14 @@ tests below only say *when* to ask the judge:
   25; at 10^4 and above polishes are tried before the active set is
   found and most are refused;
 * ``max_iterations``: ``max_iterations`` ADMM iterations done;
-* ``infeasible``: some block's ``rho`` is at its maximum, ``r`` has not
-  decreased for ``stall_iterations`` iterations and is above ``1000
-  eps_abs``;
+* ``infeasible`` and ``stalled`` (rule ``infeasible``): some block's
+  ``rho`` is at its maximum, ``r`` has not decreased for
+  ``stall_iterations`` iterations and is above ``1000 eps_abs``; the
+  status is ``infeasible`` only when the problem gives evidence that its
+  sets cannot be met (an optional ``infeasibility_evidence() -> str |
+  None``, its reason in the message), else ``stalled``: a stalled
+  residual alone is no proof (measured: perturbed starts of the feasible
+  circle and eight ended here);
 * ``diverged``: the DDP block diverged (non-finite cost or trajectory);
 * ``numerical_failure``: the DDP block could not start (no finite
   rollout);
@@ -513,9 +518,8 @@ class ADMMSolver:
                 status = "converged"
                 break
             if self._infeasible(st, res):
-                status, rule = "infeasible", "infeasible"
-                message = ("the primal residual stalled at the largest "
-                           "penalty: the constraints cannot be met")
+                status, message = self._stall_outcome(st)
+                rule = "infeasible"
                 break
             self._balance(st, res, iteration)
         result = self._finish(st.x, st.u, status, message, run, start,
@@ -759,6 +763,20 @@ class ADMMSolver:
         return bool(np.max(st.rho) >= o.rho_max
                     and st.stalled >= o.stall_iterations
                     and res.r_pri > 1e3 * o.absolute_tolerance)
+
+    def _stall_outcome(self, st: _Splitting) -> tuple[str, str]:
+        """``(status, message)`` when rule ``infeasible`` fired:
+        ``infeasible`` with the problem's evidence, else ``stalled``
+        (module docstring)."""
+        stalled = ("the primal residual stalled at the largest penalty "
+                   f"(rho {float(np.max(st.rho)):.3g})")
+        evidence = getattr(self.problem, "infeasibility_evidence", None)
+        reason = evidence() if callable(evidence) else None
+        if reason:
+            return "infeasible", f"{stalled}: {reason}"
+        return "stalled", (f"{stalled}; the problem gives no evidence that "
+                           "its constraints cannot be met (a hard case or a "
+                           "poor start, not a proof of infeasibility)")
 
     def _balance(self, st: _Splitting, res: _Residuals, iteration: int
                  ) -> None:

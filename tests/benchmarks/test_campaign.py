@@ -87,6 +87,28 @@ def test_an_empty_window_is_named():
     assert "wrench_force_limit 0.5" in window.message()
 
 
+def test_the_problems_give_the_empty_window_as_evidence():
+    """The ADMM calls a stall ``infeasible`` only with this evidence:
+    both models' problems return the window's message when it is empty
+    and None when the limits leave a sliding force."""
+    from drake_softcto.planning import make_problem
+
+    tight = load_config(text="task: {path: line, duration: 1.0}\n"
+                             "solver: {horizon: 20}\n"
+                             "constraints: {wrench_force_limit: 0.5}\n")
+    for kind in ("welded", "paper"):
+        derivatives = "compiled" if kind == "welded" else "drake_autodiff"
+        config = load_config(text=f"model: {{kind: {kind}, derivatives: "
+                                  f"{derivatives}}}\n",
+                             defaults=tight)
+        evidence = make_problem(config).infeasibility_evidence()
+        assert evidence is not None
+        assert "wrench_force_limit 0.5 N leaves no sliding" in evidence
+    loose = load_config(text="constraints: {wrench_force_limit: 50}\n",
+                        defaults=tight)
+    assert make_problem(loose).infeasibility_evidence() is None
+
+
 def test_summary_flags_failures_and_false_positives():
     drawn = {"task": "line", "horizon": 50, "desired_normal_force": 5.0}
     rows = [

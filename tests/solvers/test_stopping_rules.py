@@ -183,3 +183,30 @@ def test_a_model_that_fails_is_a_status_not_an_exception():
     assert result.status == "numerical_failure"
     assert "no solution here" in result.message
     assert result.x_trj is not None and not result.stationary
+
+
+class _Evidenced(LQProblem):
+    """The infeasible LQ problem below, with a proof to give."""
+
+    def infeasibility_evidence(self):
+        return "x1 at knot 1 is -0.3, fixed by the start"
+
+
+def test_a_stalled_residual_is_infeasible_only_with_evidence():
+    """x1 >= 0 from knot 1, where the start fixes x1 = -0.3: the primal
+    residual stalls at the largest penalty. Without the problem's
+    evidence the status is ``stalled`` (a stall is no proof); with it,
+    ``infeasible`` and the evidence in the message."""
+    options = ADMMOptions(ddp_iterations=3, rho=1.0, rho_max=16.0,
+                          stall_iterations=5, max_iterations=400,
+                          polish=False)
+    plain = ADMMSolver(LQProblem(x1_min=0.0), options).solve(
+        np.zeros((N, 2)))
+    assert plain.status == "stalled" and plain.stopping_rule == "infeasible"
+    assert "no evidence" in plain.message
+    assert plain.max_constraint_violation > 0.29
+    proven = ADMMSolver(_Evidenced(x1_min=0.0), options).solve(
+        np.zeros((N, 2)))
+    assert proven.status == "infeasible"
+    assert proven.message.endswith("x1 at knot 1 is -0.3, fixed by the "
+                                   "start")
