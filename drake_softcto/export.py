@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_softcto.robot import state_layout as L
+from drake_softcto.paper import layout as L
 
 #: The KUKA FRI's rate [Hz].
 DEFAULT_RATE = 1000.0

@@ -6,7 +6,7 @@
     result = plan(load_config(text="task: {path: eight}"))
     print(result.status, result.summary()["normal_force_rmse_N"])
 
-:func:`plan` builds the :class:`~.problem.ocp.SoftContactProblem`, solves
+:func:`plan` builds the :class:`~.paper.problem.SoftContactProblem`, solves
 it with DDP-ADMM (or, with ``solver="ipopt"``/``"snopt"``, through
 Drake's ``MathematicalProgram``), and returns a :class:`PlanResult` with
 the trajectory, the solver's traces and the measured quality.
@@ -19,12 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_softcto.paper import layout as L
+from drake_softcto.paper.problem import SoftContactProblem
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.feasibility import sliding_window
-from drake_softcto.problem.ocp import SoftContactProblem
-from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
 from drake_softcto.provenance import package_version
-from drake_softcto.robot import state_layout as L
 from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
 from drake_softcto.solvers.crocoddyl_solvers import (
     SOLVER_NAMES as CROCODDYL_SOLVERS,
@@ -36,6 +35,7 @@ from drake_softcto.solvers.kkt import (
     kkt_report,
     supports_kkt,
 )
+from drake_softcto.welded.problem import WeldedSoftContactProblem
 
 SCHEMA_VERSION = 1
 #: ``sqp``: Gauss-Newton SQP with Clarabel QPs, ``sqp_osqp`` with OSQP
@@ -126,7 +126,7 @@ class PlanResult:
 
 
 #: The plan's metrics on a curved surface (``summary.json``'s
-#: ``surface``; :func:`~drake_softcto.problem.welded_ocp.surface_metrics`).
+#: ``surface``; :func:`~drake_softcto.welded.problem.surface_metrics`).
 SURFACE_METRICS = ("path_max_error_on_surface_m", "tool_axis_max_angle_deg",
                    "max_depth_error_m")
 

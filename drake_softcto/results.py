@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_softcto.interpolation import linear_rows
-from drake_softcto.robot import state_layout as L
+from drake_softcto.paper import layout as L
 
 
 def _jsonable(value):

@@ -11,9 +11,9 @@ benchmark (``softcto benchmark --only solvers``) runs the full tasks.
 
 import argparse
 
+from drake_softcto.paper.problem import SoftContactProblem
 from drake_softcto.planning import admm_options
 from drake_softcto.problem.config import load_config
-from drake_softcto.problem.ocp import SoftContactProblem
 from drake_softcto.solvers.admm import ADMMSolver
 from drake_softcto.solvers.evaluation import evaluate_solution
 from drake_softcto.solvers.mathematical_program import (

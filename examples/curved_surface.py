@@ -23,10 +23,10 @@ from pathlib import Path
 
 import yaml
 
+from drake_softcto.paper import layout as L
 from drake_softcto.planning import plan
 from drake_softcto.problem import config as cfg
 from drake_softcto.results import write_json, write_plan
-from drake_softcto.robot import state_layout as L
 from drake_softcto.simulation.execute import desired_from_plan
 from drake_softcto.simulation.validation import validate
 from drake_softcto.visualization.meshcat import playback_html

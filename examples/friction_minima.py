@@ -26,9 +26,9 @@ import numpy as np
 
 from drake_softcto import planning
 from drake_softcto.problem import config as cfg
-from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
 from drake_softcto.provenance import provenance
 from drake_softcto.solvers.admm import ADMMSolver
+from drake_softcto.welded.problem import WeldedSoftContactProblem
 
 
 def minima(task: str, speed: float, starts: int, scales: list[float],

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 from pydrake.geometry import Meshcat
 
+from drake_softcto.paper import layout as L
 from drake_softcto.planning import plan
 from drake_softcto.problem import config as cfg
-from drake_softcto.robot import state_layout as L
 from drake_softcto.simulation.execute import desired_from_plan, execute
 from drake_softcto.visualization.meshcat import playback_html
 

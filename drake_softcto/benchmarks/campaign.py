@@ -141,10 +141,10 @@ def draw_cases(count: int, seed: int) -> list[CampaignCase]:
 
 def _fixed(case: CampaignCase) -> dict:
     """The case's config with its ``fix`` set against its IK path."""
+    from drake_softcto.paper import layout as L
     from drake_softcto.planning import make_problem
     from drake_softcto.problem.config import load_config
     from drake_softcto.problem.feasibility import sliding_window
-    from drake_softcto.robot import state_layout as L
 
     config = {k: dict(v) for k, v in case.config.items()}
     if not case.fix:

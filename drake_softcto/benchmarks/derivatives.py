@@ -7,9 +7,9 @@ Measures, in one run on one trajectory:
   from the trajectory's states) and ``backward_us_per_knot`` (one DDP
   backward pass on the model's sizes, compiled or Python as ``backend``
   says) of the paper's 29-state model and of the welded 17-state model
-  (:mod:`drake_softcto.robot.welded_dynamics`) with each backend: Drake
+  (:mod:`drake_softcto.welded.dynamics`) with each backend: Drake
   AutoDiffXd, Pinocchio with numpy, Pinocchio with the compiled core
-  (:mod:`drake_softcto.robot.welded_compiled`, also
+  (:mod:`drake_softcto.welded.compiled`, also
   ``rollout_us_per_knot``), on the same arm states, forces and torques;
 * ``solve.{paper,welded}``: the circle (N = 100, default config and
   guess) planned with each model in the same run: time, iterations,
@@ -17,7 +17,7 @@ Measures, in one run on one trajectory:
   (tip path and normal force);
 
 * ``linearize_us_per_knot``: wall time of
-  :meth:`~drake_softcto.robot.discrete.DiscreteDynamics.linearize` on a
+  :meth:`~drake_softcto.paper.dynamics.DiscreteDynamics.linearize` on a
   trajectory of ``knots`` knots divided by ``knots``, median of
   ``repeats`` calls (arm derivatives on ``workers`` processes);
 * ``naive_autodiff_us_per_knot``: the same Jacobians by plain AutoDiffXd
@@ -42,8 +42,8 @@ import numpy as np
 
 from drake_softcto.contact import hertz
 from drake_softcto.contact.material import MaterialParameters
-from drake_softcto.robot import state_layout as L
-from drake_softcto.robot.discrete import DiscreteDynamics
+from drake_softcto.paper import layout as L
+from drake_softcto.paper.dynamics import DiscreteDynamics
 from drake_softcto.robot.kinematics import consistent_state, solve_tip_ik
 from drake_softcto.robot.models import (
     PadParameters,
@@ -51,8 +51,8 @@ from drake_softcto.robot.models import (
     make_welded_plant,
 )
 from drake_softcto.robot.tool import ToolParameters
-from drake_softcto.robot.welded_dynamics import WeldedDynamics
 from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
+from drake_softcto.welded.dynamics import WeldedDynamics
 
 
 def circle_trajectory(dynamics: DiscreteDynamics, knots: int,
@@ -136,10 +136,10 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
                                     repeats)
         backends = {}
         if pinocchio_available():
-            from drake_softcto.robot.welded_arm_pinocchio import (
+            from drake_softcto.welded.arm_pinocchio import (
                 PinocchioWeldedArm,
             )
-            from drake_softcto.robot.welded_compiled import (
+            from drake_softcto.welded.compiled import (
                 CompiledWeldedDynamics,
             )
 

@@ -10,7 +10,7 @@ A problem both libraries can state exactly:
   derivatives from one AutoDiffXd pass per knot). Crocoddyl's: Pinocchio
   from the same URDF (resolved through Drake's package map), with the
   model's ``armature`` set to Drake's reflected inertia
-  (:func:`~drake_softcto.robot.welded_arm_pinocchio.
+  (:func:`~drake_softcto.welded.arm_pinocchio.
   iiwa_pinocchio_model`); Pinocchio's ABA ignores joint damping, so a
   small Python actuation model applies ``tau = u - b qdot`` (its time is
   measured and reported);
@@ -233,8 +233,8 @@ class CompiledArmReachingProblem(PinocchioArmReachingProblem):
     """The Pinocchio problem with the hot paths of the welded model's
     compiled core: each forward pass in one call (``crba``,
     ``nonLinearEffects`` and the tip's placement per knot from Pinocchio,
-    the solve and the feedback compiled: :func:`~drake_softcto.robot.
-    welded_kernels.arm_step`), the cost reading the tips that pass
+    the solve and the feedback compiled: :func:`~drake_softcto.welded.
+    kernels.arm_step`), the cost reading the tips that pass
     computed, the linearization one ``computeABADerivatives`` and one
     frame Jacobian per knot. Its Drake twin (``joint_damping`` on) is
     :class:`ArmReachingProblem`; the Drake-side problem only supplies
@@ -248,7 +248,7 @@ class CompiledArmReachingProblem(PinocchioArmReachingProblem):
 
     def rollout_closed_loop(self, x0, u_ff, x_bar=None, K=None,
                             bounds=None):
-        from drake_softcto.robot.welded_kernels import arm_step
+        from drake_softcto.welded.kernels import arm_step
 
         if bounds is not None:
             raise ValueError("the reaching problem has no input bounds")
@@ -338,7 +338,7 @@ def crocoddyl_available() -> bool:
 
 
 def _pinocchio_model(problem: ArmReachingProblem):
-    from drake_softcto.robot.welded_arm_pinocchio import iiwa_pinocchio_model
+    from drake_softcto.welded.arm_pinocchio import iiwa_pinocchio_model
 
     pinocchio, model, _ = iiwa_pinocchio_model(problem.robot)
     joint = model.getJointId("iiwa_joint_7")

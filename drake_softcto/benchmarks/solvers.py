@@ -57,7 +57,7 @@ In one process and one run:
 * ``warm_start`` (optional; the cases then run on the paper model,
   whose 29 states ``perturbed_start`` moves, without the per-knot peers
   BoxFDDP and CSQP): per case, the problem one knot later
-  (:meth:`~drake_softcto.problem.ocp.SoftContactProblem.shift`: the
+  (:meth:`~drake_softcto.paper.problem.SoftContactProblem.shift`: the
   reference advanced, its end held) and the ADMM's converged plan shifted
   by one knot (its last input repeated, the last knot rolled out), the
   initial state moved 0.5 mm along the path's tangent plane (arm posture
@@ -86,6 +86,8 @@ from pathlib import Path
 import numpy as np
 
 from drake_softcto.benchmarks.cases import case_config, suite_cases
+from drake_softcto.paper import layout as L
+from drake_softcto.paper.problem import SoftContactProblem
 from drake_softcto.planning import (
     CROCODDYL_SOLVERS,
     SOLVERS,
@@ -94,8 +96,6 @@ from drake_softcto.planning import (
     plan,
 )
 from drake_softcto.problem.config import load_config
-from drake_softcto.problem.ocp import SoftContactProblem
-from drake_softcto.robot import state_layout as L
 from drake_softcto.solvers.admm import shift_knots
 from drake_softcto.solvers.evaluation import evaluate_solution
 from drake_softcto.solvers.kkt import kkt_report, supports_kkt

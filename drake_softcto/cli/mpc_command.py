@@ -182,8 +182,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _html(out: Path, world, trajectory: dict, rollouts: dict) -> None:
+    from drake_softcto.paper import layout as L
     from drake_softcto.problem import config as cfg
-    from drake_softcto.robot import state_layout as L
     from drake_softcto.visualization.meshcat import playback_html
 
     tool, pad = cfg.tool_parameters(world), cfg.pad_parameters(world)

@@ -94,8 +94,8 @@ def write_outputs(result, out: Path, html: bool) -> None:
     write_plan(result, out)
     plan_figures(out)
     if html:
+        from drake_softcto.paper import layout as L
         from drake_softcto.problem import config as cfg
-        from drake_softcto.robot import state_layout as L
         from drake_softcto.visualization.meshcat import playback_html
 
         x = result.x_trj

@@ -57,8 +57,8 @@ def _config_for(args: argparse.Namespace, task: str | None):
 
 def _html(out: Path, config, trajectory: dict, rollouts: dict,
           with_plan: bool) -> None:
+    from drake_softcto.paper import layout as L
     from drake_softcto.problem import config as cfg
-    from drake_softcto.robot import state_layout as L
     from drake_softcto.visualization.meshcat import playback_html
 
     tool, pad = cfg.tool_parameters(config), cfg.pad_parameters(config)

@@ -262,7 +262,7 @@ def contact_step(prm, F, v_E, v_p, mob_dt, kappa, dt, N, dF_dy,
     lost). The start depth is the force's along ``N_start`` less
     ``depth_loss``; ``Phi`` and ``S`` use ``N`` (on the plane both
     normals are ``N`` and the loss 0; on a curved surface,
-    :mod:`~drake_softcto.robot.welded_dynamics`, the tip's normal at the
+    :mod:`~drake_softcto.welded.dynamics`, the tip's normal at the
     start and at the predicted end, and the loss that makes the end depth
     the geometric one). Returns ``(F+, keep)``."""
     F_next = np.zeros(3)

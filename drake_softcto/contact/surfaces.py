@@ -14,7 +14,7 @@ surface (the tool's tip, on its axis):
 * the depth changes at the rate ``-N(p).v`` (``d phi / dt = N.v``);
   over a step of the welded model the contact step takes the geometric
   change ``phi(p_pred) - phi(p)`` to the tip's predicted end (:mod:`~
-  drake_softcto.robot.welded_dynamics`): the first-order ``dt N.v`` alone
+  drake_softcto.welded.dynamics`): the first-order ``dt N.v`` alone
   misses ``dt^2/2 v' H v`` (``H = dN/dp``), 4 mm over a 4 s circle on a
   0.3 m sphere at 100 knots.
 

@@ -204,7 +204,7 @@ def controller_sets(config: cfg.Config,
     """The planner's constraint sets (of ``planner`` if given)."""
     if planner is not None:
         return planner.full.sets
-    from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
+    from drake_softcto.welded.problem import WeldedSoftContactProblem
 
     return WeldedSoftContactProblem(config).sets
 

@@ -3,7 +3,7 @@
 :class:`RecedingHorizonPlanner` (no Drake systems): every update, at
 plan time ``t``, from the measured arm state and contact force, it plans
 ``mpc.horizon`` knots of ``solver.dt`` of the welded model toward the
-task's reference from ``t`` (:meth:`~drake_softcto.problem.welded_ocp.
+task's reference from ``t`` (:meth:`~drake_softcto.welded.problem.
 WeldedSoftContactProblem.window`; with ``mpc.limit_reference`` the force
 profile limited to the task's force bounds), warm-started from the
 previous solution shifted by the elapsed time (rolled out from the
@@ -24,7 +24,7 @@ Its first plan, before the task starts, is solved to convergence from
 the nominal start (as the offline plan is) and drives the first period.
 The settling before the task is re-planned too, every period, holding
 the task's start (its reference at plan time 0 at every knot:
-:meth:`~drake_softcto.problem.welded_ocp.WeldedSoftContactProblem.
+:meth:`~drake_softcto.welded.problem.WeldedSoftContactProblem.
 retarget` with ``hold``). Measured against the alternatives: one plan's
 gains held for the whole settling, with the force 4 N off its plan on a
 pad 2 mm lower (DDP's force gains are ~24 N m per N), threw the tool off
@@ -45,7 +45,7 @@ With ``mpc.estimate`` (:mod:`~drake_softcto.control.estimation`) the
 controller samples the measured force and the tip's height every period
 from station time 0, and each update plans with the latest estimate of
 the pad's stiffness and surface height
-(:meth:`~drake_softcto.problem.welded_ocp.WeldedSoftContactProblem.
+(:meth:`~drake_softcto.welded.problem.WeldedSoftContactProblem.
 set_pad_belief`: the model's law and the reference's tip height).
 
 :class:`MpcController` (a Drake ``LeafSystem``) runs it in the station
@@ -81,8 +81,8 @@ from pydrake.systems.framework import LeafSystem
 from drake_softcto.control.estimation import PadEstimator
 from drake_softcto.interpolation import linear_rows
 from drake_softcto.problem import config as cfg
-from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
 from drake_softcto.solvers.admm import ADMMSolver
+from drake_softcto.welded.problem import WeldedSoftContactProblem
 
 
 @dataclass

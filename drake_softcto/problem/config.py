@@ -300,7 +300,7 @@ class ModelConfig:
     """The planner's dynamics model. ``kind``: ``welded`` (default; 17
     states: the tool welded to the arm, contact force; inputs the joint
     torques; the wrench is recovered from the plan; see
-    ``drake_softcto.problem.welded_ocp``) or ``paper`` (the paper's 29
+    ``drake_softcto.welded.problem``) or ``paper`` (the paper's 29
     states: arm, free tool held by a coupling constraint, contact force;
     inputs the flange wrench and the joint torques; kept to reproduce the
     paper). The welded model is the default by measurement: it solves
@@ -310,8 +310,8 @@ class ModelConfig:
     diverges from round-off) in a fraction of the time.
     ``derivatives``: the welded model's backend, ``compiled`` (the
     default for the welded model: Pinocchio's C++ with the per-knot
-    arithmetic compiled by numba, :mod:`~drake_softcto.robot.
-    welded_compiled`), ``pinocchio`` (Pinocchio's analytic derivatives
+    arithmetic compiled by numba, :mod:`~drake_softcto.welded.
+    compiled`), ``pinocchio`` (Pinocchio's analytic derivatives
     of the same URDF with the contact and chain rule in numpy) or
     ``drake_autodiff`` (the reference; the paper's model always uses
     it); all three are tested equal to round-off; left unset, the

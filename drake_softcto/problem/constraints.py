@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_softcto.robot import state_layout as L
+from drake_softcto.paper import layout as L
 
 #: Root-solve iterations of the friction-boundary projection (bisection
 #: on a monotone function; 60 halvings reach round-off).

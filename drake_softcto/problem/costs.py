@@ -54,10 +54,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_softcto.paper import layout as L
 from drake_softcto.problem import so3
 from drake_softcto.problem.config import CostConfig
 from drake_softcto.problem.references import Reference
-from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.frame_kinematics import Kinematics
 
 
@@ -258,7 +258,7 @@ class TrackingCost(_KnotCost):
 
 class WeldedTrackingCost(_KnotCost):
     """The cost of the module docstring on the welded model (17 states,
-    7 torques; :mod:`drake_softcto.problem.welded_ocp`).
+    7 torques; :mod:`drake_softcto.welded.problem`).
 
     The free tool's terms act on the arm's FK: the tip position (the
     quadratic ``tip_position`` term besides the smooth pose norm) and

@@ -43,8 +43,8 @@ from __future__ import annotations
 import numpy as np
 
 from drake_softcto.autodiff import ops
+from drake_softcto.paper import layout as L
 from drake_softcto.problem import so3
-from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.frame_kinematics import Kinematics
 from drake_softcto.robot.tool_dynamics import (
     rotation_from_rpy,

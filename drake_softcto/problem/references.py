@@ -47,9 +47,9 @@ from pydrake.math import RotationMatrix
 from drake_softcto.autodiff import ops
 from drake_softcto.contact.force_model import ContactParameters, contact_force
 from drake_softcto.contact.surfaces import Surface, geodesic_curvature
+from drake_softcto.paper import layout as L
 from drake_softcto.problem.config import DEFAULT_SIZES, MAX_TILT_DEG
 from drake_softcto.problem.waypoints import Waypoints
-from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.kinematics import (
     consistent_state,
     solve_tip_ik,
@@ -394,7 +394,7 @@ def _arm_reference(robot: RobotModel, p_WE: np.ndarray, dt: float,
 def reference_inputs(dynamics, reference: Reference) -> np.ndarray:
     """Inputs that realize the reference step by step (knots 0..N-1):
     inverse dynamics of the discrete step
-    (:meth:`~drake_softcto.robot.discrete.DiscreteDynamics.
+    (:meth:`~drake_softcto.paper.dynamics.DiscreteDynamics.
     inverse_dynamics_input`)."""
     x = reference.x
     return np.array([dynamics.inverse_dynamics_input(x[i], x[i + 1], i)

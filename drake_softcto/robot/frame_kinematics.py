@@ -2,8 +2,8 @@
 
 What the costs and constraints read of forward kinematics, with its
 derivatives w.r.t. the arm states; produced by both models' dynamics
-(:mod:`drake_softcto.robot.discrete`, :mod:`drake_softcto.robot.
-welded_dynamics`).
+(:mod:`drake_softcto.paper.dynamics`, :mod:`drake_softcto.welded.
+dynamics`).
 """
 
 from __future__ import annotations

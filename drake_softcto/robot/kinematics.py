@@ -20,7 +20,7 @@ from pydrake.solvers import Solve
 
 from drake_softcto.autodiff import ops
 from drake_softcto.contact.force_model import ContactParameters, contact_force
-from drake_softcto.robot import state_layout as L
+from drake_softcto.paper import layout as L
 from drake_softcto.robot.models import RobotModel
 from drake_softcto.robot.tool_dynamics import (
     rpy_rates_from_angular_velocity,

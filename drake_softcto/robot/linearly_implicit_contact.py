@@ -59,7 +59,7 @@ def linearly_implicit_force(F: tuple, v_start: tuple, v_pred: tuple,
     start (the depth implied by the force uses its rate), ``v_pred`` the
     predicted end-of-step tip velocity ``v_p``, ``mobility_dt`` the 3x3
     ``dt Lambda`` (plain values: its derivatives are the caller's).
-    On a curved surface (:mod:`~drake_softcto.robot.welded_dynamics`)
+    On a curved surface (:mod:`~drake_softcto.welded.dynamics`)
     the start depth is the force's along ``N_start`` (the normal at the
     start) less ``depth_loss``, and ``N`` the normal at the predicted
     end (``None``, 0: ``N`` and no loss, the plane).

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from drake_softcto.paper import layout as L
 from drake_softcto.problem import config as cfg
-from drake_softcto.robot import state_layout as L
 from drake_softcto.simulation.station import (
     DesiredTrajectory,
     make_station,

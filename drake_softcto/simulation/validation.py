@@ -30,9 +30,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from drake_softcto.paper import layout as L
 from drake_softcto.problem import config as cfg
 from drake_softcto.results import along, knot_values, reference_normals
-from drake_softcto.robot import state_layout as L
 from drake_softcto.simulation.execute import (
     ExecutedRollout,
     desired_from_plan,

@@ -25,7 +25,7 @@ dense identity gradient, so a binding over all variables would cost
 ``O((42 N)^2)`` per evaluation; a window of 10 knots costs about what the
 batch linearization does (1 ms per knot here, 5 ms for a single knot).
 
-Problem protocol (implemented by :class:`~drake_softcto.problem.ocp.
+Problem protocol (implemented by :class:`~drake_softcto.paper.problem.
 SoftContactProblem`; the module knows nothing about robots): ``nx``,
 ``nu``, ``horizon``, ``x0``, ``variable_bounds()``,
 ``path_constraint_bounds()``, ``evaluate_block(x, u, first_knot)`` (path
@@ -47,7 +47,7 @@ machine, 2 cores; ADMM optimum 5.0688):
 
 * **variable scaling** (``variable_scaling``, on): the decision variables
   are the states and inputs in their units (:meth:`~drake_softcto.
-  problem.ocp.SoftContactProblem.variable_scale`: 1 rad, 0.1 rad/s,
+  paper.problem.SoftContactProblem.variable_scale`: 1 rad, 0.1 rad/s,
   1 cm, 0.1 rad, 0.1 m/s, 1 rad/s, 1 N; 0.1 N m, 1 N, 10 N m) and the
   defect rows are divided by their state's unit. Drake's
   ``SetVariableScaling`` is ignored by its IpoptSolver ("doesn't support

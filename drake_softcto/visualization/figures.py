@@ -22,13 +22,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from drake_softcto.contact.surfaces import tangent_frames  # noqa: E402
+from drake_softcto.paper import layout as L  # noqa: E402
 from drake_softcto.results import (  # noqa: E402
     along,
     read_summary,
     read_trajectory,
     reference_normals,
 )
-from drake_softcto.robot import state_layout as L  # noqa: E402
 
 
 def _save(fig, path: str | Path, dpi: int = 110) -> Path:

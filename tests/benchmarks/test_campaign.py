@@ -57,8 +57,8 @@ def test_joint_margins_keep_the_start_posture_feasible():
     of seed 0: the margin excluded the fixed start posture) are capped so
     the start keeps START_ROOM to the new limits, and the case says so;
     every margin case of the draw keeps the start feasible."""
+    from drake_softcto.paper import layout as L
     from drake_softcto.planning import make_problem
-    from drake_softcto.robot import state_layout as L
 
     cases = {c.name: c for c in campaign.draw_cases(100, seed=0)}
     margins = [c for c in cases.values() if c.family == "joint_margin"]

@@ -16,10 +16,10 @@ from drake_softcto.benchmarks.solvers import (
     perturbed_start,
     rejudge,
 )
+from drake_softcto.paper import layout as L
+from drake_softcto.paper.problem import SoftContactProblem
 from drake_softcto.planning import plan
 from drake_softcto.problem.config import load_config
-from drake_softcto.problem.ocp import SoftContactProblem
-from drake_softcto.robot import state_layout as L
 
 
 def _case(solver, horizon, time, cost, violation, task="circle",

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from drake_softcto.cli.main import main
+from drake_softcto.paper import layout as L
 from drake_softcto.problem.config import Config, config_to_yaml, load_config
-from drake_softcto.robot import state_layout as L
 
 SMALL = ("task: {duration: 2.0, size: 0.03}\n"
          "solver: {horizon: 30, workers: 1}\n")

@@ -134,7 +134,7 @@ def test_planner_belief_scales_the_law_and_moves_the_reference():
     """A window with the belief (0.7, +1.5 mm) steps as a problem built
     with the modulus times 0.7 and tracks the tip height of that law on
     a surface 1.5 mm higher."""
-    from drake_softcto.problem.welded_ocp import WeldedSoftContactProblem
+    from drake_softcto.welded.problem import WeldedSoftContactProblem
 
     config = load_config(text="task: {path: line, duration: 1.0}\n")
     full = WeldedSoftContactProblem(config)

@@ -242,7 +242,7 @@ def test_wrench_rows_are_in_the_local_frame():
     R = problem.reference.R_WS[:-1]
     local = np.concatenate([np.einsum("kji,kj->ki", R, W[:, :3]),
                             np.einsum("kji,kj->ki", R, W[:, 3:])], axis=1)
-    from drake_softcto.problem.welded_ocp import PATH_SCALE
+    from drake_softcto.welded.problem import PATH_SCALE
 
     assert np.allclose(c[:-1, 2:] * PATH_SCALE[2:], local)
     assert not np.allclose(local, W, atol=1e-3)  # the frames do turn

@@ -5,10 +5,11 @@ import pytest
 from scipy.optimize import NonlinearConstraint, minimize
 
 from drake_softcto.contact import hertz
+from drake_softcto.paper import layout as L
+from drake_softcto.paper.problem import SoftContactProblem, task_reference
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.constraints import _project_friction_set
 from drake_softcto.problem.coupling import coupling, coupling_jacobian
-from drake_softcto.problem.ocp import SoftContactProblem, task_reference
 from drake_softcto.problem.references import (
     ForceProfile,
     make_reference,
@@ -16,7 +17,6 @@ from drake_softcto.problem.references import (
     signed_curvature,
     timing,
 )
-from drake_softcto.robot import state_layout as L
 from drake_softcto.robot.frame_kinematics import Kinematics
 from drake_softcto.robot.models import make_arm_plant
 

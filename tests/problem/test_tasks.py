@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from drake_softcto.paper import layout as L
 from drake_softcto.planning import plan
 from drake_softcto.problem.config import load_config
-from drake_softcto.robot import state_layout as L
 
 SHORT = {"line": 0.06, "circle": 0.025, "eight": 0.03}
 DURATION = {"line": 2.0, "circle": 2.0, "eight": 3.0}

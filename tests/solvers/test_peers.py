@@ -8,7 +8,7 @@ import pytest
 
 from drake_softcto.planning import make_problem, plan
 from drake_softcto.problem.config import load_config
-from drake_softcto.problem.welded_ocp import PATH_SCALE
+from drake_softcto.welded.problem import PATH_SCALE
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from drake_softcto.robot import state_layout as L
+from drake_softcto.paper import layout as L
 from drake_softcto.visualization import figures
 
 RECORD = """

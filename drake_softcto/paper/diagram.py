@@ -10,7 +10,7 @@
       kappa, kappa_rate ─────────────────────────────► HertzContact
 
 Its continuous state is ``x`` in the layout of
-:mod:`drake_softcto.robot.state_layout` (plant, tool, contact in that
+:mod:`drake_softcto.paper.layout` (plant, tool, contact in that
 order) and its exported inputs are ``W_u``, ``tau_u``, ``kappa`` and
 ``kappa_rate``. Joint torques enter through the plant's
 ``applied_generalized_force`` port (the actuation port is fixed at zero,
@@ -34,7 +34,7 @@ from drake_softcto.autodiff import ops
 from drake_softcto.autodiff.ops import SCALAR_TYPES
 from drake_softcto.contact.contact_system import HertzContact
 from drake_softcto.contact.force_model import ContactParameters
-from drake_softcto.robot import state_layout as L
+from drake_softcto.paper import layout as L
 from drake_softcto.robot.models import RobotModel
 from drake_softcto.robot.tool import ToolParameters
 from drake_softcto.robot.tool_dynamics import (
@@ -224,7 +224,7 @@ class NaiveAutoDiffStep:
 
     def jacobian(self, x: np.ndarray, u: np.ndarray, knot: int
                  ) -> np.ndarray:
-        from drake_softcto.robot.discrete import seed_autodiff
+        from drake_softcto.paper.dynamics import seed_autodiff
 
         x_ad, u_ad = seed_autodiff(x, u)
         context = self._contexts[knot]

@@ -15,14 +15,14 @@ from drake_softcto.autodiff import BatchDual, ops
 from drake_softcto.contact import hertz
 from drake_softcto.contact.force_model import contact_force
 from drake_softcto.contact.material import MaterialParameters
-from drake_softcto.robot import state_layout as L
-from drake_softcto.robot.arm_dynamics import ParallelArmLinearizer
-from drake_softcto.robot.diagram import make_dynamics_diagram
-from drake_softcto.robot.discrete import (
+from drake_softcto.paper import layout as L
+from drake_softcto.paper.diagram import make_dynamics_diagram
+from drake_softcto.paper.dynamics import (
     DiscreteDynamics,
     max_stable_time_step,
     seed_autodiff,
 )
+from drake_softcto.robot.arm_dynamics import ParallelArmLinearizer
 from drake_softcto.robot.models import make_arm_plant
 from drake_softcto.robot.tool import ToolParameters
 from drake_softcto.robot.tool_contact_step import (

@@ -12,14 +12,14 @@ from drake_softcto.contact.normal_models import (
     KelvinVoigtModel,
 )
 from drake_softcto.contact.surfaces import Surface
-from drake_softcto.robot import welded_kernels as kernels
 from drake_softcto.robot.linearly_implicit_contact import (
     linearly_implicit_force,
 )
 from drake_softcto.robot.models import make_welded_plant
 from drake_softcto.robot.tool import ToolParameters
-from drake_softcto.robot.welded_compiled import CompiledWeldedDynamics
-from drake_softcto.robot.welded_dynamics import WeldedDynamics
+from drake_softcto.welded import kernels
+from drake_softcto.welded.compiled import CompiledWeldedDynamics
+from drake_softcto.welded.dynamics import WeldedDynamics
 
 Q0 = np.array([0.0, 0.6, 0.0, -1.3, 0.0, 1.2, 0.0])
 HERTZ = MaterialParameters().contact_parameters(0.04, 0.3)
@@ -213,7 +213,7 @@ def test_curved_surface_step_equals_drake_autodiff(robot, law, kind):
     """On a curved surface (normals at the tip and its predicted end, the
     geometric depth loss): the compiled model's rollout and Jacobians
     (their normal terms by rotation equivariance, :func:`~drake_softcto.
-    robot.welded_kernels.surface_partials`) against the Drake AutoDiffXd
+    welded.kernels.surface_partials`) against the Drake AutoDiffXd
     model, whose contact step carries BatchDual through the surface's
     geometry; and the step differs from the plane's."""
     n, dt = 5, 0.04

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from drake_softcto.benchmarks.cases import BINDING_CASES, binding_case_config
+from drake_softcto.paper import layout as L
 from drake_softcto.planning import make_problem, plan
 from drake_softcto.problem.config import ConfigError, load_config
-from drake_softcto.robot import state_layout as L
-from drake_softcto.robot import welded_layout as W
+from drake_softcto.welded import layout as W
 from tests.solvers.window_checks import check_window
 
 

@@ -1,8 +1,8 @@
 """The planning problem on the welded model (``model.kind: welded``).
 
 Same task, reference, cost terms and constraint sets as
-:class:`~drake_softcto.problem.ocp.SoftContactProblem`, on the 17-state
-model of :mod:`drake_softcto.robot.welded_dynamics` (state ``[q, qdot,
+:class:`~drake_softcto.paper.problem.SoftContactProblem`, on the 17-state
+model of :mod:`drake_softcto.welded.dynamics` (state ``[q, qdot,
 F_e]``, input the joint torques). What the paper's model has as states
 or inputs is here a function of them:
 
@@ -11,7 +11,7 @@ or inputs is here a function of them:
   the tool frame's orientation and angular velocity) and there is no
   coupling constraint;
 * the flange wrench ``W_u`` is the tool's inverse dynamics at each step
-  (:func:`~drake_softcto.robot.welded_dynamics.tool_wrench`); its effort
+  (:func:`~drake_softcto.welded.dynamics.tool_wrench`); its effort
   term is Gauss-Newton through its Jacobian.
 
 Constraint sets. The joint-position and joint-rate boxes and the effort
@@ -42,16 +42,16 @@ from types import SimpleNamespace
 import numpy as np
 
 from drake_softcto.interpolation import linear_rows
+from drake_softcto.paper import layout as L
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.costs import CostTargets, WeldedTrackingCost
 from drake_softcto.problem.feasibility import infeasibility_evidence
-from drake_softcto.problem.ocp import constraint_sets, task_reference
 from drake_softcto.problem.references import Reference
-from drake_softcto.robot import state_layout as L
-from drake_softcto.robot import welded_layout as W
+from drake_softcto.problem.task import constraint_sets, task_reference
 from drake_softcto.robot.models import make_welded_plant
-from drake_softcto.robot.welded_dynamics import WeldedDynamics
 from drake_softcto.solvers.ddp import QuadraticModel
+from drake_softcto.welded import layout as W
+from drake_softcto.welded.dynamics import WeldedDynamics
 
 #: Units of the path-constraint rows: normal force and friction margin
 #: [N], wrench torque [0.1 N m] and force [1 N].
@@ -68,7 +68,7 @@ class WeldedSoftContactProblem:
     def __init__(self, config: cfg.Config, workers: int | None = None,
                  limit_reference: bool = False):
         """``limit_reference``: track the force profile limited to the
-        task's force bounds (:func:`~drake_softcto.problem.ocp.
+        task's force bounds (:func:`~drake_softcto.problem.task.
         task_reference`; the MPC's ``mpc.limit_reference``)."""
         self.config = config
         solver = config.solver
@@ -137,7 +137,7 @@ class WeldedSoftContactProblem:
         and the compiled core; ``pinocchio``: Pinocchio's arm terms;
         ``drake_autodiff``: the reference) on ``horizon`` knots."""
         if self.backend == "compiled":
-            from drake_softcto.robot.welded_compiled import (
+            from drake_softcto.welded.compiled import (
                 CompiledWeldedDynamics,
             )
 
@@ -146,7 +146,7 @@ class WeldedSoftContactProblem:
                                           surface=self.surface)
         arm = None
         if self.backend == "pinocchio":
-            from drake_softcto.robot.welded_arm_pinocchio import (
+            from drake_softcto.welded.arm_pinocchio import (
                 PinocchioWeldedArm,
             )
 
@@ -444,7 +444,7 @@ class WeldedSoftContactProblem:
     def evaluate_block(self, x: np.ndarray, u: np.ndarray,
                        first_knot: int) -> dict:
         """Cost, steps and path rows of knots ``k0..k0+n`` (see
-        :meth:`~drake_softcto.problem.ocp.SoftContactProblem.
+        :meth:`~drake_softcto.paper.problem.SoftContactProblem.
         evaluate_block`; here the wrench rows depend on the interval's
         start and input)."""
         n = u.shape[0]

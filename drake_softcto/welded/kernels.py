@@ -1,15 +1,15 @@
 """The welded model's per-knot arithmetic compiled (numba).
 
 What Pinocchio's C++ does not give in the calls
-:class:`~drake_softcto.robot.welded_compiled.CompiledWeldedDynamics`
+:class:`~drake_softcto.welded.compiled.CompiledWeldedDynamics`
 makes (``crba``, ``nonLinearEffects``, the frame Jacobian; ABA and RNEA
-derivatives): the step of :mod:`~drake_softcto.robot.welded_dynamics`
+derivatives): the step of :mod:`~drake_softcto.welded.dynamics`
 (semi-implicit Euler on the arm, the linearly implicit contact step of
 :mod:`~drake_softcto.contact.compiled`), ``dJ/dq`` and the bias
 acceleration ``b = Jdot qdot`` of a serial chain of revolute joints in
 closed form with their derivatives, and the chain rule of the step's
-Jacobians (the same equations as :meth:`~drake_softcto.robot.
-welded_dynamics.WeldedDynamics.linearize`). Jacobians here are ``[J_w;
+Jacobians (the same equations as :meth:`~drake_softcto.welded.
+dynamics.WeldedDynamics.linearize`). Jacobians here are ``[J_w;
 J_v]`` (angular first), from Pinocchio's ``[J_v; J_w]``.
 """
 
@@ -40,7 +40,7 @@ def angular_first(J_pin, J):
 @njit(cache=True)
 def jacobian_derivative(J, J_q):
     """``J_q[r, j, k] = dJ[r, j] / dq_k`` of a revolute chain
-    (:func:`~drake_softcto.robot.welded_arm.revolute_jacobian_derivative`):
+    (:func:`~drake_softcto.welded.arm.revolute_jacobian_derivative`):
     ``w_k x J_j`` for ``k < j``, ``(0, w_j x J_v,k)`` for ``k >= j``."""
     for j in range(7):
         for k in range(7):
@@ -226,8 +226,8 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
 
 @njit(cache=True)
 def surface_step_terms(surf, p, p_pred, v_p, dt, N_k, dN_k, N_e, dN_e):
-    """The step's surface terms (:meth:`~drake_softcto.robot.
-    welded_dynamics.WeldedDynamics._surface_terms`): the normals and
+    """The step's surface terms (:meth:`~drake_softcto.welded.
+    dynamics.WeldedDynamics._surface_terms`): the normals and
     their ``dN/dp`` at the tip ``p`` and its predicted end ``p_pred``
     into the buffers, and the depth loss ``L = phi(p_pred) - phi(p) - dt
     N_e.v_p`` returned."""
@@ -296,7 +296,7 @@ def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
                S_inv_phi, keep, Z, d_qddot, dF_next, J_q, b, b_x, curved,
                N_k, dN_k, N_e, dN_e, dF_dd0, d0_part, J_pred):
     """The step's Jacobian ``Z = d x+ / d(x, u)`` (n, 17, 24) and its
-    parts (:meth:`~drake_softcto.robot.welded_dynamics.WeldedDynamics.
+    parts (:meth:`~drake_softcto.welded.dynamics.WeldedDynamics.
     linearize`): ``d qddot0`` from ABA's derivatives at the torques ``tau
     - D qdot + J_v^T F`` held fixed (plus ``M^-1 dJ_v^T F`` and ``-M^-1
     D``), ``d qddot+`` from RNEA's at ``qddot+`` (``-M^-1 (dRNEA -
@@ -566,7 +566,7 @@ def _inertia_d(R, dR, I_T, x, dx, out, d_out):
 @njit(cache=True)
 def tool_wrench(R, dR, w, dw, A, dA, F, dF, tool, W, dW):
     """The flange wrench ``W = [tau_B; f_B]`` (:func:`~drake_softcto.
-    robot.welded_dynamics.tool_wrench`: the tool's Newton-Euler equation
+    welded.dynamics.tool_wrench`: the tool's Newton-Euler equation
     solved for it) and ``dW`` (6, k) by forward mode, from ``R_WT``, the
     angular velocity ``w``, ``A = [w_dot; a_E]`` and the tip force ``F``
     with their derivatives (k columns). ``tool = [m, p_CE_T (3), p_CB_T

@@ -1,9 +1,9 @@
 """The welded model with Pinocchio's C++ and a compiled per-knot core.
 
 ``model.derivatives: compiled`` (the welded default): the equations of
-:mod:`~drake_softcto.robot.welded_dynamics` with the fewest library calls
+:mod:`~drake_softcto.welded.dynamics` with the fewest library calls
 per knot and the rest compiled by numba
-(:mod:`~drake_softcto.robot.welded_kernels`):
+(:mod:`~drake_softcto.welded.kernels`):
 
 * step (the rollouts' hot path): ``crba`` (``M`` with the rotor
   inertias, the joint placements and Jacobians), the tip's frame
@@ -18,7 +18,7 @@ per knot and the rest compiled by numba
   cache when the rollout just visited the knot.
 
 Equal to the Drake AutoDiff reference to round-off (values and
-derivatives, every normal law; ``tests/robot/test_welded_compiled.py``).
+derivatives, every normal law; ``tests/welded/test_compiled.py``).
 """
 
 from __future__ import annotations
@@ -32,12 +32,12 @@ import numpy as np
 from drake_softcto.contact import surfaces
 from drake_softcto.contact.compiled import law_parameters
 from drake_softcto.contact.surfaces import Surface
-from drake_softcto.robot import state_layout as L
-from drake_softcto.robot import welded_kernels as kernels
-from drake_softcto.robot import welded_layout as W
-from drake_softcto.robot.welded_arm import WeldedArmTerms
-from drake_softcto.robot.welded_arm_pinocchio import PinocchioWeldedArm
-from drake_softcto.robot.welded_dynamics import (
+from drake_softcto.paper import layout as L
+from drake_softcto.welded import kernels
+from drake_softcto.welded import layout as W
+from drake_softcto.welded.arm import WeldedArmTerms
+from drake_softcto.welded.arm_pinocchio import PinocchioWeldedArm
+from drake_softcto.welded.dynamics import (
     _TERM_FIELDS,
     WeldedDynamics,
     WeldedLinearization,
@@ -50,7 +50,7 @@ _NO_GAIN = np.zeros((1, W.NU, W.NX))
 
 
 class CompiledWeldedDynamics(WeldedDynamics):
-    """:class:`~drake_softcto.robot.welded_dynamics.WeldedDynamics` with
+    """:class:`~drake_softcto.welded.dynamics.WeldedDynamics` with
     the compiled step and linearization (module docstring); the other
     methods are the parent's, on the Pinocchio arm backend."""
 
@@ -77,13 +77,13 @@ class CompiledWeldedDynamics(WeldedDynamics):
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._WORLD = pin.Convention.WORLD
         self._arm_damping = np.ascontiguousarray(arm.damping)
-        #: ``[dt, N (3), damping (7)]`` (:func:`~drake_softcto.robot.
-        #: welded_kernels.step`).
+        #: ``[dt, N (3), damping (7)]`` (:func:`~drake_softcto.welded.
+        #: kernels.step`).
         self._consts = np.concatenate([[self.dt], self.N,
                                        self._arm_damping])
         t = self.tool
-        #: ``[m, p_CE_T, p_CB_T, I_T, g]`` (:func:`~drake_softcto.robot.
-        #: welded_kernels.tool_wrench`).
+        #: ``[m, p_CE_T, p_CB_T, I_T, g]`` (:func:`~drake_softcto.welded.
+        #: kernels.tool_wrench`).
         self._tool_consts = np.array((t.mass,) + t.p_CE_T + t.p_CB_T
                                      + t.inertia_T + t.gravity)
         _warm_up(self)
@@ -94,8 +94,8 @@ class CompiledWeldedDynamics(WeldedDynamics):
 
     # -- the step buffer ------------------------------------------------------
     def _allocate_steps(self, n: int) -> None:
-        """One buffer row per knot (:func:`~drake_softcto.robot.
-        welded_kernels.step`) with the parent's step rows as views of
+        """One buffer row per knot (:func:`~drake_softcto.welded.
+        kernels.step`) with the parent's step rows as views of
         it (kept when grown)."""
         K = kernels
         buf = np.zeros((n, K.BUF_WIDTH))
@@ -121,7 +121,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
     def _step_into(self, i: int, knot: int, x_trj, u_trj, u_ff, x_bar, K,
                    bounds) -> bool:
         """Step ``i`` of a rollout at ``knot``, in place (:func:`~drake_softcto.
-        robot.welded_kernels.step`): four Pinocchio calls, one compiled
+        welded.kernels.step`): four Pinocchio calls, one compiled
         call."""
         pin, model, data = self._pin, self._model, self._data
         q = x_trj[i, :7]

@@ -1,7 +1,7 @@
 """The welded arm's terms by Pinocchio's analytic derivatives (optional).
 
 ``model.derivatives: pinocchio``: the same interface as
-:class:`~drake_softcto.robot.welded_arm.DrakeWeldedArm`, from the same
+:class:`~drake_softcto.welded.arm.DrakeWeldedArm`, from the same
 URDF (resolved through the Drake parser's package map, so
 ``SOFTCTO_DRAKE_MODELS`` applies), with what Drake reads from Drake's
 own URDF tags added by hand:
@@ -16,12 +16,12 @@ own URDF tags added by hand:
 Derivatives (Carpentier and Mansard 2018): ``d qddot / d(q, qdot)`` at
 fixed torques and world tip force from ``computeRNEADerivatives`` at the
 given acceleration (``-M^-1 (dRNEA - dJ_v^T F)``, ``-M^-1 (dRNEA/dqdot +
-D)``); ``dJ/dq`` in closed form from ``J`` (:func:`~drake_softcto.robot.
-welded_arm.revolute_jacobian_derivative`, vectorized over knots); the
+D)``); ``dJ/dq`` in closed form from ``J`` (:func:`~drake_softcto.welded.
+arm.revolute_jacobian_derivative`, vectorized over knots); the
 bias acceleration's from
 ``getPointClassicAccelerationDerivatives`` and
 ``getFrameAccelerationDerivatives``. Cross-checked against Drake
-AutoDiffXd to 1e-8 (``tests/robot/test_welded_dynamics.py``); Drake
+AutoDiffXd to 1e-8 (``tests/welded/test_dynamics.py``); Drake
 stays the default and the reference.
 """
 
@@ -31,7 +31,7 @@ import numpy as np
 
 from drake_softcto.robot.models import RobotModel, make_parser
 from drake_softcto.robot.tool import X_FT
-from drake_softcto.robot.welded_arm import (
+from drake_softcto.welded.arm import (
     WeldedArmDerivatives,
     WeldedArmTerms,
     revolute_jacobian_derivative,

@@ -44,7 +44,7 @@ from pydrake.autodiffutils import InitializeAutoDiff
 
 from drake_softcto.autodiff import BatchDual, ops
 from drake_softcto.contact.force_model import ContactParameters
-from drake_softcto.robot import state_layout as L
+from drake_softcto.paper import layout as L
 from drake_softcto.robot.arm_dynamics import (
     ArmDynamics,
     ArmKinematics,
@@ -415,7 +415,7 @@ class DiscreteDynamics:
     def linearize_naive(self, x_trj: np.ndarray, u_trj: np.ndarray
                         ) -> tuple[np.ndarray, np.ndarray]:
         """Reference Jacobians: plain AutoDiffXd on all 42 variables."""
-        from drake_softcto.robot.diagram import NaiveAutoDiffStep
+        from drake_softcto.paper.diagram import NaiveAutoDiffStep
 
         if self._naive is None:
             self._naive = NaiveAutoDiffStep(self)

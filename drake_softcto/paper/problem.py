@@ -1,11 +1,12 @@
-"""The soft-contact optimal control problem, for the DDP-ADMM solver.
+"""The paper's soft-contact optimal control problem, for DDP-ADMM.
 
-:class:`SoftContactProblem` assembles, from a :class:`~.config.Config`:
-the arm-alone iiwa14 plant, the reference of the task
-(:mod:`.references`), the 29-state discrete dynamics
-(:class:`~drake_softcto.robot.discrete.DiscreteDynamics`), the cost
-(:mod:`.costs`), the coupling constraint (:mod:`.coupling`) and the
-projection sets (:mod:`.constraints`). It implements the problem
+:class:`SoftContactProblem` assembles, from a :class:`~drake_softcto.
+problem.config.Config`: the arm-alone iiwa14 plant, the reference of the
+task (:mod:`drake_softcto.problem.task`), the 29-state discrete dynamics
+(:class:`~drake_softcto.paper.dynamics.DiscreteDynamics`), the cost
+(:mod:`drake_softcto.problem.costs`), the coupling constraint
+(:mod:`drake_softcto.problem.coupling`) and the projection sets
+(:mod:`drake_softcto.problem.constraints`). It implements the problem
 protocol of :mod:`drake_softcto.solvers.admm` (``step``, ``calc``,
 ``calc_diff``, the selections, ``project``, the violations); the solvers
 know nothing about robots.
@@ -14,22 +15,22 @@ The initial state is the reference at ``t = 0``: the tool preloaded in
 contact, ``F_z(0) = F_d(0)``, on the arm's tool frame at the IK posture.
 The default initial guess (``solver.initial_guess: hold``) holds that
 state at every knot with the quasi-static input that keeps it still
-(:meth:`~drake_softcto.robot.discrete.DiscreteDynamics.
+(:meth:`~drake_softcto.paper.dynamics.DiscreteDynamics.
 quasi_static_input`); the solver has to find the motion and the force.
-``ik`` starts at the IK trajectory of :mod:`.references` instead. Neither
-is a rollout (the free tool's tilt is unstable, a held state drifts off),
-so the first DDP iteration rolls out around the guess with its LQR
-feedback (``initial_is_rollout = False``).
+``ik`` starts at the IK trajectory of :mod:`drake_softcto.problem.
+references` instead. Neither is a rollout (the free tool's tilt is
+unstable, a held state drifts off), so the first DDP iteration rolls
+out around the guess with its LQR feedback (``initial_is_rollout =
+False``).
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from drake_softcto.paper import layout as L
+from drake_softcto.paper.dynamics import DiscreteDynamics
 from drake_softcto.problem import config as cfg
-from drake_softcto.problem.constraints import ConstraintSets
 from drake_softcto.problem.costs import CostTargets, TrackingCost
 from drake_softcto.problem.coupling import (
     COUPLING_BAND,
@@ -38,64 +39,16 @@ from drake_softcto.problem.coupling import (
     coupling_jacobian,
 )
 from drake_softcto.problem.feasibility import infeasibility_evidence
-from drake_softcto.problem.references import (
-    ForceProfile,
-    Reference,
-    make_reference,
-    reference_inputs,
-)
-from drake_softcto.problem.waypoints import read_waypoints
-from drake_softcto.robot import state_layout as L
-from drake_softcto.robot.discrete import DiscreteDynamics
+from drake_softcto.problem.references import Reference, reference_inputs
+from drake_softcto.problem.task import constraint_sets, task_reference
 from drake_softcto.robot.frame_kinematics import Kinematics
-from drake_softcto.robot.models import joint_limits, make_arm_plant
+from drake_softcto.robot.models import make_arm_plant
 from drake_softcto.robot.tool_contact_step import ContactStepError
 from drake_softcto.solvers.admm import shift_knots
 from drake_softcto.solvers.ddp import QuadraticModel
 
 #: Rows of the coupling a transcription states (see evaluate_block).
 NLP_COUPLING_ROWS = slice(6, 12)
-
-
-def task_reference(config: cfg.Config, robot, contact, pad,
-                   limited: bool = False) -> Reference:
-    """The reference of ``config.task`` (path, force profile, waypoints
-    file) on ``robot``'s tool tip, for either model; ``limited``: the
-    force profile limited to ``[task.min_normal_force,
-    task.max_normal_force]``."""
-    task = config.task
-    bounds = ((task.min_normal_force, task.max_normal_force) if limited
-              else (-math.inf, math.inf))
-    profile = ForceProfile(task.force_profile, task.desired_normal_force,
-                           task.force_amplitude, task.force_period,
-                           *bounds)
-    waypoints = (read_waypoints(task.waypoints_file)
-                 if task.path == "waypoints" else None)
-    return make_reference(robot, contact, pad, task.path, task.duration,
-                          int(config.solver.horizon), profile, task.size,
-                          waypoints, cfg.surface_of(config))
-
-
-def constraint_sets(config: cfg.Config, robot, tool_mass: float,
-                    kappa: np.ndarray) -> ConstraintSets:
-    """The projection block's sets of ``config.constraints`` and
-    ``config.task`` on ``robot``'s joint limits, for either model."""
-    limits = joint_limits(robot.plant, robot.iiwa)
-    c, task = config.constraints, config.task
-    margin = c.joint_limit_margin
-    force, torque = c.wrench_force_limit, c.wrench_torque_limit
-    return ConstraintSets(
-        q_lower=limits["position_lower"] + margin,
-        q_upper=limits["position_upper"] - margin,
-        v_limit=(c.velocity_limit_fraction * limits["velocity"]
-                 if c.enforce_velocity_limits else None),
-        wrench_limit=np.array([torque] * 3 + [force] * 3),
-        effort_limit=c.effort_limit_fraction * limits["effort"],
-        min_normal_force=task.min_normal_force,
-        max_normal_force=task.max_normal_force,
-        friction_coefficient=config.material.friction_coefficient,
-        rolling_friction=config.material.rolling_friction,
-        tool_mass=tool_mass, kappa=kappa)
 
 
 class SoftContactProblem:
@@ -221,7 +174,7 @@ class SoftContactProblem:
         return self.dynamics.hessians(x, u)
 
     def infeasibility_evidence(self) -> str | None:
-        """As :meth:`~drake_softcto.problem.welded_ocp.
+        """As :meth:`~drake_softcto.welded.problem.
         WeldedSoftContactProblem.infeasibility_evidence`."""
         return infeasibility_evidence(self.config, self.reference)
 

@@ -2,11 +2,11 @@
 
 The tool is welded to the flange (:func:`~drake_softcto.robot.models.
 make_welded_plant`); the state is ``[q, qdot, F_e]``
-(:mod:`drake_softcto.robot.welded_layout`). One step of length ``dt``:
+(:mod:`drake_softcto.welded.layout`). One step of length ``dt``:
 
 * arm, semi-implicit Euler: ``qddot+ = M^-1 (tau - ID_0 + J_v^T F+)``,
   ``qdot+ = qdot + dt qddot+``, ``q+ = q + dt qdot+``
-  (:mod:`drake_softcto.robot.welded_arm`);
+  (:mod:`drake_softcto.welded.arm`);
 * contact, linearly implicit (:mod:`drake_softcto.robot.
   linearly_implicit_contact`): the tip's end-of-step velocity is
   ``v+ = J_v (qdot + dt qddot+) = v_f + dt Lambda F+`` with the mobility
@@ -58,8 +58,7 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from drake_softcto.autodiff import BatchDual, ops
 from drake_softcto.contact.force_model import ContactParameters
 from drake_softcto.contact.surfaces import Surface, generic_frame
-from drake_softcto.robot import state_layout as L
-from drake_softcto.robot import welded_layout as W
+from drake_softcto.paper import layout as L
 from drake_softcto.robot.frame_kinematics import Kinematics
 from drake_softcto.robot.linearly_implicit_contact import (
     linearly_implicit_force,
@@ -70,7 +69,8 @@ from drake_softcto.robot.tool_dynamics import (
     ToolInertia,
     rpy_rates_from_angular_velocity,
 )
-from drake_softcto.robot.welded_arm import DrakeWeldedArm, WeldedArmTerms
+from drake_softcto.welded import layout as W
+from drake_softcto.welded.arm import DrakeWeldedArm, WeldedArmTerms
 
 _EYE3 = np.eye(3)
 _TERM_FIELDS = ("M_inv", "J", "bias", "qddot", "p_WE", "R_WT")
@@ -172,7 +172,7 @@ class WeldedDynamics:
         horizon: number of intervals N (contexts for N+1 knots).
         kappa: signed path curvature at the knots (zeros if None).
         surface_normal: N in world (the plane's).
-        arm: the arm backend (default :class:`~.welded_arm.
+        arm: the arm backend (default :class:`~.arm.
             DrakeWeldedArm`).
         surface: a curved :class:`~drake_softcto.contact.surfaces.
             Surface` (the step then takes the surface's normals at the tip
@@ -260,7 +260,7 @@ class WeldedDynamics:
             raise ValueError(
                 f"solver.dt = {self.dt:g} s exceeds the stability bound "
                 f"{bound:.4g} s of the welded model's explicit joint "
-                "damping (see drake_softcto.robot.welded_dynamics); use a "
+                "damping (see drake_softcto.welded.dynamics); use a "
                 "smaller solver.dt (a larger solver.horizon)")
 
     # -- values ---------------------------------------------------------

@@ -22,7 +22,7 @@ from drake_softcto.robot.tool_dynamics import (
     tool_accelerations,
     tool_kinematics,
 )
-from drake_softcto.robot.welded_dynamics import WeldedDynamics
+from drake_softcto.welded.dynamics import WeldedDynamics
 
 Q0 = np.array([0.0, 0.6, 0.0, -1.3, 0.0, 1.2, 0.0])
 
@@ -216,7 +216,7 @@ def test_float_contact_step_equals_the_generic_step():
 def test_pinocchio_backend_matches_drake_autodiff(dynamics):
     """The optional backend: same URDF (armature, damping, tool added by
     hand), terms and derivatives equal to Drake's to 1e-8."""
-    from drake_softcto.robot.welded_arm_pinocchio import PinocchioWeldedArm
+    from drake_softcto.welded.arm_pinocchio import PinocchioWeldedArm
 
     drake, pin = dynamics.arm, PinocchioWeldedArm(dynamics.robot)
     rng = np.random.default_rng(2)
@@ -236,7 +236,7 @@ def test_pinocchio_backend_matches_drake_autodiff(dynamics):
 
 
 def test_revolute_jacobian_derivative_matches_autodiff(dynamics):
-    from drake_softcto.robot.welded_arm import revolute_jacobian_derivative
+    from drake_softcto.welded.arm import revolute_jacobian_derivative
 
     q = Q0[None] + 0.2
     terms = dynamics.arm.terms([0], q, np.zeros((1, 7)))
