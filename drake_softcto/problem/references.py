@@ -250,8 +250,8 @@ def make_reference(robot: RobotModel, contact: ContactParameters,
         kappa_ds = np.gradient(kappa, s)
     F_d, F_d_rate = profile(times, duration)
     if waypoints is not None and waypoints.normal_force is not None:
-        F_d, F_d_rate = profile.limited(
-            waypoints.force(s), np.gradient(waypoints.force(s), times))
+        F_w = waypoints.force(s)
+        F_d, F_d_rate = profile.limited(F_w, np.gradient(F_w, times))
     if waypoints is not None:
         _check_reachable(robot, pad, contact, waypoints, float(F_d[0]),
                          surface)
