@@ -36,9 +36,15 @@ The rows with ``crocoddyl_actuation: cpp`` compare the same problem
 without damping (``ReachingTask(joint_damping=False)``, on both sides),
 where Crocoddyl runs its C++ ``ActuationModelFull`` with no Python in
 its loop, against our DDP on :class:`CompiledArmReachingProblem` (each
-the median of three solves in one run; both to convergence, Crocoddyl's
-``th_stop`` 1e-9, ours the relative decrement 1e-9); the damped rows
-(``crocoddyl_actuation: python``) are the labelled extra.
+the median of three solves in one run, interleaved; both to
+convergence). Ours runs with Crocoddyl's FDDP settings
+(``ours_settings: crocoddyl``, :data:`CROCODDYL_SETTINGS`: its first
+regularization 1e-9 and its ``th_stop`` 1e-9 as our threshold on the
+decrement, each solver its own test) and with our defaults (first
+regularization 1e-6, the relative decrement 1e-9: ``ours_default_*``).
+Iterations count linearizations (backward passes) on both sides; the
+returned costs' distance to the best of the three is beside them. The
+damped rows (``crocoddyl_actuation: python``) are the labelled extra.
 """
 
 from __future__ import annotations
@@ -313,17 +319,29 @@ class CompiledArmReachingProblem(PinocchioArmReachingProblem):
         return self._model(x, u, qddot_x, M_inv, p, J)
 
 
+#: Our DDP with Crocoddyl's FDDP settings (its ``reg_min`` 1e-9 as the
+#: first regularization, its ``th_stop`` 1e-9 as an absolute threshold
+#: on our decrement): the ``settings: crocoddyl`` runs of the C++ rows.
+CROCODDYL_SETTINGS = {"initial_regularization": 1e-9,
+                      "absolute_tolerance": 1e-9}
+
+
 def solve_ours(problem: ArmReachingProblem, tolerance: float = 1e-9,
-               max_iterations: int = 200) -> dict:
+               max_iterations: int = 200, **options) -> dict:
     """Our DDP on the reaching problem (after one warm-up linearization,
-    which starts the worker processes)."""
+    which starts the worker processes); ``options``: more
+    :class:`~drake_softcto.solvers.ddp.DDPOptions` (e.g.
+    :data:`CROCODDYL_SETTINGS`). ``iterations`` counts linearizations
+    (backward passes), ``steps`` the accepted steps."""
     x, u = problem.initial_guess()
     problem.calc_diff(x, u)
     start = time.perf_counter()
     result = DDPSolver(problem, DDPOptions(
-        max_iterations=max_iterations, tolerance=tolerance)).solve(u, x)
+        max_iterations=max_iterations, tolerance=tolerance,
+        **options)).solve(u, x)
     elapsed = time.perf_counter() - start
     return {"time_s": elapsed, "iterations": int(result.iterations),
+            "steps": int(sum(a > 0.0 for a in result.trace.step_size)),
             "cost": float(result.cost), "status": result.status,
             "x_trj": result.x_trj, "u_trj": result.u_trj}
 
@@ -421,9 +439,14 @@ def solve_crocoddyl(problem: ArmReachingProblem, max_iterations: int = 200,
     solver.th_stop = threshold
     x, u = problem.initial_guess()
     start = time.perf_counter()
-    solver.solve(list(x), list(u), max_iterations, False)
+    converged = solver.solve(list(x), list(u), max_iterations, False)
     elapsed = time.perf_counter() - start
-    return {"time_s": elapsed, "iterations": int(solver.iter),
+    # ``solver.iter`` is the 0-based index of the iteration that stopped
+    # (FDDP tests ``th_stop`` after that iteration's step): iter + 1
+    # linearizations and steps (checked against a callback in the tests).
+    return {"time_s": elapsed, "iterations": min(int(solver.iter) + 1,
+                                                 max_iterations),
+            "converged": bool(converged),
             "cost": float(solver.cost),
             "python_actuation_time_s": timer["s"],
             "x_trj": np.array(solver.xs), "u_trj": np.array(solver.us)}
@@ -491,23 +514,41 @@ def _cpp_comparison(n: int, repeats: int = 3) -> dict:
     task = ReachingTask(joint_damping=False)
     ours_problem = CompiledArmReachingProblem(task, n)
     croc_problem = ArmReachingProblem(task, n, workers=1)
+    ours, mine, croc = [], [], []
     try:
-        ours = [solve_ours(ours_problem) for _ in range(repeats)]
-        croc = [solve_crocoddyl(croc_problem) for _ in range(repeats)]
+        for _ in range(repeats):  # interleaved: the same machine state
+            ours.append(solve_ours(ours_problem, **CROCODDYL_SETTINGS))
+            mine.append(solve_ours(ours_problem))
+            croc.append(solve_crocoddyl(croc_problem))
     finally:
         ours_problem.close()
         croc_problem.close()
-    t_ours = float(np.median([r["time_s"] for r in ours]))
-    t_croc = float(np.median([r["time_s"] for r in croc]))
+
+    def median(runs):
+        return float(np.median([r["time_s"] for r in runs]))
+
+    t_ours, t_mine, t_croc = median(ours), median(mine), median(croc)
+    best = min(r[0]["cost"] for r in (ours, mine, croc))
     return {
         "ours_backend": "compiled",
+        "ours_settings": "crocoddyl",
+        "ours_options": dict(CROCODDYL_SETTINGS, tolerance=1e-9),
         "ours_time_s": t_ours,
         "ours_iterations": ours[0]["iterations"],
+        "ours_steps": ours[0]["steps"],
         "ours_cost": ours[0]["cost"],
+        "ours_cost_above_best": ours[0]["cost"] - best,
         "ours_status": ours[0]["status"],
+        "ours_default_time_s": t_mine,
+        "ours_default_iterations": mine[0]["iterations"],
+        "ours_default_steps": mine[0]["steps"],
+        "ours_default_cost_above_best": mine[0]["cost"] - best,
+        "ours_default_over_crocoddyl_time": t_mine / t_croc,
         "crocoddyl_time_s": t_croc,
         "crocoddyl_iterations": croc[0]["iterations"],
+        "crocoddyl_steps": croc[0]["iterations"],
         "crocoddyl_cost": croc[0]["cost"],
+        "crocoddyl_cost_above_best": croc[0]["cost"] - best,
         "our_cost_of_crocoddyl_solution": ours_problem.calc(
             croc[0]["x_trj"], croc[0]["u_trj"]),
         "ours_over_crocoddyl_time": t_ours / t_croc,

@@ -752,8 +752,9 @@ def markdown(section: dict) -> str:
         lines += ["", f"## Peer check: {reach['task']}", "",
                   "| N | Crocoddyl actuation | joint damping | ours "
                   "(backend) | ours [s] | ours it | Crocoddyl [s] | "
-                  "Crocoddyl it | cost difference | ours / Crocoddyl |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+                  "Crocoddyl it | cost difference | ours / Crocoddyl | "
+                  "ours at our defaults / Crocoddyl |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in reach["cases"]:
             # (Rows saved before the actuation label: the damped one.)
             gap = (r["ours_cost"] - r["crocoddyl_cost"]
@@ -768,10 +769,16 @@ def markdown(section: dict) -> str:
                 f"{_fmt(r.get('crocoddyl_time_s'), '.4f')} | "
                 f"{r.get('crocoddyl_iterations', '-')} | "
                 f"{_fmt(gap, '.1e')} | "
-                f"{_fmt(r.get('ours_over_crocoddyl_time'), '.2f')} |")
+                f"{_fmt(r.get('ours_over_crocoddyl_time'), '.2f')} | "
+                f"{_fmt(r.get('ours_default_over_crocoddyl_time'), '.2f')}"
+                " |")
         lines.append("\nThe comparison at Crocoddyl's best is the C++ "
-                     "row; the Python row carries a Python actuation "
-                     "callback on Crocoddyl's side (joint damping).")
+                     "row (ours with Crocoddyl's first regularization and "
+                     "threshold, `ours_settings: crocoddyl`; the last "
+                     "column ours at our defaults); the Python row "
+                     "carries a Python actuation callback on Crocoddyl's "
+                     "side (joint damping). Iterations count "
+                     "linearizations on both sides.")
         if not reach["crocoddyl"]:
             lines.append("\nCrocoddyl is not installed (pip install "
                          "'drake-softcto[bench]').")

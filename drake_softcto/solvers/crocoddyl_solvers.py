@@ -331,7 +331,11 @@ def solve_with_crocoddyl(problem, solver: str, x_init: np.ndarray,
         ok, failure = False, str(error).strip().splitlines()[0]
     solve_time = time.perf_counter() - start
     x, u = np.array(s.xs), np.array(s.us)
-    iterations = int(s.iter)
+    # ``s.iter`` is the 0-based index of the last iteration (both
+    # solvers stop inside the loop): iter + 1 linearizations, unless the
+    # loop ran out.
+    last = int(s.iter)
+    iterations = min(last + 1, int(o.max_iterations))
     if ok:
         status, message = "converged", (
             f"{solver}: its own stopping test passed")
@@ -340,7 +344,7 @@ def solve_with_crocoddyl(problem, solver: str, x_init: np.ndarray,
     elif capped or (csqp and s.max_solve_time_reached):
         status, message = "time_limit", (f"{solver}: stopped at the "
                                          f"{o.time_limit:g} s cap")
-    elif iterations >= o.max_iterations - 1:
+    elif last >= o.max_iterations - 1:
         status, message = "max_iterations", (
             f"{solver}: {o.max_iterations} iterations")
     else:

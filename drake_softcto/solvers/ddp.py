@@ -386,6 +386,7 @@ class DDPSolver:
         status, message = "max_iterations", "iteration limit reached"
         iteration = 0
         model = None  # the local model at (x, u), once computed
+        measured = False  # expected_reduction is the decrement at model
         for iteration in range(1, o.max_iterations + 1):
             if time.perf_counter() - start > o.time_limit:
                 status, message = "time_limit", "time limit reached"
@@ -409,9 +410,13 @@ class DDPSolver:
                                         K)
             k, K, dV1, dV2 = backward
             expected_full = -(dV1 + dV2)
+            # At the least regularization this pass is the decrement's
+            # own (:meth:`_decrement`): not computed twice.
+            measured = self.regularization <= o.min_regularization
             if (expected_full < self._threshold(cost)
-                    and self._decrement(model, hessians, u) < self._threshold(
-                        cost)):
+                    and (measured or self._decrement(model, hessians, u)
+                         < self._threshold(cost))):
+                measured = True
                 status, message = "converged", "expected reduction below " \
                     "tolerance"
                 self._record(trace, cost, 0.0, expected_full, 0.0, start)
@@ -449,7 +454,7 @@ class DDPSolver:
                 model = None  # no measure: not stationary
             if model is not None:
                 self._decrement(model, hessians, u)
-        elif model is not None:
+        elif model is not None and not measured:
             self._decrement(model, hessians, u)
         return self._result(x, u, cost, status, iteration, message, trace, k,
                             K, measured=model is not None)

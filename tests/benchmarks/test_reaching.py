@@ -36,3 +36,47 @@ def test_compiled_reaching_problem_equals_the_pinocchio_one():
     finally:
         ref.close()
         fast.close()
+
+
+def test_crocoddyl_iterations_count_its_linearizations():
+    """``solve_crocoddyl``'s count (``solver.iter`` is a 0-based index)
+    equals the iterations its callback sees, and both solvers reach the
+    same optimum on the reaching problem."""
+    import pytest
+
+    crocoddyl = pytest.importorskip("crocoddyl")
+    from drake_softcto.benchmarks import reaching
+
+    task = ReachingTask(joint_damping=False)
+    problem = reaching.ArmReachingProblem(task, 20, workers=1)
+    seen = []
+
+    class Count(crocoddyl.CallbackAbstract):
+        def __init__(self):
+            crocoddyl.CallbackAbstract.__init__(self)
+
+        def __call__(self, solver):
+            seen.append(solver.iter)
+
+    original = crocoddyl.SolverFDDP
+
+    class Counted(original):
+        def __init__(self, *args):
+            original.__init__(self, *args)
+            self.setCallbacks([Count()])
+
+    crocoddyl.SolverFDDP = Counted
+    try:
+        croc = reaching.solve_crocoddyl(problem)
+    finally:
+        crocoddyl.SolverFDDP = original
+    fast = CompiledArmReachingProblem(task, 20)
+    try:
+        ours = reaching.solve_ours(fast, **reaching.CROCODDYL_SETTINGS)
+    finally:
+        fast.close()
+        problem.close()
+    assert croc["converged"]
+    assert croc["iterations"] == len(seen) >= 2
+    # Within the threshold both stop at (a decrement of 1e-9).
+    assert abs(ours["cost"] - croc["cost"]) <= 1e-9

@@ -2,6 +2,7 @@
 linearizations; a regularization that does not depend on input units."""
 
 import numpy as np
+import pytest
 
 from drake_softcto.solvers.admm import ADMMOptions, ADMMSolver
 from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
@@ -38,6 +39,33 @@ def test_no_new_linearization_after_a_rejected_line_search():
     # The point never moved: one linearization served every iteration.
     assert len(set(problem.points)) == 1
     assert len(problem.points) == 1
+
+
+def test_a_decrement_at_the_least_regularization_is_not_recomputed():
+    """At ``min_regularization`` the main loop's backward pass is the
+    decrement's own: the LQ problem converges in two iterations with two
+    backward passes (not four), and reports the same decrement as one
+    measured on its own at the returned iterate."""
+    options = DDPOptions(max_iterations=5, tolerance=1e-10,
+                         initial_regularization=1e-9,
+                         min_regularization=1e-9)
+    solver = DDPSolver(_DDPView(LQProblem()), options)
+    passes = []
+    original = solver.backward_pass
+
+    def counted(*args, **kwargs):
+        passes.append(solver.regularization)
+        return original(*args, **kwargs)
+
+    solver.backward_pass = counted
+    result = solver.solve(np.zeros((N, 2)))
+    assert result.status == "converged"
+    assert result.iterations == 2
+    assert len(passes) == result.iterations
+    check = DDPSolver(_DDPView(LQProblem()), options)
+    model = check.problem.calc_diff(result.x_trj, result.u_trj)
+    assert check._decrement(model, None, result.u_trj) == pytest.approx(
+        result.expected_reduction, rel=1e-12, abs=1e-18)
 
 
 def test_regularization_is_measured_in_the_inputs_units():
