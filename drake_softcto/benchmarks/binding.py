@@ -1,8 +1,10 @@
 """Every binding set on the circle, solved from the default guess and
 judged (``softcto benchmark --only binding``): the cases of
 :data:`~drake_softcto.benchmarks.cases.BINDING_CASES` (one set each)
-and :data:`~drake_softcto.benchmarks.cases.COMBINED_CASES` (the wrench
-and force sets together) at each horizon, with ADMM and DDP iteration
+, :data:`~drake_softcto.benchmarks.cases.COMBINED_CASES` (the wrench
+and force sets together) and :data:`~drake_softcto.benchmarks.cases.
+PROFILE_CASES` (the force sets under constant and ramp or sine profiles,
+the torque limit) at each horizon, with ADMM and DDP iteration
 counts, the solve time, the KKT judge's report and the sets found
 active."""
 
@@ -14,14 +16,16 @@ from collections.abc import Callable
 from drake_softcto.benchmarks.cases import (
     BINDING_CASES,
     COMBINED_CASES,
+    PROFILE_CASES,
     binding_case_config,
 )
 
 
 def binding_sets(name: str) -> tuple[str, ...]:
     """The sets case ``name`` makes bind."""
-    if name in COMBINED_CASES:
-        return COMBINED_CASES[name][2]
+    for cases in (COMBINED_CASES, PROFILE_CASES):
+        if name in cases:
+            return cases[name][2]
     return (name,)
 
 
@@ -33,7 +37,8 @@ def run(horizons: list[int], progress: Callable[[str], None] | None = None
 
     rows = []
     for horizon in horizons:
-        for name in (*sorted(BINDING_CASES), *sorted(COMBINED_CASES)):
+        for name in (*sorted(BINDING_CASES), *sorted(COMBINED_CASES),
+                     *sorted(PROFILE_CASES)):
             config = load_config(text=binding_case_config(name, horizon))
             start = time.perf_counter()
             result = plan(config)

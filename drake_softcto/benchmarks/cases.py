@@ -59,6 +59,36 @@ COMBINED_CASES = {
         ("wrench_force", "max_normal_force")),
 }
 
+#: The other profiles of the force sets and the torque limit (the
+#: certified-convergence issue's list): name -> (task keys, extra config,
+#: the sets that bind). The start state is at F_d(0), so a constant
+#: profile's bound sits at its target: it binds where the free plan
+#: leaves it (the free circle's force stays within ~2 mN of 5 N).
+PROFILE_CASES = {
+    # Constant 5 N, capped at 5 N.
+    "max_normal_force_constant": (
+        ", duration: 2.0, max_normal_force: 5.0", "",
+        ("max_normal_force",)),
+    # F_d(t) ramps from 5 N to 7 N, capped at 6 N.
+    "max_normal_force_ramp": (
+        ", duration: 2.0, force_profile: ramp, force_amplitude: 2.0, "
+        "max_normal_force: 6.0", "", ("max_normal_force",)),
+    # Constant 5 N, floored at 5 N.
+    "min_normal_force_constant": (
+        ", duration: 2.0, min_normal_force: 5.0", "",
+        ("min_normal_force",)),
+    # F_d(t) = 5 + sin(2 pi t): troughs at 4 N, floored at 4.5 N.
+    "min_normal_force_sine": (
+        ", duration: 2.0, force_profile: sine, force_amplitude: 1.0, "
+        "force_period: 1.0, min_normal_force: 4.5", "",
+        ("min_normal_force",)),
+    # The flange torque peaks at ~0.58 N m (friction and inertia at the
+    # tool's 0.14 m); 0.5 N m allowed.
+    "wrench_torque": (", duration: 2.0",
+                      "constraints: {wrench_torque_limit: 0.5}\n",
+                      ("wrench_torque",)),
+}
+
 #: The constrained suite (the benchmark issue's four variants).
 CONSTRAINED = ("wrench_force", "max_normal_force", "joint_positions",
                "centripetal_friction")
@@ -70,7 +100,7 @@ def binding_case_config(name: str, horizon: int = 30,
                         solver_keys: str = "") -> str:
     """The config text of binding case ``name`` at ``horizon`` (with
     further ``solver_keys``, e.g. ``", time_limit: 600"``)."""
-    cases = {**BINDING_CASES, **COMBINED_CASES}
+    cases = {**BINDING_CASES, **COMBINED_CASES, **PROFILE_CASES}
     if name not in cases:
         raise ValueError(f"unknown binding case {name!r} (one of "
                          f"{', '.join(sorted(cases))})")

@@ -12,6 +12,7 @@ import pytest
 
 from drake_softcto.benchmarks.cases import (
     BINDING_CASES,
+    PROFILE_CASES,
     binding_case_config,
 )
 from drake_softcto.planning import plan
@@ -33,6 +34,19 @@ def test_binding_set_is_found_met_and_reported(name):
     # violation.
     _certify(result, plan(result.config, "snopt",
                           warm_start=(result.model_x, result.model_u)))
+
+
+@pytest.mark.parametrize("name", sorted(PROFILE_CASES))
+def test_force_profiles_and_the_torque_limit_bind_and_converge(name):
+    """The force sets under constant and ramp or sine profiles, and the
+    wrench torque limit: certified, the set active and met."""
+    (binding,) = PROFILE_CASES[name][2]
+    result = plan(load_config(text=binding_case_config(name, 30)))
+    assert result.status == "converged", result.message
+    assert result.kkt is not None and result.kkt.passed
+    assert result.active_constraints[binding] > 0
+    assert result.max_constraint_violation <= 1e-4
+    assert result.iterations <= 120
 
 
 def test_joint_limit_at_n100_ends_with_an_active_set_step():
