@@ -318,10 +318,78 @@ class WeldedTrackingCost(_KnotCost):
                          fk(kin.V_WE_x[:, :3]) if jacobians else None))
         return terms
 
+    def _kernel_arguments(self, x: np.ndarray, u: np.ndarray,
+                          kin: Kinematics, k: np.ndarray) -> tuple:
+        """The arrays :mod:`~drake_softcto.problem.cost_kernels` reads:
+        the kinematics' values, the targets at knots ``k``, the local
+        frames (identity on the plane), the knots' factors."""
+        ref, w, n1 = self.ref, self.w, x.shape[0]
+        c = np.ascontiguousarray
+        curved = ref.R_WS is not None
+        R_d = (ref.R_WS[k] if curved
+               else np.broadcast_to(np.eye(3), (n1, 3, 3)).copy())
+        w_t = ref.w_WS[k] if ref.w_WS is not None else np.zeros((n1, 3))
+        return ((c(x), c(u), c(kin.p_WE), c(kin.v_WE), c(kin.w_WT),
+                 c(kin.R_WT)),
+                (ref.force[k], ref.p_WE[k], ref.v_WE[k], c(w_t), ref.q[k],
+                 ref.qdot[k], ref.u[k[:u.shape[0]]], c(R_d), curved,
+                 self.knot_weight[k], self.W_F, self._state_weights,
+                 np.array([w.pose_tracking, w.pose_tracking_smoothing,
+                           self.w_R]), c(self.R_W), c(self.R_tau)))
+
+    @property
+    def _state_weights(self) -> np.ndarray:
+        w = self.w
+        return np.array([w.tip_position, w.tip_velocity,
+                         w.tool_angular_velocity, w.joint_posture,
+                         w.joint_velocity], dtype=float)
+
     def calc(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
              wrench: np.ndarray, knots=None) -> np.ndarray:
         """Cost per knot (knots 0..N, inputs 0..N-1; or the knots
-        ``knots``, the inputs those of the first ``u.shape[0]``)."""
+        ``knots``, the inputs those of the first ``u.shape[0]``), by
+        :func:`~drake_softcto.problem.cost_kernels.cost_values`
+        (:meth:`calc_numpy` the reference)."""
+        from drake_softcto.problem import cost_kernels
+
+        k = self._knots(x, knots)
+        values, rest = self._kernel_arguments(x, u, kin, k)
+        cost = np.empty(x.shape[0])
+        if not cost_kernels.cost_values(
+                *values, np.ascontiguousarray(wrench, dtype=float), *rest,
+                cost):
+            raise ValueError("rotation error too close to pi for the SO(3) "
+                             "log")
+        return cost
+
+    def calc_diff(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
+                  wrench: np.ndarray, wrench_x: np.ndarray,
+                  wrench_u: np.ndarray, knots=None) -> tuple:
+        """``(l_x, l_u, l_xx, l_uu, l_ux)``, Gauss-Newton but for the
+        smooth pose norm (exact); ``knots`` as in :meth:`calc`; by
+        :func:`~drake_softcto.problem.cost_kernels.cost_derivatives`
+        (:meth:`calc_diff_numpy` the reference)."""
+        from drake_softcto.problem import cost_kernels
+
+        k = self._knots(x, knots)
+        n1, n = x.shape[0], u.shape[0]
+        values, rest = self._kernel_arguments(x, u, kin, k)
+        c = np.ascontiguousarray
+        out = (np.zeros((n1, 17)), np.zeros((n, 7)),
+               np.zeros((n1, 17, 17)), np.zeros((n, 7, 7)),
+               np.zeros((n, 7, 17)))
+        if not cost_kernels.cost_derivatives(
+                *values, c(kin.p_WE_x), c(kin.V_WE_x),
+                c(wrench, dtype=float), c(wrench_x, dtype=float),
+                c(wrench_u, dtype=float), *rest, *out):
+            raise ValueError("rotation error too close to pi for the SO(3) "
+                             "log")
+        l_x, l_u, l_xx, l_uu, l_ux = out
+        return l_x, l_u, l_xx, l_uu, l_ux
+
+    def calc_numpy(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
+                   wrench: np.ndarray, knots=None) -> np.ndarray:
+        """:meth:`calc` in numpy (the reference of the compiled one)."""
         k = self._knots(x, knots)
         cost = np.zeros(x.shape[0])
         for r, weight, _ in self._residuals(x, kin, k, jacobians=False):
@@ -336,11 +404,12 @@ class WeldedTrackingCost(_KnotCost):
                            + np.sum(self.R_tau * e_tau * e_tau, axis=1))
         return cost
 
-    def calc_diff(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
-                  wrench: np.ndarray, wrench_x: np.ndarray,
-                  wrench_u: np.ndarray, knots=None) -> tuple:
-        """``(l_x, l_u, l_xx, l_uu, l_ux)``, Gauss-Newton but for the
-        smooth pose norm (exact); ``knots`` as in :meth:`calc`."""
+    def calc_diff_numpy(self, x: np.ndarray, u: np.ndarray,
+                        kin: Kinematics, wrench: np.ndarray,
+                        wrench_x: np.ndarray, wrench_u: np.ndarray,
+                        knots=None) -> tuple:
+        """:meth:`calc_diff` in numpy (the reference of the compiled
+        one)."""
         k = self._knots(x, knots)
         n1, n = x.shape[0], u.shape[0]
         l_x = np.zeros((n1, 17))

@@ -142,8 +142,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
             p_pred[:] = self.arm.tip_point(q_pred)
             mode = 2
         ok = kernels.step(*args, mode, q_pred, p_pred)
-        self._stepped_keys[knot] = (x_trj[i].tobytes(),
-                                    u_trj[i].tobytes())
+        self._remember_step(knot, x_trj[i], u_trj[i])
         return ok
 
     def step(self, x: np.ndarray, u: np.ndarray, knot: int = 0
@@ -354,6 +353,9 @@ def _warm_up(dynamics: CompiledWeldedDynamics) -> None:
     _gram(model, np.zeros((3, W.NX, 2)), np.zeros((2, W.NU, 2)),
           1e-9 * np.eye(W.NU))
     dynamics.forget_steps()
+    from drake_softcto.problem import cost_kernels
+
+    cost_kernels.warm_up()
     elapsed = time.perf_counter() - start
     if elapsed > 5.0:
         print(f"drake_softcto: compiled the per-knot core in "

@@ -206,10 +206,13 @@ class WeldedDynamics:
             raise ValueError(f"kappa needs {horizon} knot values "
                              f"(got {kappa.shape[0]})")
         self.kappa = kappa
-        #: The last step at each knot: its ``(x, u)`` bytes by knot, and
-        #: its arm terms, F+ and qddot+ in row ``knot`` of buffers made up
-        #: front (grown if a step comes past them).
-        self._stepped_keys: dict = {}
+        #: The last step at each knot: its ``(x, u)`` in row ``knot`` of
+        #: ``_stepped_x``/``_stepped_u`` (``_stepped_ok`` where one was
+        #: taken), and its arm terms, F+ and qddot+ in row ``knot`` of
+        #: buffers made up front (grown if a step comes past them).
+        self._stepped_x = np.zeros((horizon + 1, W.NX))
+        self._stepped_u = np.zeros((horizon + 1, W.NU))
+        self._stepped_ok = np.zeros(horizon + 1, dtype=bool)
         self._allocate_steps(horizon + 1)
         plant = robot.plant
         self.damping = np.array([
@@ -232,7 +235,25 @@ class WeldedDynamics:
 
     def forget_steps(self) -> None:
         """Drop the cached steps (after ``kappa`` changed in place)."""
-        self._stepped_keys.clear()
+        self._stepped_ok[:] = False
+
+    def _remember_step(self, knot: int, x: np.ndarray, u: np.ndarray
+                       ) -> None:
+        """Record that the step buffers' row ``knot`` is the step from
+        ``(x, u)``."""
+        if knot >= self._stepped_ok.shape[0]:
+            m = 2 * (knot + 1)
+            for name, width in (("_stepped_x", W.NX), ("_stepped_u", W.NU)):
+                grown = np.zeros((m, width))
+                old = getattr(self, name)
+                grown[:old.shape[0]] = old
+                setattr(self, name, grown)
+            ok = np.zeros(m, dtype=bool)
+            ok[:self._stepped_ok.shape[0]] = self._stepped_ok
+            self._stepped_ok = ok
+        self._stepped_x[knot] = x
+        self._stepped_u[knot] = u
+        self._stepped_ok[knot] = True
 
     def set_contact(self, contact: ContactParameters) -> None:
         """Model ``contact`` from now on (an estimate of the pad; the
@@ -242,10 +263,16 @@ class WeldedDynamics:
 
     def _hits(self, knots, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Mask of the knots whose last step was from ``(x[i], u[i])``."""
-        keys = self._stepped_keys
-        return np.array([keys.get(int(k)) == (x[i].tobytes(),
-                                              u[i].tobytes())
-                         for i, k in enumerate(knots)], dtype=bool)
+        knots = np.asarray(knots, dtype=int).reshape(-1)
+        hit = np.zeros(knots.shape[0], dtype=bool)
+        inside = knots < self._stepped_ok.shape[0]
+        k = knots[inside]
+        hit[inside] = (self._stepped_ok[k]
+                       & np.all(self._stepped_x[k] == x[:knots.shape[0]][
+                           inside], axis=1)
+                       & np.all(self._stepped_u[k] == u[:knots.shape[0]][
+                           inside], axis=1))
+        return hit
 
     def max_time_step(self, q: np.ndarray) -> float:
         """``2 / lambda_max(M^-1 D)`` at posture ``q`` (module doc)."""
@@ -373,7 +400,7 @@ class WeldedDynamics:
         qddot_next = qddot + B @ (F_next - F)
         self._step_F_next[knot], self._step_qddot_next[knot] = (
             F_next, qddot_next)
-        self._stepped_keys[int(knot)] = (x.tobytes(), u.tobytes())
+        self._remember_step(int(knot), x, u)
         v_next = v + dt * qddot_next
         return np.concatenate([q + dt * v_next, v_next, F_next])
 

@@ -177,12 +177,14 @@ def test_no_kernel_compiles_inside_a_solve():
     from drake_softcto import linalg
     from drake_softcto.contact import compiled
     from drake_softcto.planning import make_problem, plan
+    from drake_softcto.problem import cost_kernels
     from drake_softcto.problem.config import load_config
     from drake_softcto.solvers import riccati
 
     def signatures():
         return {f"{m.__name__}.{n}": len(getattr(m, n).signatures)
-                for m in (kernels, riccati, compiled, linalg)
+                for m in (kernels, riccati, compiled, linalg,
+                          cost_kernels)
                 for n in dir(m) if hasattr(getattr(m, n), "signatures")}
 
     config = load_config(text="task: {path: line, duration: 0.8, "
@@ -271,3 +273,43 @@ def test_large_spheres_converge_and_the_plane_is_kept(robot):
     flat = plane.rollout(x[0], u)
     assert np.max(np.abs(a - b)) < 2e-3 * np.max(np.abs(a - flat))
     assert np.max(np.abs(a - flat)) < 1e-2 * np.max(np.abs(flat))
+
+
+@pytest.mark.parametrize("surface", ["plane", "sphere"])
+def test_compiled_cost_equals_the_numpy_cost(surface):
+    """The welded cost's values and derivatives by the compiled kernels
+    against its numpy methods, at a perturbed trajectory (all knots, and
+    a subset of knots as the transcription evaluates them), on the plane
+    and on a sphere (local frames and angular-velocity targets)."""
+    from drake_softcto.planning import make_problem
+    from drake_softcto.problem.config import load_config
+
+    text = "task: {path: circle, size: 0.02}\nsolver: {horizon: 12}\n"
+    if surface == "sphere":
+        text += "surface: {kind: sphere, radius: 0.3}\n"
+    problem = make_problem(load_config(text=text))
+    rng = np.random.default_rng(7)
+    x, u = problem.initial_guess()
+    x = x + 1e-3 * rng.standard_normal(x.shape)
+    u = u + 0.1 * rng.standard_normal(u.shape)
+    lin = problem.dynamics.linearize(x, u)
+    kin, cost = lin.kinematics, problem.cost
+    if surface == "sphere":
+        assert cost.ref.R_WS is not None and cost.ref.w_WS is not None
+    args = (x, u, kin, lin.wrench)
+    np.testing.assert_allclose(cost.calc(*args), cost.calc_numpy(*args),
+                               rtol=1e-12, atol=1e-12)
+    d_args = (*args, lin.wrench_x, lin.wrench_u)
+    for a, b in zip(cost.calc_diff(*d_args), cost.calc_diff_numpy(*d_args),
+                    strict=True):
+        scale = 1.0 + np.max(np.abs(b))
+        assert np.max(np.abs(a - b)) <= 1e-12 * scale
+    knots = np.array([3, 7, 12])
+    sub = (x[knots], u[knots[:2]], kin.rows(knots), lin.wrench[knots[:2]])
+    np.testing.assert_allclose(cost.calc(*sub, knots),
+                               cost.calc_numpy(*sub, knots), rtol=1e-12,
+                               atol=1e-12)
+    d_sub = (*sub, lin.wrench_x[knots[:2]], lin.wrench_u[knots[:2]])
+    for a, b in zip(cost.calc_diff(*d_sub, knots),
+                    cost.calc_diff_numpy(*d_sub, knots), strict=True):
+        assert np.max(np.abs(a - b)) <= 1e-12 * (1.0 + np.max(np.abs(b)))

@@ -110,7 +110,7 @@ def test_wrench_after_a_rollout_reuses_its_steps_exactly(dynamics):
     x = dynamics.rollout(x[0], u)
     assert dynamics._stepped(np.arange(6), x[:6], u) is not None
     kin, W_u = dynamics.kinematics_and_wrench(x, u)
-    dynamics._stepped_keys.clear()
+    dynamics.forget_steps()
     kin_batch, W_batch = dynamics.kinematics_and_wrench(x, u)
     np.testing.assert_allclose(W_u, W_batch, rtol=0, atol=1e-12)
     np.testing.assert_allclose(kin.v_WE, kin_batch.v_WE, rtol=0,
