@@ -198,7 +198,13 @@ class ADMMOptions:
     polish: bool = True
     polish_iterations: int = 30
     polish_tolerance: float = 1e-9
-    polish_rounds: int = 6
+    #: Method-of-multipliers rounds of a polish (module docstring of
+    #: :meth:`ADMMSolver._polish`). 15 by measurement (the campaign's 21
+    #: capped profiles, seed 0): 18 certified against 16 with 6, none
+    #: lost, the converged ones in up to 2.3x fewer iterations (the
+    #: rounds ran out with the held force rows 1-5e-4 N from their
+    #: bounds).
+    polish_rounds: int = 15
     polish_penalty_factor: float = 1000.0
     polish_cost_allowance: float = 1e-5
     #: Active-set steps of a polish: held components released because
