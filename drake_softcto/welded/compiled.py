@@ -116,6 +116,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
             view(K.BUF_P, (3,)), view(K.BUF_R, (3, 3)))
         self._step_F_next = view(K.BUF_F_NEXT, (3,))
         self._step_qddot_next = view(K.BUF_QDDOT_NEXT, (7,))
+        self._allocate_keys(n)
 
     # -- values -------------------------------------------------------------
     def _step_into(self, i: int, knot: int, x_trj, u_trj, u_ff, x_bar, K,

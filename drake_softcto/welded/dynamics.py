@@ -209,10 +209,8 @@ class WeldedDynamics:
         #: The last step at each knot: its ``(x, u)`` in row ``knot`` of
         #: ``_stepped_x``/``_stepped_u`` (``_stepped_ok`` where one was
         #: taken), and its arm terms, F+ and qddot+ in row ``knot`` of
-        #: buffers made up front (grown if a step comes past them).
-        self._stepped_x = np.zeros((horizon + 1, W.NX))
-        self._stepped_u = np.zeros((horizon + 1, W.NU))
-        self._stepped_ok = np.zeros(horizon + 1, dtype=bool)
+        #: buffers made up front (grown together if a step comes past
+        #: them: :meth:`_allocate_steps`, :meth:`_allocate_keys`).
         self._allocate_steps(horizon + 1)
         plant = robot.plant
         self.damping = np.array([
@@ -232,6 +230,19 @@ class WeldedDynamics:
             qddot_next[:m] = self._step_qddot_next
         self._step_rows = rows
         self._step_F_next, self._step_qddot_next = F_next, qddot_next
+        self._allocate_keys(n)
+
+    def _allocate_keys(self, n: int) -> None:
+        """The step cache's keys for knots 0..n-1 (keeping those held),
+        beside the step buffers of :meth:`_allocate_steps`."""
+        keys = (np.zeros((n, W.NX)), np.zeros((n, W.NU)),
+                np.zeros(n, dtype=bool))
+        if hasattr(self, "_stepped_ok"):
+            m = self._stepped_ok.shape[0]
+            for new, old in zip(keys, (self._stepped_x, self._stepped_u,
+                                       self._stepped_ok), strict=True):
+                new[:m] = old
+        self._stepped_x, self._stepped_u, self._stepped_ok = keys
 
     def forget_steps(self) -> None:
         """Drop the cached steps (after ``kappa`` changed in place)."""
@@ -240,17 +251,7 @@ class WeldedDynamics:
     def _remember_step(self, knot: int, x: np.ndarray, u: np.ndarray
                        ) -> None:
         """Record that the step buffers' row ``knot`` is the step from
-        ``(x, u)``."""
-        if knot >= self._stepped_ok.shape[0]:
-            m = 2 * (knot + 1)
-            for name, width in (("_stepped_x", W.NX), ("_stepped_u", W.NU)):
-                grown = np.zeros((m, width))
-                old = getattr(self, name)
-                grown[:old.shape[0]] = old
-                setattr(self, name, grown)
-            ok = np.zeros(m, dtype=bool)
-            ok[:self._stepped_ok.shape[0]] = self._stepped_ok
-            self._stepped_ok = ok
+        ``(x, u)`` (the buffers, keys included, already hold the row)."""
         self._stepped_x[knot] = x
         self._stepped_u[knot] = u
         self._stepped_ok[knot] = True
@@ -264,14 +265,13 @@ class WeldedDynamics:
     def _hits(self, knots, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Mask of the knots whose last step was from ``(x[i], u[i])``."""
         knots = np.asarray(knots, dtype=int).reshape(-1)
-        hit = np.zeros(knots.shape[0], dtype=bool)
+        n = knots.shape[0]
+        hit = np.zeros(n, dtype=bool)
         inside = knots < self._stepped_ok.shape[0]
         k = knots[inside]
         hit[inside] = (self._stepped_ok[k]
-                       & np.all(self._stepped_x[k] == x[:knots.shape[0]][
-                           inside], axis=1)
-                       & np.all(self._stepped_u[k] == u[:knots.shape[0]][
-                           inside], axis=1))
+                       & np.all(self._stepped_x[k] == x[:n][inside], axis=1)
+                       & np.all(self._stepped_u[k] == u[:n][inside], axis=1))
         return hit
 
     def max_time_step(self, q: np.ndarray) -> float:
