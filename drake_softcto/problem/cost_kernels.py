@@ -56,12 +56,9 @@ def _left_jacobian_inverse(theta, out) -> None:
 
 
 @njit(cache=True)
-def _state_terms(i, x, p_WE, v_WE, w_WT, force_t, p_t, v_t, w_t, q_t, qd_t,
-                 R_d, curved, W_F, weights, r_F):
-    """The force residual (in the local frame when ``curved``) into
-    ``r_F`` and the value of the quadratic state terms at row ``i``."""
-    w_tp, w_tv, w_tav, w_jp, w_jv = (weights[0], weights[1], weights[2],
-                                     weights[3], weights[4])
+def _force_residual(i, x, force_t, R_d, curved, r_F) -> None:
+    """The force residual at row ``i`` into ``r_F`` (in the local frame,
+    ``R_d' e``, when ``curved``)."""
     e = np.empty(3)
     for a in range(3):
         e[a] = x[i, 14 + a] - force_t[i, a]
@@ -71,6 +68,16 @@ def _state_terms(i, x, p_WE, v_WE, w_WT, force_t, p_t, v_t, w_t, q_t, qd_t,
                 + R_d[i, 2, a] * e[2]
         else:
             r_F[a] = e[a]
+
+
+@njit(cache=True)
+def _state_terms(i, x, p_WE, v_WE, w_WT, force_t, p_t, v_t, w_t, q_t, qd_t,
+                 R_d, curved, W_F, weights, r_F):
+    """The force residual into ``r_F`` (:func:`_force_residual`) and the
+    value of the quadratic state terms at row ``i``."""
+    w_tp, w_tv, w_tav, w_jp, w_jv = (weights[0], weights[1], weights[2],
+                                     weights[3], weights[4])
+    _force_residual(i, x, force_t, R_d, curved, r_F)
     value = 0.0
     for a in range(3):
         value += W_F[a] * r_F[a] ** 2
@@ -157,8 +164,7 @@ def cost_derivatives(x, u, p_WE, v_WE, w_WT, R_WT, p_WE_x, V_WE_x, wrench,
     H_e = np.empty((3, 3))
     HJ = np.empty((3, 14))
     for i in range(n1):
-        _state_terms(i, x, p_WE, v_WE, w_WT, force_t, p_t, v_t, w_t, q_t,
-                     qd_t, R_d, curved, W_F, weights, r_F)
+        _force_residual(i, x, force_t, R_d, curved, r_F)
         # The force, in the local frame on a curved surface (R_d').
         for a in range(3):
             for b in range(3):

@@ -275,6 +275,17 @@ class WeldedTrackingCost(_KnotCost):
         super().__init__(weights, reference, targets)
         self.R_W, self.R_tau = self.R[:6], self.R[6:]
         self.w_R = weights.orientation_tracking + weights.tool_orientation
+        w = weights
+        #: The weights as :mod:`~drake_softcto.problem.cost_kernels`
+        #: reads them: force, the state terms, the pose terms, effort.
+        self._kernel_weights = (
+            self.W_F,
+            np.array([w.tip_position, w.tip_velocity,
+                      w.tool_angular_velocity, w.joint_posture,
+                      w.joint_velocity], dtype=float),
+            np.array([w.pose_tracking, w.pose_tracking_smoothing,
+                      self.w_R]),
+            np.ascontiguousarray(self.R_W), np.ascontiguousarray(self.R_tau))
 
     def _R_d(self, k: np.ndarray) -> np.ndarray | None:
         R_WS = self.ref.R_WS
@@ -323,7 +334,7 @@ class WeldedTrackingCost(_KnotCost):
         """The arrays :mod:`~drake_softcto.problem.cost_kernels` reads:
         the kinematics' values, the targets at knots ``k``, the local
         frames (identity on the plane), the knots' factors."""
-        ref, w, n1 = self.ref, self.w, x.shape[0]
+        ref, n1 = self.ref, x.shape[0]
         c = np.ascontiguousarray
         curved = ref.R_WS is not None
         R_d = (ref.R_WS[k] if curved
@@ -333,16 +344,7 @@ class WeldedTrackingCost(_KnotCost):
                  c(kin.R_WT)),
                 (ref.force[k], ref.p_WE[k], ref.v_WE[k], c(w_t), ref.q[k],
                  ref.qdot[k], ref.u[k[:u.shape[0]]], c(R_d), curved,
-                 self.knot_weight[k], self.W_F, self._state_weights,
-                 np.array([w.pose_tracking, w.pose_tracking_smoothing,
-                           self.w_R]), c(self.R_W), c(self.R_tau)))
-
-    @property
-    def _state_weights(self) -> np.ndarray:
-        w = self.w
-        return np.array([w.tip_position, w.tip_velocity,
-                         w.tool_angular_velocity, w.joint_posture,
-                         w.joint_velocity], dtype=float)
+                 self.knot_weight[k], *self._kernel_weights))
 
     def calc(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
              wrench: np.ndarray, knots=None) -> np.ndarray:
@@ -384,8 +386,7 @@ class WeldedTrackingCost(_KnotCost):
                 c(wrench_u, dtype=float), *rest, *out):
             raise ValueError("rotation error too close to pi for the SO(3) "
                              "log")
-        l_x, l_u, l_xx, l_uu, l_ux = out
-        return l_x, l_u, l_xx, l_uu, l_ux
+        return out
 
     def calc_numpy(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
                    wrench: np.ndarray, knots=None) -> np.ndarray:
