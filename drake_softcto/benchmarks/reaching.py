@@ -374,6 +374,8 @@ def solve_crocoddyl(problem: ArmReachingProblem, max_iterations: int = 200,
     import crocoddyl
     import pinocchio  # noqa: F401
 
+    from drake_softcto.solvers.crocoddyl_solvers import linearizations
+
     model, frame = _pinocchio_model(problem)
     state = crocoddyl.StateMultibody(model)
     damping = problem.damping
@@ -441,11 +443,10 @@ def solve_crocoddyl(problem: ArmReachingProblem, max_iterations: int = 200,
     start = time.perf_counter()
     converged = solver.solve(list(x), list(u), max_iterations, False)
     elapsed = time.perf_counter() - start
-    # ``solver.iter`` is the 0-based index of the iteration that stopped
-    # (FDDP tests ``th_stop`` after that iteration's step): iter + 1
-    # linearizations and steps (checked against a callback in the tests).
-    return {"time_s": elapsed, "iterations": min(int(solver.iter) + 1,
-                                                 max_iterations),
+    # Linearizations and steps alike (checked against a callback in the
+    # tests).
+    return {"time_s": elapsed,
+            "iterations": linearizations(solver, max_iterations),
             "converged": bool(converged),
             "cost": float(solver.cost),
             "python_actuation_time_s": timer["s"],

@@ -83,6 +83,14 @@ class PeerResult(SolveResult):
     model_time: float = 0.0
 
 
+def linearizations(solver, max_iterations: int) -> int:
+    """Iterations a Crocoddyl or mim-solvers solver did: ``solver.iter``
+    is the 0-based index of the last one (they stop inside the loop, FDDP
+    after that iteration's step), so ``iter + 1`` unless the loop ran
+    out."""
+    return min(int(solver.iter) + 1, int(max_iterations))
+
+
 class _TimeCapReached(Exception):
     """Raised by the iteration callback past the time cap (it stops a
     Crocoddyl solve between iterations)."""
@@ -331,11 +339,8 @@ def solve_with_crocoddyl(problem, solver: str, x_init: np.ndarray,
         ok, failure = False, str(error).strip().splitlines()[0]
     solve_time = time.perf_counter() - start
     x, u = np.array(s.xs), np.array(s.us)
-    # ``s.iter`` is the 0-based index of the last iteration (both
-    # solvers stop inside the loop): iter + 1 linearizations, unless the
-    # loop ran out.
     last = int(s.iter)
-    iterations = min(last + 1, int(o.max_iterations))
+    iterations = linearizations(s, o.max_iterations)
     if ok:
         status, message = "converged", (
             f"{solver}: its own stopping test passed")
