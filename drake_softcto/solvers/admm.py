@@ -103,7 +103,9 @@ tests below only say *when* to ask the judge:
   slowing it) (over-relaxation leaves
   ``r`` decaying as ``(1 - a)^k`` there): the ADMM iterate if the judge
   passes it, else a finishing DDP on the cost alone (the polish with an
-  empty held set, to ``polish_tolerance``) if the judge passes that;
+  empty held set: up to ``finishing_iterations``, stopping when its
+  decrement is below half the judge's stationarity tolerance, not on a
+  small cost change) if the judge passes that;
   when it does not, the ADMM goes on from the finishing DDP's iterate if
   it lowered the cost at no larger violation (the splitting's proximal
   terms slow the DDP block near the end: the welded circle at N = 50
@@ -197,7 +199,31 @@ class ADMMOptions:
     second_order: bool = False
     polish: bool = True
     polish_iterations: int = 30
+    #: Measured at 1e-7: the binding sets took fewer DDP iterations
+    #: (joint positions at N = 50 262 against 470), but the capped ramp
+    #: at N = 50 44 ADMM iterations against 34, and the campaign (seed
+    #: 0) lost two capped profiles (cases 000 and 019).
     polish_tolerance: float = 1e-9
+    #: DDP iterations of a finishing DDP (the polish with an empty held
+    #: set), which stops at the KKT judge's stationarity test. Measured
+    #: (N = 100, default guess): with 30 and the test at
+    #: ``polish_tolerance`` (1e-9, a thousand times the judge's) the
+    #: circle took two finishing DDPs of 30 iterations with five idle
+    #: ADMM iterations between them; with 90 and the judge's test, one of
+    #: 17 (``polish_armijo`` below).
+    finishing_iterations: int = 90
+    #: The polish's DDP line search accepts a step that achieves this
+    #: fraction of its model's reduction (Crocoddyl's ``th_acceptstep``
+    #: 0.1; the ADMM's DDP blocks keep ``DDPOptions.armijo`` 1e-4).
+    #: Measured on the circle's finishing DDP: near the optimum the
+    #: Gauss-Newton model underestimates the curvature along its step
+    #: ~8x (the dynamics' curvature, the regularized friction near
+    #: rest), so at 1e-4 every step was 0.25, 2x the step of the most
+    #: reduction, and the decrement fell 0.87x per iteration: 44
+    #: iterations to the judge's test against 17 at 0.1 (steps of
+    #: 0.125). In the DDP blocks too, 0.1 sent the eight to another
+    #: minimum (cost 6.85 against 5.93).
+    polish_armijo: float = 0.1
     #: Method-of-multipliers rounds of a polish (module docstring of
     #: :meth:`ADMMSolver._polish`). 15 by measurement (the campaign's 21
     #: capped profiles, seed 0): 18 certified against 16 with 6, none
@@ -859,7 +885,7 @@ class ADMMSolver:
         (with ``polish``) if it passes the polish's tests and the judge,
         else the ADMM iterate if the judge passes it; with nothing
         active, the ADMM iterate first, then (with ``polish``) the
-        polished one (a DDP on the cost alone, to ``polish_tolerance``:
+        polished one (a DDP on the cost alone, to the judge's test:
         the proximal terms of the splitting slow the DDP block down near
         the end)."""
         if not active:
@@ -1010,8 +1036,13 @@ class ADMMSolver:
         = 100): path rows held with ``rho_c`` alone never met their
         bounds within the rounds (every polish refused for feasibility,
         200 ADMM iterations); held like the boxes, converged in 27.
-        Each DDP solve runs to ``polish_tolerance``. Targets are those
-        after the last projection and dual update. (OSQP solves the
+        Each DDP solve runs to ``polish_tolerance`` (``polish_iterations``
+        at most); with an empty held set (a finishing DDP) to half the
+        judge's stationarity tolerance instead (``finishing_iterations``
+        at most; its decrement is the judge's measure then), not stopped
+        by a small cost change. Its line search accepts a step that
+        achieves ``polish_armijo`` of its model's reduction. Targets are
+        those after the last projection and dual update. (OSQP solves the
         reduced KKT system with the active constraints as equalities; an
         equality-constrained DDP has no cheaper exact form here, and the
         multiplier rounds reach the same point to the tolerance.)
@@ -1058,9 +1089,14 @@ class ADMMSolver:
             aug.target_c = np.clip(c0 + y / factor, lower_c,
                                    upper_c) - y / factor
         options = ddp.options
-        saved = (options.max_iterations, options.tolerance)
-        options.max_iterations = o.polish_iterations
-        options.tolerance = o.polish_tolerance
+        saved = (options.max_iterations, options.tolerance,
+                 options.absolute_tolerance, options.stop_on_cost_change,
+                 options.armijo)
+        options.armijo = o.polish_armijo
+        # An empty held set: the finishing DDP stops at the judge's own
+        # stationarity test, with a margin of 2 (its decrement is the
+        # judge's measure then; below that, only round-off is left).
+        judged = o.kkt is not None and supports_kkt(p)
         spent, result = 0, None
         xp, up = x, u
         released, rounds, budget = 0, 0, max(1, o.polish_rounds)
@@ -1073,6 +1109,17 @@ class ADMMSolver:
                 rounds += 1
                 aug.target_x = zx_hat - mx / factor
                 aug.target_u = zu_hat - mu_ / factor
+                if judged and not (hold_x.any() or active_u.any() or (
+                        y is not None and held_c.any())):
+                    options.max_iterations = o.finishing_iterations
+                    options.tolerance = 0.5 * o.kkt.stationarity
+                    options.absolute_tolerance = 0.5 * o.kkt.stationarity
+                    options.stop_on_cost_change = False
+                else:
+                    options.max_iterations = o.polish_iterations
+                    options.tolerance = o.polish_tolerance
+                    options.absolute_tolerance = saved[2]
+                    options.stop_on_cost_change = saved[3]
                 options.time_limit = o.time_limit - (time.perf_counter()
                                                      - start)
                 result = ddp.solve(up, xp, initial_is_rollout=True)
@@ -1140,7 +1187,9 @@ class ADMMSolver:
                     hold_x, active_u = hold_x | new_x, active_u | new_u
                     hold(hold_x[1:], active_u)
         finally:
-            options.max_iterations, options.tolerance = saved
+            (options.max_iterations, options.tolerance,
+             options.absolute_tolerance, options.stop_on_cost_change,
+             options.armijo) = saved
             aug.rho_c = saved_rho_c
         r, path, cost_after = self._residuals_of(aug, xp, up)
         cost_before = p.calc(x, u)[0]
@@ -1154,7 +1203,6 @@ class ADMMSolver:
         reasons = []
         if not r <= run.eps_pri:
             reasons.append(f"primal residual {r:.2g} > {run.eps_pri:.2g}")
-        judged = o.kkt is not None and supports_kkt(p)
         if not result.stationary and not judged:
             # (With a KKT judge, stationarity is the judge's test.)
             reasons.append("its DDP is not stationary (expected reduction "

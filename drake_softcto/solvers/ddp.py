@@ -65,8 +65,9 @@ Stopping conditions (``DDPResult.status``):
 * ``converged``: the expected reduction is below ``tolerance * |J| +
   absolute_tolerance`` (relative: the soft-contact costs are ~1e-5, where
   a ``1 + |J|`` form would stop at once) at the current ``mu`` and at the
-  least regularization (above), or an accepted step changed the cost by
-  less than that (``stationary`` then says whether the decrement agrees);
+  least regularization (above), or (``stop_on_cost_change``) an
+  accepted step changed the cost by less than that (``stationary`` then
+  says whether the decrement agrees);
 * ``max_iterations``: ``max_iterations`` iterations done;
 * ``stalled``: ``mu`` exceeded ``max_regularization`` without a step
   that reduced the cost (the iterate is kept);
@@ -143,6 +144,11 @@ class DDPOptions:
     #: limit stops the solve (one more local model; without it such a
     #: result is never ``stationary``).
     measure_stationarity: bool = True
+    #: Stop (``converged``) when an accepted step changed the cost by
+    #: less than the threshold. False: only the decrement stops it (in a
+    #: linear tail the cost changes by less than a loose threshold
+    #: while the decrement is still above it).
+    stop_on_cost_change: bool = True
 
 
 @dataclass
@@ -440,7 +446,8 @@ class DDPSolver:
             old_cost, cost = cost, new_cost
             if callback is not None:
                 callback(iteration, cost, self.regularization, alpha)
-            if abs(old_cost - cost) < self._threshold(cost):
+            if (o.stop_on_cost_change
+                    and abs(old_cost - cost) < self._threshold(cost)):
                 status, message = "converged", "cost change below tolerance"
                 break
         # The measure at the returned iterate (a stop on the cost change

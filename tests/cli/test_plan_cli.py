@@ -169,8 +169,10 @@ def test_nlp_solvers_share_the_cli_and_the_summary_schema(planned):
 def test_summary_says_what_stopped_the_solve_and_what_was_active(planned):
     _, out, _ = planned
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["stopping_rule"] in ("residuals", "residuals+polish",
-                                        "early_polish")
+    # Every rule a converged solve can end by (solvers/admm.py).
+    assert summary["stopping_rule"] in (
+        "residuals", "residuals+polish", "early_polish", "kkt",
+        "kkt+polish")
     assert sum(summary["ddp_statuses"].values()) >= summary["iterations"]
     assert set(summary["active_constraints"]) >= {
         "joint_positions", "wrench_force", "min_normal_force",

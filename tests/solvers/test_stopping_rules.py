@@ -238,3 +238,35 @@ def test_a_stalled_residual_is_infeasible_only_with_evidence():
     assert proven.status == "infeasible"
     assert proven.message.endswith("x1 at knot 1 is -0.3, fixed by the "
                                    "start")
+
+
+class _Flat(_DDPView):
+    """A Gauss-Newton-like model that underestimates the curvature ~4x:
+    every accepted step is 1/2 of the model's and the iterates converge
+    linearly (0.92 per iteration), as a DDP does in a rough tail."""
+
+    def calc_diff(self, x, u):
+        m = super().calc_diff(x, u)
+        return QuadraticModel(m.F_x, m.F_u, m.l_x, m.l_u, 0.26 * m.l_xx,
+                              0.26 * m.l_uu, m.l_ux)
+
+
+def test_a_small_cost_change_stops_only_when_asked():
+    """In a linear tail the cost changes by less than the threshold while
+    the decrement is still above it: the cost-change rule says
+    ``converged`` at a non-stationary point; without it (the finishing
+    DDP's setting) the solve goes on to a stationary one."""
+    results = {}
+    for stop in (True, False):
+        options = DDPOptions(max_iterations=200, tolerance=1e-3,
+                             initial_regularization=1e-9,
+                             stop_on_cost_change=stop)
+        results[stop] = DDPSolver(_Flat(LQProblem()), options).solve(
+            np.zeros((N, 2)))
+    early, late = results[True], results[False]
+    assert early.message == "cost change below tolerance"
+    assert not early.stationary
+    assert late.status == "converged" and late.stationary
+    assert late.message == "expected reduction below tolerance"
+    assert late.iterations > early.iterations
+    assert late.cost < early.cost
