@@ -140,3 +140,54 @@ def test_admm_converged_passes_the_judge():
 class _DDPFlipped(_DDPView):
     def calc_diff(self, x, u):
         return self.p.calc_diff(x, u)[0]
+
+
+class _FlatTranscribed(TranscribedLQ):
+    """No bounds, and a model that underestimates the curvature ~4x (a
+    linear tail, as the welded circle's finishing DDP had)."""
+
+    def __init__(self):
+        super().__init__(u_max=None)
+
+    def calc_diff(self, x, u):
+        m, c, c_x = super().calc_diff(x, u)
+        return QuadraticModel(m.F_x, m.F_u, m.l_x, m.l_u, 0.26 * m.l_xx,
+                              0.26 * m.l_uu, m.l_ux), c, c_x
+
+
+def test_a_finishing_ddp_stops_at_the_judges_own_test(monkeypatch):
+    """Nothing active: the finishing DDP runs with half the judge's
+    stationarity tolerance, no cost-change stop and the polish's
+    acceptance; the ADMM's DDP blocks keep their settings; the result
+    passes the judge."""
+    runs = []
+    original = DDPSolver.solve
+
+    def recording(self, *args, **kwargs):
+        o = self.options
+        settings = (o.max_iterations, o.tolerance, o.absolute_tolerance,
+                    o.stop_on_cost_change, o.armijo)
+        result = original(self, *args, **kwargs)
+        runs.append((settings, result))
+        return result
+
+    monkeypatch.setattr(DDPSolver, "solve", recording)
+    tolerances = KKTTolerances()
+    options = ADMMOptions(max_iterations=200, kkt=tolerances)
+    problem = _FlatTranscribed()
+    result = ADMMSolver(problem, options).solve(np.zeros((N, 2)))
+    assert result.status == "converged", result.message
+    assert result.stopping_rule == "kkt+polish"
+    half = 0.5 * tolerances.stationarity
+    finishing = [(s, r) for s, r in runs if s[0] == options.
+                 finishing_iterations]
+    assert finishing
+    for settings, _ in finishing:
+        assert settings[1:] == (half, half, False, options.polish_armijo)
+    run = finishing[-1][1]
+    assert run.expected_reduction <= half * (abs(run.cost) + 1.0)
+    blocks = [s for s, _ in runs if s[0] == options.ddp_iterations]
+    assert blocks and all(s[1:] == (options.ddp_tolerance, 1e-12, True,
+                                    1e-4) for s in blocks)
+    assert kkt_report(problem, result.x_trj, result.u_trj,
+                      tolerances).passed
