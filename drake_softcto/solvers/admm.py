@@ -150,6 +150,7 @@ an unfinished DDP block visible to the stopping rules.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -1088,15 +1089,19 @@ class ADMMSolver:
             aug.rho_c = np.where(held_c, factor * saved_rho_c, 0.0)
             aug.target_c = np.clip(c0 + y / factor, lower_c,
                                    upper_c) - y / factor
-        options = ddp.options
-        saved = (options.max_iterations, options.tolerance,
-                 options.absolute_tolerance, options.stop_on_cost_change,
-                 options.armijo)
-        options.armijo = o.polish_armijo
+        block_options = ddp.options
+        polish_options = dataclasses.replace(
+            block_options, max_iterations=o.polish_iterations,
+            tolerance=o.polish_tolerance, armijo=o.polish_armijo)
+        judged = o.kkt is not None and supports_kkt(p)
         # An empty held set: the finishing DDP stops at the judge's own
         # stationarity test, with a margin of 2 (its decrement is the
         # judge's measure then; below that, only round-off is left).
-        judged = o.kkt is not None and supports_kkt(p)
+        finishing_options = dataclasses.replace(
+            polish_options, max_iterations=o.finishing_iterations,
+            tolerance=0.5 * o.kkt.stationarity,
+            absolute_tolerance=0.5 * o.kkt.stationarity,
+            stop_on_cost_change=False) if judged else polish_options
         spent, result = 0, None
         xp, up = x, u
         released, rounds, budget = 0, 0, max(1, o.polish_rounds)
@@ -1109,19 +1114,11 @@ class ADMMSolver:
                 rounds += 1
                 aug.target_x = zx_hat - mx / factor
                 aug.target_u = zu_hat - mu_ / factor
-                if judged and not (hold_x.any() or active_u.any() or (
-                        y is not None and held_c.any())):
-                    options.max_iterations = o.finishing_iterations
-                    options.tolerance = 0.5 * o.kkt.stationarity
-                    options.absolute_tolerance = 0.5 * o.kkt.stationarity
-                    options.stop_on_cost_change = False
-                else:
-                    options.max_iterations = o.polish_iterations
-                    options.tolerance = o.polish_tolerance
-                    options.absolute_tolerance = saved[2]
-                    options.stop_on_cost_change = saved[3]
-                options.time_limit = o.time_limit - (time.perf_counter()
-                                                     - start)
+                empty = not (hold_x.any() or active_u.any() or (
+                    y is not None and held_c.any()))
+                ddp.options = finishing_options if empty else polish_options
+                ddp.options.time_limit = o.time_limit - (
+                    time.perf_counter() - start)
                 result = ddp.solve(up, xp, initial_is_rollout=True)
                 run.count(result)
                 spent += result.iterations
@@ -1187,9 +1184,7 @@ class ADMMSolver:
                     hold_x, active_u = hold_x | new_x, active_u | new_u
                     hold(hold_x[1:], active_u)
         finally:
-            (options.max_iterations, options.tolerance,
-             options.absolute_tolerance, options.stop_on_cost_change,
-             options.armijo) = saved
+            ddp.options = block_options
             aug.rho_c = saved_rho_c
         r, path, cost_after = self._residuals_of(aug, xp, up)
         cost_before = p.calc(x, u)[0]
