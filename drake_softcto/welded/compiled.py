@@ -33,12 +33,12 @@ from drake_softcto.contact import surfaces
 from drake_softcto.contact.compiled import law_parameters
 from drake_softcto.contact.surfaces import Surface
 from drake_softcto.paper import layout as L
+from drake_softcto.robot.frame_kinematics import Kinematics
 from drake_softcto.welded import kernels
 from drake_softcto.welded import layout as W
 from drake_softcto.welded.arm import WeldedArmTerms
 from drake_softcto.welded.arm_pinocchio import PinocchioWeldedArm
 from drake_softcto.welded.dynamics import (
-    _TERM_FIELDS,
     WeldedDynamics,
     WeldedLinearization,
 )
@@ -47,6 +47,15 @@ _NO_BOUND = np.zeros(W.NU)
 #: Whether this process has compiled (or loaded) the kernels.
 _WARM = False
 _NO_GAIN = np.zeros((1, W.NU, W.NX))
+#: The terms :meth:`WeldedDynamics._kinematics` reads.
+_FRAME_FIELDS = ("J", "p_WE", "R_WT")
+
+
+def _frames(terms, last) -> SimpleNamespace:
+    """The frame terms of n knots and the one after them, stacked."""
+    return SimpleNamespace(**{f: np.concatenate([getattr(terms, f),
+                                                 getattr(last, f)])
+                              for f in _FRAME_FIELDS})
 
 
 class CompiledWeldedDynamics(WeldedDynamics):
@@ -70,6 +79,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
                       if self.surface is None
                       else self.surface.parameters())
         self._q_pred, self._p_pred = np.zeros(7), np.zeros(3)
+        self._one_x, self._one_u = np.zeros((2, W.NX)), np.zeros((1, W.NU))
         self._normal = np.array(self.N)
         pin = arm.pin
         self._pin, self._model, self._data = pin, arm.model, arm.data
@@ -110,13 +120,28 @@ class CompiledWeldedDynamics(WeldedDynamics):
             assert np.shares_memory(out, buf)
             return out
 
-        self._step_rows = WeldedArmTerms(
-            view(K.BUF_M_INV, (7, 7)), view(K.BUF_J, (6, 7)),
-            view(K.BUF_BIAS, (6,)), view(K.BUF_QDDOT, (7,)),
-            view(K.BUF_P, (3,)), view(K.BUF_R, (3, 3)))
+        # The step's terms the linearization and the wrench read (not
+        # ``M^-1``: the linearization has it from ABA's derivatives).
+        self._step_rows = SimpleNamespace(
+            J=view(K.BUF_J, (6, 7)), bias=view(K.BUF_BIAS, (6,)),
+            qddot=view(K.BUF_QDDOT, (7,)), p_WE=view(K.BUF_P, (3,)),
+            R_WT=view(K.BUF_R, (3, 3)))
         self._step_F_next = view(K.BUF_F_NEXT, (3,))
         self._step_qddot_next = view(K.BUF_QDDOT_NEXT, (7,))
         self._allocate_keys(n)
+
+    def _allocate_keys(self, n: int) -> None:
+        """The step cache's keys: the states and inputs as columns of the
+        step buffer (the kernel writes them with the row), ``ok`` beside
+        it (kept when grown)."""
+        ok = np.zeros(n, dtype=bool)
+        old = getattr(self, "_stepped_ok", None)
+        if old is not None:
+            ok[:old.shape[0]] = old
+        K = kernels
+        self._stepped_x = self._buf[:, K.BUF_KEY_X:K.BUF_KEY_X + W.NX]
+        self._stepped_u = self._buf[:, K.BUF_KEY_U:K.BUF_KEY_U + W.NU]
+        self._stepped_ok = ok
 
     # -- values -------------------------------------------------------------
     def _step_into(self, i: int, knot: int, x_trj, u_trj, u_ff, x_bar, K,
@@ -143,24 +168,25 @@ class CompiledWeldedDynamics(WeldedDynamics):
             p_pred[:] = self.arm.tip_point(q_pred)
             mode = 2
         ok = kernels.step(*args, mode, q_pred, p_pred)
-        self._remember_step(knot, x_trj[i], u_trj[i])
+        self._stepped_ok[knot] = ok  # the kernel wrote the keys
         return ok
 
     def step(self, x: np.ndarray, u: np.ndarray, knot: int = 0
              ) -> np.ndarray:
-        if knot >= self._buf.shape[0]:
-            self._allocate_steps(2 * (knot + 1))
+        knot = int(knot)
         if not 0 <= knot < self.kappa.shape[0]:
             raise ValueError(f"knot {knot} is outside the horizon "
                              f"(0..{self.kappa.shape[0] - 1})")
-        x_trj = np.empty((2, W.NX))
+        if knot >= self._buf.shape[0]:
+            self._allocate_steps(2 * (knot + 1))
+        x_trj, u_trj = self._one_x, self._one_u  # scratch, (2, NX), (1, NU)
         x_trj[0] = x
-        u_trj = np.array(u, dtype=float).reshape(1, W.NU)
-        if not self._step_into(0, int(knot), x_trj, u_trj, u_trj, x_trj,
-                               None, None):
+        u_trj[0] = u
+        if not self._step_into(0, knot, x_trj, u_trj, u_trj, x_trj, None,
+                               None):
             raise ArithmeticError("the step is not finite (or the mass "
                                   "matrix not positive definite)")
-        return x_trj[1]
+        return x_trj[1].copy()
 
     def rollout(self, x0: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
         x0 = L.check(x0, W.NX, "x0")
@@ -208,20 +234,44 @@ class CompiledWeldedDynamics(WeldedDynamics):
             self.step(x_trj[i], u_trj[i], int(knots[i]))
         rows = self._step_rows
         at = slice(first_knot, first_knot + n)
-        terms = WeldedArmTerms(*(getattr(rows, name)[at]
-                                 for name in _TERM_FIELDS))
+        terms = SimpleNamespace(**{name: getattr(rows, name)[at]
+                                   for name in _FRAME_FIELDS})
         last = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
                               x_trj[n:, W.V])
-        kin = self._kinematics(self._stack(terms, last), x_trj[:n + 1])
+        kin = self._kinematics(_frames(terms, last), x_trj[:n + 1])
         wrench = np.empty((n, 6))
         kernels.wrench_values(terms.R_WT, terms.J,
                               np.ascontiguousarray(x_trj[:n]),
-                              self._step_qddot_next[at], terms.bias,
+                              self._step_qddot_next[at], rows.bias[at],
                               self._step_F_next[at], self._tool_consts,
                               wrench)
         return kin, wrench
 
     # -- derivatives ---------------------------------------------------------
+    def _workspace(self, n: int) -> SimpleNamespace:
+        """The linearization's intermediates for n steps (rows of buffers
+        made once per horizon and grown when needed: fresh arrays of
+        these sizes on every call cost page faults that the arithmetic
+        does not). Nothing returned by :meth:`linearize` lives here."""
+        ws = getattr(self, "_ws", None)
+        if ws is None or ws.n < n:
+            m = max(n, 2 * ws.n if ws is not None else n)
+            e, z = np.empty, np.zeros
+            ws = SimpleNamespace(
+                n=m, terms=WeldedArmTerms.empty(m), ddq_dq=e((m, 7, 7)),
+                ddq_dv=e((m, 7, 7)), dtau_dq=e((m, 7, 7)),
+                dtau_dv=e((m, 7, 7)), F_next=e((m, 3)),
+                qddot_next=e((m, 7)), B=e((m, 7, 3)), mob=e((m, 3, 3)),
+                w_pred=e((m, 7)), dF_dy=e((m, 3, 9)),
+                S_inv_phi=e((m, 3, 3)), keep=e(m, dtype=np.bool_),
+                N_k=z((m, 3)), N_e=z((m, 3)), dN_k=z((m, 3, 3)),
+                dN_e=z((m, 3, 3)), dF_dd0=z((m, 3)), d0_part=z((m, 2)),
+                J_pred=z((m, 3, 7)), d_qddot=e((m, 7, W.NX + W.NU)),
+                dF_next=e((m, 3, W.NX + W.NU)), J_q=e((m + 1, 6, 7, 7)),
+                bias_x=e((m, 6, 14)), J=e((m + 1, 6, 7)))
+            self._ws = ws
+        return ws
+
     def linearize(self, x_trj: np.ndarray, u_trj: np.ndarray,
                   first_knot: int = 0) -> WeldedLinearization:
         """Jacobians of every step (module docstring; the parent's
@@ -240,9 +290,10 @@ class CompiledWeldedDynamics(WeldedDynamics):
         if knots.size and knots[-1] >= self._step_F_next.shape[0]:
             self._allocate_steps(2 * (int(knots[-1]) + 1))
         rows = self._step_rows
-        terms = WeldedArmTerms.empty(n)
-        ddq_dq = np.empty((n, 7, 7))
-        ddq_dv = np.empty((n, 7, 7))
+        ws = self._workspace(n)
+        terms = WeldedArmTerms(*(getattr(ws.terms, f)[:n] for f in (
+            "M_inv", "J", "bias", "qddot", "p_WE", "R_WT")))
+        ddq_dq, ddq_dv = ws.ddq_dq[:n], ws.ddq_dv[:n]
         if hit.any():
             cached = knots[hit]
             terms.J[hit] = rows.J[cached]
@@ -250,10 +301,10 @@ class CompiledWeldedDynamics(WeldedDynamics):
             terms.R_WT[hit] = rows.R_WT[cached]
         for i in np.flatnonzero(~hit):
             pin.computeJointJacobians(model, data, x[i, :7])
-            kernels.angular_first(
-                pin.getFrameJacobian(model, data, tip, LWA), terms.J[i])
-            X = pin.updateFramePlacement(model, data, tip).homogeneous
-            terms.p_WE[i], terms.R_WT[i] = X[:3, 3], X[:3, :3]
+            kernels.frame_terms(
+                pin.getFrameJacobian(model, data, tip, LWA),
+                pin.updateFramePlacement(model, data, tip).homogeneous,
+                terms.J[i], terms.p_WE[i], terms.R_WT[i])
         # The torques with the start force held fixed.
         tau0 = u_trj - D * x[:, 7:14] + np.einsum(
             "nrj,nr->nj", terms.J[:, 3:], x[:, 14:])
@@ -263,44 +314,52 @@ class CompiledWeldedDynamics(WeldedDynamics):
                                           x[i, 7:14], tau0[i])
             terms.qddot[i] = data.ddq
         dt = self.dt
-        F_next, qddot_next = np.empty((n, 3)), np.empty((n, 7))
-        B, mob = np.empty((n, 7, 3)), np.empty((n, 3, 3))
-        w_pred = np.empty((n, 7))
-        dF_dy, S_inv_phi = np.empty((n, 3, 9)), np.empty((n, 3, 3))
-        keep = np.empty(n, dtype=np.bool_)
-        N_k, N_e = np.empty((n, 3)), np.empty((n, 3))
-        dN_k, dN_e = np.empty((n, 3, 3)), np.empty((n, 3, 3))
-        dF_dd0, d0_part = np.empty((n, 3)), np.empty((n, 2))
+        F_next, qddot_next = ws.F_next[:n], ws.qddot_next[:n]
+        B, mob, w_pred = ws.B[:n], ws.mob[:n], ws.w_pred[:n]
+        dF_dy, S_inv_phi, keep = ws.dF_dy[:n], ws.S_inv_phi[:n], ws.keep[:n]
+        N_k, N_e, dN_k, dN_e = ws.N_k[:n], ws.N_e[:n], ws.dN_k[:n], \
+            ws.dN_e[:n]
+        dF_dd0, d0_part = ws.dF_dd0[:n], ws.d0_part[:n]
         curved = self.surface is not None
         if curved:  # the tips at the predicted end postures
             p_pred, J_pred = self.arm.tip_points(
                 x[:, :7] + dt * (x[:, 7:14] + dt * terms.qddot))
         else:
-            p_pred, J_pred = terms.p_WE, np.empty((n, 3, 7))
+            p_pred, J_pred = terms.p_WE, ws.J_pred[:n]
         kernels.contact_stage(terms.M_inv, terms.qddot, terms.J, x,
                               np.ascontiguousarray(self.kappa[knots]), dt,
                               self._normal, self._prm, F_next, qddot_next,
                               B, mob, w_pred, dF_dy, S_inv_phi, keep,
                               self._surf, terms.p_WE, p_pred, N_k, dN_k,
                               N_e, dN_e, dF_dd0, d0_part)
-        dtau_dq, dtau_dv = np.empty((n, 7, 7)), np.empty((n, 7, 7))
+        dtau_dq, dtau_dv = ws.dtau_dq[:n], ws.dtau_dv[:n]
         for i in range(n):
             dtau_dq[i], dtau_dv[i], _ = pin.computeRNEADerivatives(
                 model, data, x[i, :7], x[i, 7:14], qddot_next[i])
-        Z = np.empty((n, W.NX, W.NX + W.NU))
-        d_qddot = np.empty((n, 7, W.NX + W.NU))
-        dF_next = np.empty((n, 3, W.NX + W.NU))
-        J_q = np.empty((n + 1, 6, 7, 7))
-        bias_x = np.empty((n, 6, 14))
+        F_x, F_u = np.empty((n, W.NX, W.NX)), np.empty((n, W.NX, W.NU))
+        d_qddot, dF_next = ws.d_qddot[:n], ws.dF_next[:n]
+        J_q, bias_x = ws.J_q[:n + 1], ws.bias_x[:n]
         kernels.chain_rule(x, terms.J, terms.M_inv, D, dt, ddq_dq, ddq_dv,
                            dtau_dq, dtau_dv, F_next, qddot_next, B, mob,
-                           w_pred, dF_dy, S_inv_phi, keep, Z, d_qddot,
-                           dF_next, J_q, terms.bias, bias_x, curved, N_k,
-                           dN_k, N_e, dN_e, dF_dd0, d0_part, J_pred)
+                           w_pred, dF_dy, S_inv_phi, keep, F_x, F_u,
+                           d_qddot, dF_next, J_q, terms.bias, bias_x,
+                           curved, N_k, dN_k, N_e, dN_e, dF_dd0, d0_part,
+                           J_pred)
         last = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
                               x_trj[n:, W.V])
         kernels.jacobian_derivative(last.J[0], J_q[n])
-        kin = self._kinematics(self._stack(terms, last), x_trj, J_q)
+        J = ws.J[:n + 1]
+        J[:n], J[n] = terms.J, last.J[0]
+        kin = Kinematics(np.concatenate([terms.p_WE, last.p_WE]),
+                         np.concatenate([terms.R_WT, last.R_WT]), None,
+                         None, None, None, np.empty((n + 1, 3, 14)),
+                         np.empty((n + 1, 9, 14)), np.empty((n + 1, 6, 14)))
+        V_WE = np.empty((n + 1, 6))
+        kernels.frame_partials(J, kin.R_WT, J_q,
+                               np.ascontiguousarray(x_trj[:, W.V]), V_WE,
+                               kin.p_WE_x, kin.R_WT_x, kin.V_WE_x)
+        kin.w_WT, kin.v_WE = V_WE[:, :3], V_WE[:, 3:]
+        kin.p_prev, kin.R_prev = kin.p_WE, kin.R_WT
         x_next = np.empty((n, W.NX))
         x_next[:, W.V] = x[:, W.V] + dt * qddot_next
         x_next[:, W.Q] = x[:, W.Q] + dt * x_next[:, W.V]
@@ -310,9 +369,8 @@ class CompiledWeldedDynamics(WeldedDynamics):
                                 J_q[:n], x, qddot_next, d_qddot, terms.bias,
                                 bias_x, F_next, dF_next,
                                 self._tool_consts, wrench, dW)
-        return WeldedLinearization(Z[:, :, :W.NX], Z[:, :, W.NX:], x_next,
-                                   kin, wrench, dW[:, :, :W.NX],
-                                   dW[:, :, W.NX:])
+        return WeldedLinearization(F_x, F_u, x_next, kin, wrench,
+                                   dW[:, :, :W.NX], dW[:, :, W.NX:])
 
 
 def _warm_up(dynamics: CompiledWeldedDynamics) -> None:

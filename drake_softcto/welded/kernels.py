@@ -59,48 +59,122 @@ def jacobian_derivative(J, J_q):
 
 
 @njit(cache=True)
-def bias(J_q, v, b):
-    """``b = Jdot qdot = sum_jk dJ_j/dq_k qdot_k qdot_j`` (6,)."""
-    for r in range(6):
-        acc = 0.0
-        for j in range(7):
+def frame_terms(J_pin, X, J, p_WE, R_WT):
+    """The tip's ``J = [J_w; J_v]`` (:func:`angular_first`), ``p_WE`` and
+    ``R_WT`` from Pinocchio's frame Jacobian and placement ``X`` (4, 4)."""
+    angular_first(J_pin, J)
+    for r in range(3):
+        p_WE[r] = X[r, 3]
+        for c in range(3):
+            R_WT[r, c] = X[r, c]
+
+
+@njit(cache=True)
+def frame_partials(J, R_WT, J_q, v, V_WE, p_WE_x, R_WT_x, V_WE_x):
+    """The tool frame's velocity ``V_WE = J qdot`` (n, 6) and the partials
+    the costs read (:meth:`~drake_softcto.welded.dynamics.WeldedDynamics.
+    _kinematics`): ``p_WE_x = [J_v, 0]`` (n, 3, 14), ``R_WT_x`` (n, 9, 14)
+    with ``dR/dq_k = [J_w[:, k]]x R``, ``V_WE_x = [dJ/dq qdot, J]`` (n, 6,
+    14)."""
+    for i in range(J.shape[0]):
+        for r in range(6):
+            acc = 0.0
+            for c in range(7):
+                acc += J[i, r, c] * v[i, c]
+            V_WE[i, r] = acc
+        for r in range(3):
             for k in range(7):
-                acc += J_q[r, j, k] * v[k] * v[j]
-        b[r] = acc
+                p_WE_x[i, r, k] = J[i, 3 + r, k]
+                p_WE_x[i, r, 7 + k] = 0.0
+        for k in range(7):
+            w0, w1, w2 = J[i, 0, k], J[i, 1, k], J[i, 2, k]
+            for c in range(3):
+                d = _cross(w0, w1, w2, R_WT[i, 0, c], R_WT[i, 1, c],
+                           R_WT[i, 2, c])
+                for a in range(3):
+                    R_WT_x[i, 3 * a + c, k] = d[a]
+                    R_WT_x[i, 3 * a + c, 7 + k] = 0.0
+        for r in range(6):
+            for k in range(7):
+                acc = 0.0
+                for j in range(7):
+                    acc += J_q[i, r, j, k] * v[i, j]
+                V_WE_x[i, r, k] = acc
+                V_WE_x[i, r, 7 + k] = J[i, r, k]
+
+
+@njit(cache=True)
+def _prefix_motion(J, v, Om, U):
+    """``Om[j] = sum_{k<j} qdot_k w_k`` (the angular velocity of the
+    link before joint j) and ``U[j] = sum_{k>=j} qdot_k J_v,k`` (8, 3
+    each) of a revolute chain."""
+    for r in range(3):
+        Om[0, r] = 0.0
+        U[7, r] = 0.0
+    for j in range(7):
+        for r in range(3):
+            Om[j + 1, r] = Om[j, r] + v[j] * J[r, j]
+            U[6 - j, r] = U[7 - j, r] + v[6 - j] * J[3 + r, 6 - j]
+
+
+@njit(cache=True)
+def bias(J, v, b):
+    """``b = Jdot qdot = sum_jk dJ_j/dq_k qdot_k qdot_j`` (6,) of a
+    revolute chain from ``J`` alone (:func:`jacobian_derivative`'s
+    columns summed with :func:`_prefix_motion`'s ``Om``, ``U``): ``b =
+    sum_j qdot_j (Om_j x w_j, Om_j x J_v,j + w_j x U_j)``."""
+    Om, U = np.empty((8, 3)), np.empty((8, 3))
+    _prefix_motion(J, v, Om, U)
+    for r in range(6):
+        b[r] = 0.0
+    for j in range(7):
+        a = _cross(Om[j, 0], Om[j, 1], Om[j, 2], J[0, j], J[1, j], J[2, j])
+        c = _cross(Om[j, 0], Om[j, 1], Om[j, 2], J[3, j], J[4, j], J[5, j])
+        d = _cross(J[0, j], J[1, j], J[2, j], U[j, 0], U[j, 1], U[j, 2])
+        for r in range(3):
+            b[r] += v[j] * a[r]
+            b[3 + r] += v[j] * (c[r] + d[r])
 
 
 @njit(cache=True)
 def bias_partials(J, J_q, v, b_x):
-    """``db/d(q, qdot)`` (6, 14) of :func:`bias`: with ``D(a, m) =
-    dJ_a/dq_m``, ``d^2 J_j / dq_p dq_m`` is ``dw_p/dq_m x J_j + w_p x
-    dJ_j/dq_m`` for ``p < j`` (both rows) and ``(0, dw_j/dq_m x J_v,p +
-    w_j x dJ_v,p/dq_m)`` for ``p >= j``, ``dw_a/dq_m = D(a, m)_w``."""
-    b_x[:] = 0.0
+    """``db/d(q, qdot)`` (6, 14) of :func:`bias`: with ``A(k, m), B(k,
+    m)`` the angular and linear rows of ``dJ_k/dq_m`` (``J_q``), ``dOm_j
+    = sum_{k<j} qdot_k A(k, m)`` and ``dU_j = sum_{k>=j} qdot_k B(k,
+    m)``, ``db_w/dq_m = sum_j qdot_j (dOm_j x w_j + Om_j x A(j, m))`` and
+    ``db_v/dq_m = sum_j qdot_j (dOm_j x J_v,j + Om_j x B(j, m) + A(j, m)
+    x U_j + w_j x dU_j)``; ``db/dqdot_m = sum_k (dJ_m/dq_k + dJ_k/dq_m)
+    qdot_k``."""
+    Om, U = np.empty((8, 3)), np.empty((8, 3))
+    _prefix_motion(J, v, Om, U)
+    dU = np.empty((8, 3))
+    s = np.empty(6)
     for m in range(7):
+        for r in range(3):
+            dU[7, r] = 0.0
+        for j in range(6, -1, -1):
+            for r in range(3):
+                dU[j, r] = dU[j + 1, r] + v[j] * J_q[3 + r, j, m]
+        d0 = d1 = d2 = 0.0  # dOm_j
+        s[:] = 0.0
         for j in range(7):
-            for p in range(7):
-                c = v[p] * v[j]
-                if c == 0.0:
-                    continue
-                if p < j:
-                    a = _cross(J_q[0, p, m], J_q[1, p, m], J_q[2, p, m],
-                               J[0, j], J[1, j], J[2, j])
-                    a2 = _cross(J[0, p], J[1, p], J[2, p], J_q[0, j, m],
-                                J_q[1, j, m], J_q[2, j, m])
-                    e = _cross(J_q[0, p, m], J_q[1, p, m], J_q[2, p, m],
-                               J[3, j], J[4, j], J[5, j])
-                    e2 = _cross(J[0, p], J[1, p], J[2, p], J_q[3, j, m],
-                                J_q[4, j, m], J_q[5, j, m])
-                    for r in range(3):
-                        b_x[r, m] += c * (a[r] + a2[r])
-                        b_x[3 + r, m] += c * (e[r] + e2[r])
-                else:
-                    e = _cross(J_q[0, j, m], J_q[1, j, m], J_q[2, j, m],
-                               J[3, p], J[4, p], J[5, p])
-                    e2 = _cross(J[0, j], J[1, j], J[2, j], J_q[3, p, m],
-                                J_q[4, p, m], J_q[5, p, m])
-                    for r in range(3):
-                        b_x[3 + r, m] += c * (e[r] + e2[r])
+            A0, A1, A2 = J_q[0, j, m], J_q[1, j, m], J_q[2, j, m]
+            a = _cross(d0, d1, d2, J[0, j], J[1, j], J[2, j])
+            a2 = _cross(Om[j, 0], Om[j, 1], Om[j, 2], A0, A1, A2)
+            e = _cross(d0, d1, d2, J[3, j], J[4, j], J[5, j])
+            e2 = _cross(Om[j, 0], Om[j, 1], Om[j, 2], J_q[3, j, m],
+                        J_q[4, j, m], J_q[5, j, m])
+            e3 = _cross(A0, A1, A2, U[j, 0], U[j, 1], U[j, 2])
+            e4 = _cross(J[0, j], J[1, j], J[2, j], dU[j, 0], dU[j, 1],
+                        dU[j, 2])
+            for r in range(3):
+                s[r] += v[j] * (a[r] + a2[r])
+                s[3 + r] += v[j] * (e[r] + e2[r] + e3[r] + e4[r])
+            d0 += v[j] * A0
+            d1 += v[j] * A1
+            d2 += v[j] * A2
+        for r in range(6):
+            b_x[r, m] = s[r]
     for r in range(6):
         for m in range(7):
             acc = 0.0
@@ -110,8 +184,9 @@ def bias_partials(J, J_q, v, b_x):
 
 
 #: Columns of a knot's row in the step buffer (:func:`step`).
-BUF_J, BUF_M_INV, BUF_QDDOT, BUF_QDDOT_NEXT = 0, 42, 91, 98
-BUF_BIAS, BUF_F_NEXT, BUF_P, BUF_R, BUF_WIDTH = 105, 111, 114, 117, 126
+BUF_J, BUF_QDDOT, BUF_QDDOT_NEXT, BUF_BIAS = 0, 42, 49, 56
+BUF_F_NEXT, BUF_P, BUF_R, BUF_KEY_X, BUF_KEY_U = 62, 65, 68, 77, 94
+BUF_WIDTH = 101
 
 
 @njit(cache=True)
@@ -122,9 +197,10 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
     (``u_ff[i] + K[i] (x_trj[i] - x_bar[i])`` with ``feedback``, then
     clipped to ``[lower, upper]`` when ``bounded``; else ``u_ff[i]``)
     and ``x_trj[i + 1]``; the knot's terms (tip Jacobian [J_w; J_v],
-    ``M^-1``, ``qddot`` at the start force, ``qddot+``, the bias ``Jdot
-    qdot``, ``F+``, ``p_WE``, ``R_WT``) into row ``knot`` of ``buf``
-    (:data:`BUF_WIDTH` columns). ``consts = [dt, N (3), damping (7)]``.
+    ``qddot`` at the start force, ``qddot+``, the bias ``Jdot qdot``,
+    ``F+``, ``p_WE``, ``R_WT``) and the step cache's keys (``x_trj[i]``,
+    ``u_trj[i]``) into row ``knot`` of ``buf`` (:data:`BUF_WIDTH`
+    columns). ``consts = [dt, N (3), damping (7)]``.
     ``mode`` 0: the plane (normal ``N``); on a curved ``surf``
     (:meth:`~drake_softcto.contact.surfaces.Surface.parameters`) mode 1
     only writes the predicted end posture ``q + dt w_pred`` into
@@ -150,10 +226,6 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
     L = np.empty((7, 7))
     if not cholesky(M, L):
         return False
-    M_inv = np.zeros((7, 7))
-    for a in range(7):
-        M_inv[a, a] = 1.0
-    cho_solve(L, M_inv)
     rhs = np.empty((7, 4))
     for a in range(7):
         acc = u[a] - consts[4 + a] * x[7 + a] - nle[a]
@@ -212,13 +284,12 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
     for r in range(6):
         for c in range(7):
             row[BUF_J + 7 * r + c] = J[r, c]
+    for c in range(nx):
+        row[BUF_KEY_X + c] = x[c]
     for a in range(7):
-        for c in range(7):
-            row[BUF_M_INV + 7 * a + c] = M_inv[a, c]
-    J_q = np.empty((6, 7, 7))
-    jacobian_derivative(J, J_q)
+        row[BUF_KEY_U + a] = u[a]
     b = np.empty(6)
-    bias(J_q, x[7:14], b)
+    bias(J, x[7:14], b)
     for r in range(6):
         row[BUF_BIAS + r] = b[r]
     return finite
@@ -293,9 +364,10 @@ def contact_stage(M_inv, qddot0, J, x, kappa, dt, N, prm, F_next,
 @njit(cache=True)
 def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
                dtau_dv, F_next, qddot_next, B, mob, w_pred, dF_dy,
-               S_inv_phi, keep, Z, d_qddot, dF_next, J_q, b, b_x, curved,
-               N_k, dN_k, N_e, dN_e, dF_dd0, d0_part, J_pred):
-    """The step's Jacobian ``Z = d x+ / d(x, u)`` (n, 17, 24) and its
+               S_inv_phi, keep, F_x, F_u, d_qddot, dF_next, J_q, b, b_x,
+               curved, N_k, dN_k, N_e, dN_e, dF_dd0, d0_part, J_pred):
+    """The step's Jacobians ``F_x = d x+ / dx`` (n, 17, 17) and ``F_u = d
+    x+ / du`` (n, 17, 7), each contiguous for the backward pass, and its
     parts (:meth:`~drake_softcto.welded.dynamics.WeldedDynamics.
     linearize`): ``d qddot0`` from ABA's derivatives at the torques ``tau
     - D qdot + J_v^T F`` held fixed (plus ``M^-1 dJ_v^T F`` and ``-M^-1
@@ -315,7 +387,7 @@ def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
         Ji, Mi = J[i], M_inv[i]
         Jq = J_q[i]
         jacobian_derivative(Ji, Jq)
-        bias(Jq, x[i, 7:14], b[i])
+        bias(Ji, x[i, 7:14], b[i])
         bias_partials(Ji, Jq, x[i, 7:14], b_x[i])
         # dJ_v^T F / dq (7, 7) at F and F+.
         for j in range(7):
@@ -446,15 +518,21 @@ def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
                 for r in range(3):
                     acc += B[i, a, r] * dFn[r, k]
                 dq[a, k] = acc
-        Zi = Z[i]
+        Ax, Bu = F_x[i], F_u[i]
         for a in range(7):
-            for k in range(24):
+            for k in range(17):
                 dv = dt * dq[a, k] + (1.0 if k == 7 + a else 0.0)
-                Zi[7 + a, k] = dv
-                Zi[a, k] = dt * dv + (1.0 if k == a else 0.0)
+                Ax[7 + a, k] = dv
+                Ax[a, k] = dt * dv + (1.0 if k == a else 0.0)
+            for k in range(7):
+                dv = dt * dq[a, 17 + k]
+                Bu[7 + a, k] = dv
+                Bu[a, k] = dt * dv
         for r in range(3):
-            for k in range(24):
-                Zi[14 + r, k] = dFn[r, k]
+            for k in range(17):
+                Ax[14 + r, k] = dFn[r, k]
+            for k in range(7):
+                Bu[14 + r, k] = dFn[r, 17 + k]
 
 
 @njit(cache=True)

@@ -142,7 +142,7 @@ def test_bias_and_its_partials_equal_drake_autodiff(robot):
     for i in range(3):
         J_q, b, b_x = np.empty((6, 7, 7)), np.empty(6), np.empty((6, 14))
         kernels.jacobian_derivative(terms.J[i], J_q)
-        kernels.bias(J_q, v[i], b)
+        kernels.bias(terms.J[i], v[i], b)
         kernels.bias_partials(terms.J[i], J_q, v[i], b_x)
         assert np.max(np.abs(J_q - exact.J_q[i])) < 1e-12
         assert np.max(np.abs(b - terms.bias[i])) < 1e-11
