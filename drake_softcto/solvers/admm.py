@@ -158,7 +158,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_softcto.interpolation import linear_rows
+from drake_softcto.interpolation import RowInterpolant
 from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
 from drake_softcto.solvers.kkt import (
     KKTReport,
@@ -312,12 +312,15 @@ class ADMMDuals:
         at its ends; the penalties kept."""
         times = np.asarray(times, dtype=float)
         new_times = np.asarray(new_times, dtype=float)
+        found = {}  # the interpolant of the first n knots
 
         def at(a):
             if a is None:
                 return None
             n = np.shape(a)[0]
-            return linear_rows(new_times[:n], times[:n], a)
+            if n not in found:
+                found[n] = RowInterpolant(new_times[:n], times[:n])
+            return found[n](a)
 
         return ADMMDuals(at(self.w_x), at(self.w_u), at(self.y),
                          self.rho.copy(), float(self.rho_c), at(self.z_x),

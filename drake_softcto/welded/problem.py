@@ -41,7 +41,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from drake_softcto.interpolation import linear_rows
+from drake_softcto.interpolation import RowInterpolant
 from drake_softcto.paper import layout as L
 from drake_softcto.problem import config as cfg
 from drake_softcto.problem.costs import CostTargets, WeldedTrackingCost
@@ -218,9 +218,7 @@ class WeldedSoftContactProblem:
         ref, n = self._full.reference, self.horizon
         t = t0 + (0.0 if hold else self.dt) * np.arange(n + 1)
 
-        def at(values):
-            return linear_rows(t, ref.times, values)
-
+        at = RowInterpolant(t, ref.times)
         full = self._full.cost.ref
         self.x0 = np.asarray(x0, dtype=float).copy()
         self.kappa[:] = np.interp(t, ref.times, ref.kappa)
