@@ -31,6 +31,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from drake_softcto.paper import layout as L
 
@@ -161,7 +162,25 @@ class ConstraintSets:
         """Rows ``[N.F, mu N.F + G - m |kappa| |v_t|^2]`` per knot, within
         :meth:`contact_bounds` (``[F_min, F_max]`` and ``>= 0``), with
         ``dg/dv`` and ``dg/dF``: (n, 2), (n, 2, 3) twice. ``knots``: which
-        knots the rows are (for a per-knot normal; default ``0..n-1``)."""
+        knots the rows are (for a per-knot normal; default ``0..n-1``).
+        Compiled (:func:`contact_rows`; :meth:`contact_constraints_numpy`
+        is the reference)."""
+        n = v.shape[0]
+        N = np.asarray(self.normal, dtype=float)
+        N = (N.reshape(1, 3) if N.ndim == 1 else
+             N[np.arange(n) if knots is None else np.asarray(knots)])
+        g, g_v, g_F = np.empty((n, 2)), np.empty((n, 2, 3)), np.empty(
+            (n, 2, 3))
+        c = np.ascontiguousarray
+        contact_rows(c(v, dtype=float), c(F, dtype=float),
+                     c(kappa, dtype=float), c(N), self.tool_mass,
+                     self.friction_coefficient, self.rolling_friction, g,
+                     g_v, g_F)
+        return g, g_v, g_F
+
+    def contact_constraints_numpy(self, v: np.ndarray, F: np.ndarray,
+                                  kappa: np.ndarray, knots=None) -> tuple:
+        """:meth:`contact_constraints` in numpy (the reference)."""
         N = self.normals(v.shape[0], knots)
         f = np.sum(F * N, axis=1)
         v_t = v - np.sum(v * N, axis=1)[:, None] * N
@@ -331,3 +350,35 @@ def _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f,
         best_f = np.where(take, f_b, best_f)
         best_d = np.where(take, d_c, best_d)
     return best_s, best_f
+
+
+@njit(cache=True)
+def contact_rows(v, F, kappa, N, m, mu, G, g, g_v, g_F):
+    """:meth:`ConstraintSets.contact_constraints` at n knots into ``g`` (n,
+    2), ``g_v`` and ``g_F`` (n, 2, 3); ``N`` (1, 3) one normal for all,
+    or (n, 3) one per knot."""
+    one = N.shape[0] == 1
+    for i in range(v.shape[0]):
+        j = 0 if one else i
+        N0, N1, N2 = N[j, 0], N[j, 1], N[j, 2]
+        f = F[i, 0] * N0 + F[i, 1] * N1 + F[i, 2] * N2
+        vn = v[i, 0] * N0 + v[i, 1] * N1 + v[i, 2] * N2
+        t0, t1, t2 = v[i, 0] - vn * N0, v[i, 1] - vn * N1, v[i, 2] - vn * N2
+        a = m * abs(kappa[i])
+        g[i, 0] = f
+        g[i, 1] = mu * f + G - a * (t0 * t0 + t1 * t1 + t2 * t2)
+        g_v[i, 0, 0] = g_v[i, 0, 1] = g_v[i, 0, 2] = 0.0
+        g_v[i, 1, 0], g_v[i, 1, 1], g_v[i, 1, 2] = (-2.0 * a * t0,
+                                                    -2.0 * a * t1,
+                                                    -2.0 * a * t2)
+        g_F[i, 0, 0], g_F[i, 0, 1], g_F[i, 0, 2] = N0, N1, N2
+        g_F[i, 1, 0], g_F[i, 1, 1], g_F[i, 1, 2] = mu * N0, mu * N1, mu * N2
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) :func:`contact_rows` with the
+    argument types of its calls (one normal, and one per knot)."""
+    z = np.zeros
+    for N in (z((1, 3)), z((2, 3))):
+        contact_rows(z((2, 3)), z((2, 3)), z(2), N, 1.0, 0.5, 0.0,
+                     z((2, 2)), z((2, 2, 3)), z((2, 2, 3)))

@@ -47,15 +47,6 @@ _NO_BOUND = np.zeros(W.NU)
 #: Whether this process has compiled (or loaded) the kernels.
 _WARM = False
 _NO_GAIN = np.zeros((1, W.NU, W.NX))
-#: The terms :meth:`WeldedDynamics._kinematics` reads.
-_FRAME_FIELDS = ("J", "p_WE", "R_WT")
-
-
-def _frames(terms, last) -> SimpleNamespace:
-    """The frame terms of n knots and the one after them, stacked."""
-    return SimpleNamespace(**{f: np.concatenate([getattr(terms, f),
-                                                 getattr(last, f)])
-                              for f in _FRAME_FIELDS})
 
 
 class CompiledWeldedDynamics(WeldedDynamics):
@@ -142,6 +133,17 @@ class CompiledWeldedDynamics(WeldedDynamics):
         self._stepped_x = self._buf[:, K.BUF_KEY_X:K.BUF_KEY_X + W.NX]
         self._stepped_u = self._buf[:, K.BUF_KEY_U:K.BUF_KEY_U + W.NU]
         self._stepped_ok = ok
+
+    def _hits(self, knots, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The parent's mask, compiled (:func:`~drake_softcto.welded.
+        kernels.step_hits`)."""
+        knots = np.asarray(knots, dtype=np.int64).reshape(-1)
+        n = knots.shape[0]
+        hit = np.empty(n, dtype=np.bool_)
+        c = np.ascontiguousarray
+        kernels.step_hits(self._buf, self._stepped_ok, knots,
+                          c(x[:n], dtype=float), c(u[:n], dtype=float), hit)
+        return hit
 
     # -- values -------------------------------------------------------------
     def _step_into(self, i: int, knot: int, x_trj, u_trj, u_ff, x_bar, K,
@@ -234,18 +236,30 @@ class CompiledWeldedDynamics(WeldedDynamics):
             self.step(x_trj[i], u_trj[i], int(knots[i]))
         rows = self._step_rows
         at = slice(first_knot, first_knot + n)
-        terms = SimpleNamespace(**{name: getattr(rows, name)[at]
-                                   for name in _FRAME_FIELDS})
-        last = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
-                              x_trj[n:, W.V])
-        kin = self._kinematics(_frames(terms, last), x_trj[:n + 1])
+        J, p_WE, R_WT = (np.empty((n + 1, 6, 7)), np.empty((n + 1, 3)),
+                         np.empty((n + 1, 3, 3)))
+        J[:n], p_WE[:n], R_WT[:n] = rows.J[at], rows.p_WE[at], rows.R_WT[at]
+        self._frame_terms(x_trj[n, W.Q], J[n], p_WE[n], R_WT[n])
+        V_WE = np.matmul(J, x_trj[:n + 1, W.V, None])[:, :, 0]
+        kin = Kinematics(p_WE, R_WT, V_WE[:, :3], V_WE[:, 3:], p_WE, R_WT)
         wrench = np.empty((n, 6))
-        kernels.wrench_values(terms.R_WT, terms.J,
+        kernels.wrench_values(R_WT[:n], J[:n],
                               np.ascontiguousarray(x_trj[:n]),
                               self._step_qddot_next[at], rows.bias[at],
                               self._step_F_next[at], self._tool_consts,
                               wrench)
         return kin, wrench
+
+    def _frame_terms(self, q: np.ndarray, J: np.ndarray, p_WE: np.ndarray,
+                     R_WT: np.ndarray) -> None:
+        """The tip's ``[J_w; J_v]``, ``p_WE`` and ``R_WT`` at posture ``q``
+        into the given rows (three Pinocchio calls)."""
+        pin, model, data = self._pin, self._model, self._data
+        pin.computeJointJacobians(model, data, q)
+        kernels.frame_terms(
+            pin.getFrameJacobian(model, data, self._tip, self._LWA),
+            pin.updateFramePlacement(model, data, self._tip).homogeneous,
+            J, p_WE, R_WT)
 
     # -- derivatives ---------------------------------------------------------
     def _workspace(self, n: int) -> SimpleNamespace:
@@ -283,7 +297,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
             raise ValueError(f"x_trj needs {n + 1} knots for {n} inputs "
                              f"(got {x_trj.shape[0]})")
         pin, model, data = self._pin, self._model, self._data
-        tip, LWA, D = self._tip, self._LWA, self._arm_damping
+        D = self._arm_damping
         knots = first_knot + np.arange(n)
         x = x_trj[:n]
         hit = self._hits(knots, x, u_trj)
@@ -300,11 +314,8 @@ class CompiledWeldedDynamics(WeldedDynamics):
             terms.p_WE[hit] = rows.p_WE[cached]
             terms.R_WT[hit] = rows.R_WT[cached]
         for i in np.flatnonzero(~hit):
-            pin.computeJointJacobians(model, data, x[i, :7])
-            kernels.frame_terms(
-                pin.getFrameJacobian(model, data, tip, LWA),
-                pin.updateFramePlacement(model, data, tip).homogeneous,
-                terms.J[i], terms.p_WE[i], terms.R_WT[i])
+            self._frame_terms(x[i, :7], terms.J[i], terms.p_WE[i],
+                              terms.R_WT[i])
         # The torques with the start force held fixed.
         tau0 = u_trj - D * x[:, 7:14] + np.einsum(
             "nrj,nr->nj", terms.J[:, 3:], x[:, 14:])
@@ -345,15 +356,14 @@ class CompiledWeldedDynamics(WeldedDynamics):
                            d_qddot, dF_next, J_q, terms.bias, bias_x,
                            curved, N_k, dN_k, N_e, dN_e, dF_dd0, d0_part,
                            J_pred)
-        last = self.arm.terms([first_knot + n], x_trj[n:, W.Q],
-                              x_trj[n:, W.V])
-        kernels.jacobian_derivative(last.J[0], J_q[n])
-        J = ws.J[:n + 1]
-        J[:n], J[n] = terms.J, last.J[0]
-        kin = Kinematics(np.concatenate([terms.p_WE, last.p_WE]),
-                         np.concatenate([terms.R_WT, last.R_WT]), None,
-                         None, None, None, np.empty((n + 1, 3, 14)),
-                         np.empty((n + 1, 9, 14)), np.empty((n + 1, 6, 14)))
+        J, p_WE, R_WT = ws.J[:n + 1], np.empty((n + 1, 3)), np.empty(
+            (n + 1, 3, 3))
+        J[:n], p_WE[:n], R_WT[:n] = terms.J, terms.p_WE, terms.R_WT
+        self._frame_terms(x_trj[n, W.Q], J[n], p_WE[n], R_WT[n])
+        kernels.jacobian_derivative(J[n], J_q[n])
+        kin = Kinematics(p_WE, R_WT, None, None, None, None,
+                         np.empty((n + 1, 3, 14)), np.empty((n + 1, 9, 14)),
+                         np.empty((n + 1, 6, 14)))
         V_WE = np.empty((n + 1, 6))
         kernels.frame_partials(J, kin.R_WT, J_q,
                                np.ascontiguousarray(x_trj[:, W.V]), V_WE,
@@ -412,9 +422,10 @@ def _warm_up(dynamics: CompiledWeldedDynamics) -> None:
     _gram(model, np.zeros((3, W.NX, 2)), np.zeros((2, W.NU, 2)),
           1e-9 * np.eye(W.NU))
     dynamics.forget_steps()
-    from drake_softcto.problem import cost_kernels
+    from drake_softcto.problem import constraints, cost_kernels
 
     cost_kernels.warm_up()
+    constraints.warm_up()
     elapsed = time.perf_counter() - start
     if elapsed > 5.0:
         print(f"drake_softcto: compiled the per-knot core in "

@@ -296,6 +296,31 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
 
 
 @njit(cache=True)
+def step_hits(buf, ok, knots, x, u, hit):
+    """``hit[i]``: row ``knots[i]`` of the step buffer ``buf`` holds the
+    step from ``(x[i], u[i])`` (``ok`` where a row was written; the keys
+    compared exactly, as :meth:`~drake_softcto.welded.dynamics.
+    WeldedDynamics._hits` does)."""
+    nx, nu = x.shape[1], u.shape[1]
+    for i in range(knots.shape[0]):
+        k = knots[i]
+        h = 0 <= k < ok.shape[0] and ok[k]
+        if h:
+            row = buf[k]
+            for c in range(nx):
+                if not row[BUF_KEY_X + c] == x[i, c]:
+                    h = False
+                    break
+        if h:
+            row = buf[k]
+            for c in range(nu):
+                if not row[BUF_KEY_U + c] == u[i, c]:
+                    h = False
+                    break
+        hit[i] = h
+
+
+@njit(cache=True)
 def surface_step_terms(surf, p, p_pred, v_p, dt, N_k, dN_k, N_e, dN_e):
     """The step's surface terms (:meth:`~drake_softcto.welded.
     dynamics.WeldedDynamics._surface_terms`): the normals and

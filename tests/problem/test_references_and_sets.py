@@ -167,6 +167,47 @@ def test_friction_set_projection_against_a_generic_solver(f_max):
                 <= result.fun + 1e-9)
 
 
+@pytest.mark.parametrize("per_knot", [False, True])
+def test_compiled_contact_rows_equal_numpy_and_differences(per_knot):
+    """The compiled contact rows against their numpy reference (one
+    normal for every knot, and one per knot) and their derivatives
+    against central differences."""
+    import dataclasses
+
+    from drake_softcto.problem.constraints import ConstraintSets
+
+    c = cfg.load_config(text="task: {duration: 1.5, size: 0.03}\n"
+                             "solver: {horizon: 20, workers: 1}")
+    sets = SoftContactProblem(c).sets
+    rng = np.random.default_rng(3)
+    n = 6
+    if per_knot:
+        normals = rng.standard_normal((n, 3)) + (0.0, 0.0, 3.0)
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        sets = dataclasses.replace(sets, normal=normals)
+    assert isinstance(sets, ConstraintSets)
+    v, F = rng.standard_normal((n, 3)), rng.standard_normal((n, 3))
+    kappa = rng.standard_normal(n) * 20.0
+    knots = rng.permutation(n)
+    wide = np.hstack([v, F])  # column views, as the problems pass them
+    got = sets.contact_constraints(wide[:, :3], wide[:, 3:], kappa, knots)
+    ref = sets.contact_constraints_numpy(v, F, kappa, knots)
+    for a, b in zip(got, ref, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-13)
+    h = 1e-6
+    for j in range(3):
+        e = np.zeros((n, 3))
+        e[:, j] = h
+        d_v = (sets.contact_constraints(v + e, F, kappa, knots)[0]
+               - sets.contact_constraints(v - e, F, kappa, knots)[0])
+        d_F = (sets.contact_constraints(v, F + e, kappa, knots)[0]
+               - sets.contact_constraints(v, F - e, kappa, knots)[0])
+        np.testing.assert_allclose(d_v / (2 * h), got[1][:, :, j],
+                                   rtol=0, atol=1e-6)
+        np.testing.assert_allclose(d_F / (2 * h), got[2][:, :, j],
+                                   rtol=0, atol=1e-6)
+
+
 @pytest.fixture(scope="module")
 def problem():
     c = cfg.load_config(text="task: {duration: 1.5, size: 0.03}\n"

@@ -177,14 +177,14 @@ def test_no_kernel_compiles_inside_a_solve():
     from drake_softcto import linalg
     from drake_softcto.contact import compiled
     from drake_softcto.planning import make_problem, plan
-    from drake_softcto.problem import cost_kernels
+    from drake_softcto.problem import constraints, cost_kernels
     from drake_softcto.problem.config import load_config
     from drake_softcto.solvers import riccati
 
     def signatures():
         return {f"{m.__name__}.{n}": len(getattr(m, n).signatures)
                 for m in (kernels, riccati, compiled, linalg,
-                          cost_kernels)
+                          cost_kernels, constraints)
                 for n in dir(m) if hasattr(getattr(m, n), "signatures")}
 
     config = load_config(text="task: {path: line, duration: 0.8, "

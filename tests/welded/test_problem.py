@@ -124,8 +124,15 @@ def test_window_derivatives_of_the_transcription():
     check_window(problem, window, z)
 
 
+#: N = 6: at N = 4 (``SMALL``) the line has two local minima 20 % apart
+#: (costs 0.256 and 0.206, both passing the KKT judge), and from the
+#: ADMM's plan IPOPT's path went to either with perturbations of 1e-8 in
+#: the guess (1 in 4 converged near it); at N = 6, 4 in 4 did.
+CERTIFIED = SMALL.replace("horizon: 4", "horizon: 6")
+
+
 def test_ipopt_certifies_the_welded_admm_plan():
-    config = load_config(text=SMALL)
+    config = load_config(text=CERTIFIED)
     admm = plan(config)
     assert admm.status == "converged", admm.message
     ipopt = plan(config, "ipopt", warm_start=(admm.model_x, admm.model_u))
