@@ -11,6 +11,7 @@ is excluded by :meth:`ExecutedRollout.during_plan`).
 
 from __future__ import annotations
 
+import gc
 import time
 from dataclasses import dataclass
 
@@ -90,9 +91,19 @@ def run_station(station, q0: np.ndarray, end_time: float,
     plant.SetPositions(plant_context, robot.iiwa, q0)
     plant.SetVelocities(plant_context, robot.iiwa, np.zeros(7))
     simulator.Initialize()
-    start = time.perf_counter()
-    simulator.AdvanceTo(end_time)
-    wall = time.perf_counter() - start
+    # What lives now (the plants, the diagram, a controller's planner)
+    # lives through the run: out of the cyclic collector's reach during
+    # it, a collection scans the run's new objects only (a full one over
+    # these paused MPC updates by 60-80 ms, 2 % of them skipped at 100
+    # Hz); back in reach after it.
+    gc.collect()
+    gc.freeze()
+    try:
+        start = time.perf_counter()
+        simulator.AdvanceTo(end_time)
+        wall = time.perf_counter() - start
+    finally:
+        gc.unfreeze()
     state = station.state_log.FindLog(context)
     force = station.force_log.FindLog(context)
     torque = station.torque_log.FindLog(context)
