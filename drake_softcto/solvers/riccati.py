@@ -97,9 +97,10 @@ def backward_pass(F_x, F_u, l_x, l_u, l_xx, l_uu, l_ux, mu, metric,
     returns ``(ok, dV1, dV2)``. ``bounded``: apply the box ``lower <=
     u_bar + k <= upper``."""
     # Buffers made once; ``[F_x F_u]`` stacked so that one product gives
-    # every block of Q and one more the value update (measured at 17
+    # every block of Q and two more the value update (measured at 17
     # states, 7 inputs: 8.2 us per knot against 11.5 us with a product per
-    # block and temporaries per knot).
+    # block and temporaries per knot; folding the gains' vector products
+    # into the matrix ones, 8.4-8.7 against 8.6-8.9 us).
     n, nx, nu = F_u.shape[0], F_u.shape[1], F_u.shape[2]
     nz = nx + nu
     V_x = l_x[n].copy()
@@ -113,18 +114,15 @@ def backward_pass(F_x, F_u, l_x, l_u, l_xx, l_uu, l_ux, mu, metric,
     VAB = np.empty((nx, nz))
     Q = np.empty((nz, nz))
     q = np.empty(nz)
-    T = np.empty((nu, nx))
-    W = np.empty((nx, nx))
-    t = np.empty(nu)
+    TG = np.empty((nu, 1 + nx))  # Q_uu [k K]
+    WK = np.empty((nx, 1 + nx))  # S1' [s2 S2]
     Q_xx = np.empty((nx, nx))
     Q_ux = np.empty((nu, nx))
     Q_uu = np.empty((nu, nu))
     Q_x = np.empty(nx)
     Q_u = np.empty(nu)
-    Kt = np.empty(nx)
     S1 = np.empty((2 * nu, nx))
-    S2 = np.empty((2 * nu, nx))
-    s2 = np.empty(2 * nu)
+    S2 = np.empty((2 * nu, 1 + nx))  # [s2 S2]
     for i in range(n - 1, -1, -1):
         AB[:, :nx] = F_x[i]
         AB[:, nx:] = F_u[i]
@@ -187,24 +185,26 @@ def backward_pass(F_x, F_u, l_x, l_u, l_xx, l_uu, l_ux, mu, metric,
         Kv = K[i]
         kv[:] = G[:, 0]
         Kv[:, :] = G[:, 1:]
-        # [K; Q_ux]' [Q_uu K + Q_ux; K] and [K; Q_ux]' [Q_uu k + Q_u; k]
+        # [K; Q_ux]' [Q_uu k + Q_u, Q_uu K + Q_ux; k, K], one product
+        # each (Q_uu [k K], S1' S2).
         S1[:nu] = Kv
         S1[nu:] = Q_ux
-        np.dot(Q_uu, Kv, T)
-        np.dot(Q_uu, kv, t)
-        dV2 += 0.5 * (kv @ t)
+        np.dot(Q_uu, G, TG)
+        acc = 0.0
         for a in range(nu):
-            s2[a] = t[a] + Q_u[a]
-            s2[nu + a] = kv[a]
+            acc += kv[a] * TG[a, 0]
+        dV2 += 0.5 * acc
+        for a in range(nu):
+            S2[a, 0] = TG[a, 0] + Q_u[a]
+            S2[nu + a, 0] = kv[a]
             for b in range(nx):
-                S2[a, b] = T[a, b] + Q_ux[a, b]
-                S2[nu + a, b] = Kv[a, b]
-        np.dot(S1.T, S2, W)
-        np.dot(S1.T, s2, Kt)
+                S2[a, 1 + b] = TG[a, 1 + b] + Q_ux[a, b]
+                S2[nu + a, 1 + b] = Kv[a, b]
+        np.dot(S1.T, S2, WK)
         for a in range(nx):
-            V_x[a] = Q_x[a] + Kt[a]
+            V_x[a] = Q_x[a] + WK[a, 0]
             for b in range(a, nx):
-                s = Q_xx[a, b] + 0.5 * (W[a, b] + W[b, a])
+                s = Q_xx[a, b] + 0.5 * (WK[a, 1 + b] + WK[b, 1 + a])
                 V_xx[a, b] = s
                 V_xx[b, a] = s
         dV1 += kv @ Q_u
