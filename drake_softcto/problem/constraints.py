@@ -166,14 +166,12 @@ class ConstraintSets:
         Compiled (:func:`contact_rows`; :meth:`contact_constraints_numpy`
         is the reference)."""
         n = v.shape[0]
-        N = np.asarray(self.normal, dtype=float)
-        N = (N.reshape(1, 3) if N.ndim == 1 else
-             N[np.arange(n) if knots is None else np.asarray(knots)])
         g, g_v, g_F = np.empty((n, 2)), np.empty((n, 2, 3)), np.empty(
             (n, 2, 3))
         c = np.ascontiguousarray
         contact_rows(c(v, dtype=float), c(F, dtype=float),
-                     c(kappa, dtype=float), c(N), self.tool_mass,
+                     c(kappa, dtype=float), c(self.normals(n, knots)),
+                     self.tool_mass,
                      self.friction_coefficient, self.rolling_friction, g,
                      g_v, g_F)
         return g, g_v, g_F
@@ -355,12 +353,10 @@ def _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f,
 @njit(cache=True)
 def contact_rows(v, F, kappa, N, m, mu, G, g, g_v, g_F):
     """:meth:`ConstraintSets.contact_constraints` at n knots into ``g`` (n,
-    2), ``g_v`` and ``g_F`` (n, 2, 3); ``N`` (1, 3) one normal for all,
-    or (n, 3) one per knot."""
-    one = N.shape[0] == 1
+    2), ``g_v`` and ``g_F`` (n, 2, 3), with the knots' normals ``N`` (n,
+    3)."""
     for i in range(v.shape[0]):
-        j = 0 if one else i
-        N0, N1, N2 = N[j, 0], N[j, 1], N[j, 2]
+        N0, N1, N2 = N[i, 0], N[i, 1], N[i, 2]
         f = F[i, 0] * N0 + F[i, 1] * N1 + F[i, 2] * N2
         vn = v[i, 0] * N0 + v[i, 1] * N1 + v[i, 2] * N2
         t0, t1, t2 = v[i, 0] - vn * N0, v[i, 1] - vn * N1, v[i, 2] - vn * N2
@@ -377,8 +373,7 @@ def contact_rows(v, F, kappa, N, m, mu, G, g, g_v, g_F):
 
 def warm_up() -> None:
     """Compile (or load from numba's cache) :func:`contact_rows` with the
-    argument types of its calls (one normal, and one per knot)."""
+    argument types of its calls."""
     z = np.zeros
-    for N in (z((1, 3)), z((2, 3))):
-        contact_rows(z((2, 3)), z((2, 3)), z(2), N, 1.0, 0.5, 0.0,
-                     z((2, 2)), z((2, 2, 3)), z((2, 2, 3)))
+    contact_rows(z((2, 3)), z((2, 3)), z(2), z((2, 3)), 1.0, 0.5, 0.0,
+                 z((2, 2)), z((2, 2, 3)), z((2, 2, 3)))

@@ -39,6 +39,7 @@ from drake_softcto.welded import layout as W
 from drake_softcto.welded.arm import WeldedArmTerms
 from drake_softcto.welded.arm_pinocchio import PinocchioWeldedArm
 from drake_softcto.welded.dynamics import (
+    _TERM_FIELDS,
     WeldedDynamics,
     WeldedLinearization,
 )
@@ -236,10 +237,9 @@ class CompiledWeldedDynamics(WeldedDynamics):
             self.step(x_trj[i], u_trj[i], int(knots[i]))
         rows = self._step_rows
         at = slice(first_knot, first_knot + n)
-        J, p_WE, R_WT = (np.empty((n + 1, 6, 7)), np.empty((n + 1, 3)),
-                         np.empty((n + 1, 3, 3)))
-        J[:n], p_WE[:n], R_WT[:n] = rows.J[at], rows.p_WE[at], rows.R_WT[at]
-        self._frame_terms(x_trj[n, W.Q], J[n], p_WE[n], R_WT[n])
+        J = np.empty((n + 1, 6, 7))
+        p_WE, R_WT = self._frames_and_last(rows.J[at], rows.p_WE[at],
+                                           rows.R_WT[at], x_trj[n, W.Q], J)
         V_WE = np.matmul(J, x_trj[:n + 1, W.V, None])[:, :, 0]
         kin = Kinematics(p_WE, R_WT, V_WE[:, :3], V_WE[:, 3:], p_WE, R_WT)
         wrench = np.empty((n, 6))
@@ -249,6 +249,17 @@ class CompiledWeldedDynamics(WeldedDynamics):
                               self._step_F_next[at], self._tool_consts,
                               wrench)
         return kin, wrench
+
+    def _frames_and_last(self, J_n, p_n, R_n, q_last: np.ndarray,
+                         J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The tip's frame at n knots and at posture ``q_last`` after
+        them: ``J`` (n + 1, 6, 7) filled in place, ``(p_WE, R_WT)`` new
+        (n + 1 rows; they go into a returned :class:`Kinematics`)."""
+        n = J_n.shape[0]
+        p_WE, R_WT = np.empty((n + 1, 3)), np.empty((n + 1, 3, 3))
+        J[:n], p_WE[:n], R_WT[:n] = J_n, p_n, R_n
+        self._frame_terms(q_last, J[n], p_WE[n], R_WT[n])
+        return p_WE, R_WT
 
     def _frame_terms(self, q: np.ndarray, J: np.ndarray, p_WE: np.ndarray,
                      R_WT: np.ndarray) -> None:
@@ -305,8 +316,8 @@ class CompiledWeldedDynamics(WeldedDynamics):
             self._allocate_steps(2 * (int(knots[-1]) + 1))
         rows = self._step_rows
         ws = self._workspace(n)
-        terms = WeldedArmTerms(*(getattr(ws.terms, f)[:n] for f in (
-            "M_inv", "J", "bias", "qddot", "p_WE", "R_WT")))
+        terms = WeldedArmTerms(*(getattr(ws.terms, f)[:n]
+                                 for f in _TERM_FIELDS))
         ddq_dq, ddq_dv = ws.ddq_dq[:n], ws.ddq_dv[:n]
         if hit.any():
             cached = knots[hit]
@@ -356,10 +367,9 @@ class CompiledWeldedDynamics(WeldedDynamics):
                            d_qddot, dF_next, J_q, terms.bias, bias_x,
                            curved, N_k, dN_k, N_e, dN_e, dF_dd0, d0_part,
                            J_pred)
-        J, p_WE, R_WT = ws.J[:n + 1], np.empty((n + 1, 3)), np.empty(
-            (n + 1, 3, 3))
-        J[:n], p_WE[:n], R_WT[:n] = terms.J, terms.p_WE, terms.R_WT
-        self._frame_terms(x_trj[n, W.Q], J[n], p_WE[n], R_WT[n])
+        J = ws.J[:n + 1]
+        p_WE, R_WT = self._frames_and_last(terms.J, terms.p_WE, terms.R_WT,
+                                           x_trj[n, W.Q], J)
         kernels.jacobian_derivative(J[n], J_q[n])
         kin = Kinematics(p_WE, R_WT, None, None, None, None,
                          np.empty((n + 1, 3, 14)), np.empty((n + 1, 9, 14)),
