@@ -131,7 +131,8 @@ class RecedingHorizonPlanner:
         self.config = config
         m = config.mpc
         self.full = problem or WeldedSoftContactProblem(
-            config, limit_reference=m.limit_reference)
+            config, limit_reference=m.limit_reference,
+            probe=m.probe_amplitude > 0.0)
         self.window = self.full.window(m.horizon)
         if m.force_margin > 0.0:
             # Constraint tightening of the normal-force row (row 0 of the

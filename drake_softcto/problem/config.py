@@ -371,6 +371,15 @@ class MpcConfig:
     estimate_prior_height: float = 0.003
     #: Samples below this normal force [N] are not used (no contact).
     estimate_min_force: float = 0.5
+    #: A probe for the estimator: the MPC plans toward the force profile
+    #: plus ``probe_amplitude sin(2 pi t / probe_period)`` [N] for the
+    #: task's first ``probe_duration`` seconds (whole periods; the
+    #: metrics stay against the task's own profile). A constant force
+    #: shows the estimator one point of the normal law, where stiffness
+    #: and height trade off; the probe shows it the slope. 0: none.
+    probe_amplitude: float = 0.0
+    probe_period: float = 0.5
+    probe_duration: float = 1.0
     #: Constraint tightening [N]: the plans keep the normal force this far
     #: inside ``[task.min_normal_force, task.max_normal_force]`` (the
     #: closed loop overshoots a plan that touches a bound; measured in
@@ -624,9 +633,10 @@ def resolve(config: Config) -> Config:
             f" N; got {config.mpc.force_margin!r})")
     for name in ("estimate_time_constant", "estimate_force_noise",
                  "estimate_prior_stiffness", "estimate_prior_height",
-                 "estimate_min_force"):
+                 "estimate_min_force", "probe_period", "probe_duration"):
         _check(lambda name=name: require_finite_positive(
             f"mpc.{name}", getattr(config.mpc, name)))
+    _check_probe(config.mpc, k)
     if (config.model.derivatives != "drake_autodiff"
             and config.model.kind != "welded"):
         raise ConfigError(f"model.derivatives: "
@@ -787,6 +797,23 @@ def _check_waypoints(config: Config) -> float:
     except ValueError as error:
         raise ConfigError(f"task.waypoints_file: {error}") from error
     return max(2.0, waypoints.length / DEFAULT_SPEED)
+
+
+def _check_probe(m: MpcConfig, task: TaskConfig) -> None:
+    """``mpc.probe_*``: a nonnegative amplitude, at least one whole
+    period in the duration, no negative force asked for."""
+    a = m.probe_amplitude
+    if not (math.isfinite(a) and a >= 0.0):
+        raise ConfigError(f"mpc.probe_amplitude must be a finite number "
+                          f">= 0 [N] (got {a!r})")
+    if a > 0.0 and m.probe_duration < m.probe_period:
+        raise ConfigError(
+            f"mpc.probe_duration must hold at least one probe_period "
+            f"(valid >= {m.probe_period:g} s; got {m.probe_duration!r})")
+    if a >= task.desired_normal_force:
+        raise ConfigError(
+            f"mpc.probe_amplitude must be below task.desired_normal_force "
+            f"(valid [0, {task.desired_normal_force:g}) N; got {a!r})")
 
 
 def _check_force_profile(task: TaskConfig) -> None:

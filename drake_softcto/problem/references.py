@@ -64,7 +64,12 @@ class ForceProfile:
 
     ``constant``: ``F0``; ``ramp``: ``F0 + A t / T`` (from ``F0`` to
     ``F0 + A`` over the motion of duration ``T``); ``sine``: ``F0 + A
-    sin(2 pi t / P)``.
+    sin(2 pi t / P)``. A *probe* (the MPC's ``mpc.probe_*``, for the
+    pad's estimator) adds ``A_p sin(2 pi t / P_p)`` for ``t`` below
+    ``probe_duration`` rounded down to whole periods (so it starts and
+    ends at zero): a constant force excites one point of the normal law
+    only, a probe the law's slope (:mod:`drake_softcto.control.
+    estimation`).
     """
 
     kind: str = "constant"
@@ -75,6 +80,9 @@ class ForceProfile:
     #: the MPC's ``mpc.limit_reference``).
     lower: float = -math.inf
     upper: float = math.inf
+    probe_amplitude: float = 0.0
+    probe_period: float = 0.5
+    probe_duration: float = 0.0
 
     def __call__(self, t: np.ndarray, duration: float
                  ) -> tuple[np.ndarray, np.ndarray]:
@@ -92,6 +100,14 @@ class ForceProfile:
         else:
             raise ValueError("task.force_profile must be constant, ramp or "
                              f"sine (got {self.kind!r})")
+        end = self.probe_period * math.floor(
+            self.probe_duration / self.probe_period + 1e-9)
+        if self.probe_amplitude > 0.0 and end > 0.0:
+            w = 2.0 * math.pi / self.probe_period
+            on = (t >= 0.0) & (t < end)
+            F = F + np.where(on, self.probe_amplitude * np.sin(w * t), 0.0)
+            rate = rate + np.where(
+                on, self.probe_amplitude * w * np.cos(w * t), 0.0)
         return self.limited(F, rate)
 
     def limited(self, F: np.ndarray, rate: np.ndarray

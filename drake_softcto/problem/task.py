@@ -19,17 +19,22 @@ from drake_softcto.robot.models import joint_limits
 
 
 def task_reference(config: cfg.Config, robot, contact, pad,
-                   limited: bool = False) -> Reference:
+                   limited: bool = False, probe: bool = False
+                   ) -> Reference:
     """The reference of ``config.task`` (path, force profile, waypoints
     file) on ``robot``'s tool tip, for either model; ``limited``: the
     force profile limited to ``[task.min_normal_force,
-    task.max_normal_force]``."""
+    task.max_normal_force]``; ``probe``: with the MPC's probe
+    (``mpc.probe_amplitude``, ``probe_period``, ``probe_duration``;
+    :class:`~drake_softcto.problem.references.ForceProfile`)."""
     task = config.task
     bounds = ((task.min_normal_force, task.max_normal_force) if limited
               else (-math.inf, math.inf))
+    m = config.mpc
     profile = ForceProfile(task.force_profile, task.desired_normal_force,
                            task.force_amplitude, task.force_period,
-                           *bounds)
+                           *bounds, *((m.probe_amplitude, m.probe_period,
+                                       m.probe_duration) if probe else ()))
     waypoints = (read_waypoints(task.waypoints_file)
                  if task.path == "waypoints" else None)
     return make_reference(robot, contact, pad, task.path, task.duration,

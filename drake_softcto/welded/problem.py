@@ -66,10 +66,11 @@ class WeldedSoftContactProblem:
     model_kind = "welded"
 
     def __init__(self, config: cfg.Config, workers: int | None = None,
-                 limit_reference: bool = False):
+                 limit_reference: bool = False, probe: bool = False):
         """``limit_reference``: track the force profile limited to the
-        task's force bounds (:func:`~drake_softcto.problem.task.
-        task_reference`; the MPC's ``mpc.limit_reference``)."""
+        task's force bounds; ``probe``: with the MPC's force probe
+        (:func:`~drake_softcto.problem.task.task_reference`; the MPC's
+        ``mpc.limit_reference`` and ``mpc.probe_*``)."""
         self.config = config
         solver = config.solver
         if config.cost.objective != "task_space":
@@ -86,7 +87,8 @@ class WeldedSoftContactProblem:
         self.horizon = int(solver.horizon)
         self.dt = float(solver.dt)
         self.reference: Reference = task_reference(
-            config, self.robot, self.contact, self.pad, limit_reference)
+            config, self.robot, self.contact, self.pad, limit_reference,
+            probe)
         self.backend = (config.model.derivatives
                         or cfg.DEFAULT_DERIVATIVES["welded"])
         self.kappa = self.reference.kappa

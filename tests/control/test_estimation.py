@@ -187,3 +187,57 @@ def test_the_loop_finds_a_surface_two_millimetres_lower():
             assert controller.estimator is None
     assert rmse["stiffness_height"] < 0.5 * rmse["off"]
     assert rmse["stiffness_height"] < 0.35
+
+
+def test_a_probe_adds_whole_periods_of_a_sine_to_the_profile():
+    """``ForceProfile`` with a probe: the sine during whole periods of
+    the probe's duration, its rate the sine's derivative (central
+    differences), nothing after, and the force bounds still applied."""
+    from drake_softcto.problem.references import ForceProfile
+
+    probe = ForceProfile("constant", 5.0, probe_amplitude=0.5,
+                         probe_period=0.4, probe_duration=1.0)
+    t = np.linspace(0.0, 2.0, 2001)
+    F, rate = probe(t, 2.0)
+    on = t < 0.8 - 1e-12  # two whole periods of 0.4 s in 1.0 s
+    np.testing.assert_allclose(
+        F[on], 5.0 + 0.5 * np.sin(2 * math.pi * t[on] / 0.4), atol=1e-12)
+    np.testing.assert_array_equal(F[~on], 5.0)
+    np.testing.assert_array_equal(rate[~on], 0.0)
+    h = 1e-6
+    inside = t[(t > 0.01) & (t < 0.79)]
+    fd = (probe(inside + h, 2.0)[0] - probe(inside - h, 2.0)[0]) / (2 * h)
+    np.testing.assert_allclose(probe(inside, 2.0)[1], fd, rtol=0,
+                               atol=1e-5)
+    capped = ForceProfile("constant", 5.0, upper=5.2, probe_amplitude=0.5,
+                          probe_period=0.4, probe_duration=1.0)
+    assert capped(t, 2.0)[0].max() == 5.2
+    assert np.ptp(ForceProfile("constant", 5.0)(t, 2.0)[0]) == 0.0
+
+
+def test_the_probe_is_the_mpc_s_only_and_its_keys_are_checked():
+    """The MPC's reference has the probe, the offline problem's not; bad
+    probe keys name the key and the valid range."""
+    from drake_softcto.control.mpc import RecedingHorizonPlanner
+    from drake_softcto.welded.problem import WeldedSoftContactProblem
+
+    text = ("task: {path: line, duration: 1.0}\n"
+            "model: {kind: welded}\n"
+            "mpc: {probe_amplitude: 0.5, probe_period: 0.25}\n")
+    config = load_config(text=text)
+    offline = WeldedSoftContactProblem(config).reference
+    planner = RecedingHorizonPlanner(config).full.reference
+    t = offline.times
+    expected = np.where(t < 1.0 - 1e-9,
+                        0.5 * np.sin(2 * math.pi * t / 0.25), 0.0)
+    np.testing.assert_allclose(
+        planner.normal_force - offline.normal_force, expected, atol=1e-9)
+    assert np.ptp(offline.normal_force) == 0.0
+    for bad, key in (("probe_amplitude: -1", "mpc.probe_amplitude"),
+                     ("probe_amplitude: 5.0", "mpc.probe_amplitude"),
+                     ("{probe_amplitude: 0.5, probe_duration: 0.2}",
+                      "mpc.probe_duration"),
+                     ("probe_period: 0", "mpc.probe_period")):
+        body = bad if bad.startswith("{") else "{" + bad + "}"
+        with pytest.raises(ConfigError, match=key):
+            load_config(text=f"mpc: {body}\n")
