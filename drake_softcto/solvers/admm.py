@@ -392,6 +392,10 @@ class _AugmentedProblem:
         if closed_loop is not None:
             #: The problem's one-call forward pass (:mod:`.ddp`).
             self.rollout_closed_loop = closed_loop
+        admissible = getattr(problem, "admissible", None)
+        if admissible is not None:
+            #: The problem's domain test of a line-search trial (:mod:`.ddp`).
+            self.admissible = admissible
 
     def step(self, x, u, i):
         return self.base.step(x, u, i)

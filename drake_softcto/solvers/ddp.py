@@ -38,7 +38,11 @@ Iteration (Tassa, Erez, Todorov 2012; Li, Todorov 2004):
    restarts;
 2. forward pass ``u = u_bar + alpha k + K (x - x_bar)`` from ``x0`` with
    a backtracking line search on the actual cost, accepting when the
-   actual reduction is at least ``armijo`` times the expected one;
+   actual reduction is at least ``armijo`` times the expected one and
+   the problem's optional domain test ``admissible(x_bar, x)`` passes
+   (a refused trial is backtracked like a failed one: the welded model
+   refuses a trial that loses contact at a knot in contact, where its
+   local model has no gradient back);
 3. ``mu`` shrinks after an accepted step and grows after a rejected one;
    after a rejected line search the backward pass is redone with the
    larger ``mu`` on the same local model (no new ``calc_diff``: the point
@@ -494,12 +498,16 @@ class DDPSolver:
         search along ``alpha`` (see ``step_growth``, ``expand_steps``);
         None if no step was accepted. Sets :attr:`next_step`."""
         o, p = self.options, self.problem
+        admissible = getattr(p, "admissible", None)
         first = alpha = self.next_step if o.step_growth > 0.0 else 1.0
         expanding = alpha < 1.0 and o.expand_steps
         best = None
         for _ in range(o.line_search_steps):
             rolled = self.rollout(p.x0, u, x, k, K, alpha)
             ok = False
+            if rolled is not None and admissible is not None and (
+                    not admissible(x, rolled[0])):
+                rolled = None  # outside the problem's domain: backtrack
             if rolled is not None:
                 new_cost = self._cost(*rolled)
                 expected = -(alpha * dV1 + alpha**2 * dV2)

@@ -327,6 +327,18 @@ class WeldedSoftContactProblem:
             zu = np.clip(zu, -self._u_limit, self._u_limit)
         return zx, zu
 
+    def admissible(self, x_bar: np.ndarray, x: np.ndarray) -> bool:
+        """Whether DDP may accept the trial ``x`` from ``x_bar``
+        (:mod:`~drake_softcto.solvers.ddp`): not when it loses contact
+        (normal force state <= 0) at a knot in contact in ``x_bar``. Out
+        of contact the normal law's force and derivatives are zero, so
+        nothing in the local model leads back, and a force floor's rows
+        stay violated while their penalty grows (campaign case 098)."""
+        N = self.sets.normals(x.shape[0])
+        before = np.einsum("ki,ki->k", N, x_bar[:, W.F])
+        after = np.einsum("ki,ki->k", N, x[:, W.F])
+        return not bool(np.any((before > 0.0) & (after <= 0.0)))
+
     def path_constraint_violation(self, x: np.ndarray,
                                   c: np.ndarray | None = None) -> float:
         """Largest violation of the path constraints' bounds in natural

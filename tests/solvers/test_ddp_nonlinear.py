@@ -141,3 +141,32 @@ def test_line_search_without_expansion_is_a_trust_region_on_the_step():
     # The expanding search from 1/8 doubles to the plain search's 1/4.
     alpha, rollouts, next_step = _search(3.5, 2.0, 1 / 16)
     assert (alpha, rollouts, next_step) == (1 / 4, 3, 1 / 2)
+
+
+class _BoundedSwing(Pendulum):
+    """The pendulum whose trials may not raise the largest speed by more
+    than 0.5 rad/s over the iterate they start from (the domain test
+    ``admissible``); it records every verdict."""
+
+    def __init__(self):
+        self.verdicts = []
+
+    def admissible(self, x_bar, x):
+        ok = bool(np.max(np.abs(x[:, 1]))
+                  <= np.max(np.abs(x_bar[:, 1])) + 0.5)
+        self.verdicts.append((ok, np.max(np.abs(x[:, 1]))))
+        return ok
+
+
+def test_line_search_backtracks_from_trials_outside_the_domain():
+    """Refused trials are backtracked like failed ones: the swing-up
+    still converges, through iterates that each passed the test."""
+    p = _BoundedSwing()
+    free = DDPSolver(Pendulum()).solve(np.zeros((N, 1)))
+    result = DDPSolver(p).solve(np.zeros((N, 1)))
+    assert result.status == "converged"
+    assert any(not ok for ok, _ in p.verdicts)  # the test was exercised
+    accepted = [v for ok, v in p.verdicts if ok]
+    assert max(accepted) <= np.max(np.abs(result.x_trj[:, 1])) + 0.5
+    assert result.iterations > free.iterations
+    np.testing.assert_allclose(result.cost, free.cost, rtol=1e-3)

@@ -140,3 +140,22 @@ def test_ipopt_certifies_the_welded_admm_plan():
     assert ipopt.cost >= admm.cost * (1 - 1e-3)
     assert ipopt.x_trj.shape == admm.x_trj.shape  # the paper's layout
 
+
+
+def test_a_trial_that_loses_contact_is_not_admissible():
+    """``admissible``: refused when a knot in contact before is out of
+    contact in the trial, accepted otherwise (also where both are out)."""
+    from drake_softcto.welded.problem import WeldedSoftContactProblem
+
+    p = WeldedSoftContactProblem(load_config(
+        text="task: {path: line, duration: 0.32, size: 0.005}\n"
+             "solver: {horizon: 4}\n"))
+    x_bar = np.tile(p.x0, (5, 1))
+    assert x_bar[:, W.F][:, 2].min() > 0.0
+    x = x_bar.copy()
+    x[:, W.F] *= 0.5
+    assert p.admissible(x_bar, x)
+    x[2, W.F] = 0.0
+    assert not p.admissible(x_bar, x)
+    x_bar[2, W.F] = 0.0  # out of contact before too
+    assert p.admissible(x_bar, x)
