@@ -115,6 +115,10 @@ class PlanResult:
             "path_rmse_m": self.metrics["path_rmse_m"],
             "max_normal_force_N": self.metrics["max_normal_force_N"],
             "min_normal_force_N": self.metrics["min_normal_force_N"],
+            **({"chatter": {
+                "tip_speed": self.metrics["tip_speed_chatter"],
+                "rolling": self.metrics["rolling_chatter"]}}
+               if "tip_speed_chatter" in self.metrics else {}),
             "horizon": int(self.config.solver.horizon),
             "dt": float(self.config.solver.dt),
             "model": self.config.model.kind,
@@ -273,6 +277,11 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
                         + "; ".join(kkt.failures()))
         if window.empty and status != "converged":
             message += f"; {window.message()}"
+        chatter = getattr(problem, "chatter_message", None)
+        if chatter is not None and status != "converged":
+            line = chatter(x)
+            if line is not None:
+                message += f"; {line}"
         metrics = problem.metrics(x, u)
         model_x, model_u = x, u
         if hasattr(problem, "to_paper_layout"):

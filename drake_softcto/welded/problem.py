@@ -58,6 +58,13 @@ from drake_softcto.welded.dynamics import WeldedDynamics
 PATH_SCALE = np.array([1.0, 1.0, 0.1, 0.1, 0.1, 1.0, 1.0, 1.0])
 
 
+#: :meth:`WeldedSoftContactProblem.chatter` above which a plan that did
+#: not converge is said to chatter (smooth plans <= 0.10, the stick-slip
+#: plans of the campaign's wrench limits 0.7-1.7; two smooth failures
+#: 0.36 and 0.48).
+CHATTER_RATIO = 0.5
+
+
 class WeldedSoftContactProblem:
     """The planning problem of one task on the welded model."""
 
@@ -554,13 +561,58 @@ class WeldedSoftContactProblem:
         raise ValueError("solver.initial_guess must be one of "
                          f"{', '.join(cfg.INITIAL_GUESSES)} (got {kind!r})")
 
+    def chatter(self, x: np.ndarray, kin=None) -> tuple[float, float]:
+        """``(tip_speed, rolling)``: how much the plan alternates knot to
+        knot, each the RMS second difference over the knots, divided by
+        the reference's peak tangential tip speed, of the tip's
+        tangential speed less the reference's and of the tool sphere's
+        rolling speed ``R |w_t|`` (the tangential angular velocity times
+        the radius). Near 0 for a smooth plan (the default tasks
+        0.004-0.10); 1.3-1.7 for the stick-slip plans of the wrench-
+        limited lines, through the speed or the rolling
+        (``docs/results/certified.md``)."""
+        kin = kin if kin is not None else self.dynamics.kinematics(x)
+        N = self.sets.normals(x.shape[0])
+
+        def tangential(v):
+            return np.linalg.norm(
+                v - np.sum(v * N, axis=1)[:, None] * N, axis=1)
+
+        v_ref = tangential(self.reference.v_WE[:x.shape[0]])
+        peak = max(float(np.max(v_ref)), 1e-9)
+
+        def alternation(a):
+            if a.shape[0] < 3:
+                return 0.0
+            return float(np.sqrt(np.mean(np.diff(a, 2) ** 2))) / peak
+
+        return (alternation(tangential(kin.v_WE) - v_ref),
+                alternation(self.contact.radius * tangential(kin.w_WT)))
+
+    def chatter_message(self, x: np.ndarray) -> str | None:
+        """A line for a plan that did not converge and alternates knot to
+        knot (:meth:`chatter` above :data:`CHATTER_RATIO`), else None."""
+        speed, rolling = self.chatter(x)
+        if max(speed, rolling) <= CHATTER_RATIO:
+            return None
+        return (f"the plan alternates knot to knot (stick-slip: tip-speed "
+                f"alternation {speed:.2f}, rolling {rolling:.2f} of the "
+                f"reference's peak speed, above {CHATTER_RATIO:g}): the "
+                "regularized friction gives less friction at a slow knot "
+                "than at a fast one, which the force and wrench terms "
+                "reward; docs/results/certified.md")
+
     def metrics(self, x: np.ndarray, u: np.ndarray) -> dict:
-        """Force and path errors against the reference; on a curved
-        surface also :func:`surface_metrics`."""
+        """Force and path errors against the reference, the knot-rate
+        alternation (:meth:`chatter`); on a curved surface also
+        :func:`surface_metrics`."""
         ref = self.reference
         F_z = np.sum(x[:, W.F] * self.sets.normals(x.shape[0]), axis=1)
         kin = self.dynamics.kinematics(x)
+        speed, rolling = self.chatter(x, kin)
         out = {
+            "tip_speed_chatter": speed,
+            "rolling_chatter": rolling,
             "normal_force_rmse_N": float(np.sqrt(np.mean(
                 (F_z - ref.normal_force) ** 2))),
             "path_rmse_m": float(np.sqrt(np.mean(np.sum(

@@ -159,3 +159,40 @@ def test_a_trial_that_loses_contact_is_not_admissible():
     assert not p.admissible(x_bar, x)
     x_bar[2, W.F] = 0.0  # out of contact before too
     assert p.admissible(x_bar, x)
+
+
+def test_chatter_measures_the_knot_rate_alternation_of_speed_and_roll():
+    """``chatter``: 0 on the reference's own speed, the alternation's
+    size over the peak speed when every other knot is slowed, the
+    rolling channel from the tool's tangential angular rate; the message
+    only above the ratio."""
+    from drake_softcto.welded.problem import (
+        CHATTER_RATIO,
+        WeldedSoftContactProblem,
+    )
+
+    p = WeldedSoftContactProblem(load_config(
+        text="task: {path: line}\nsolver: {horizon: 20}\n"))
+    x = p.initial_guess()[0]
+    ref = p.reference.v_WE
+    kin = p.dynamics.kinematics(x)
+    kin.v_WE = ref.copy()
+    kin.w_WT = np.zeros_like(kin.w_WT)
+    assert p.chatter(x, kin) == pytest.approx((0.0, 0.0), abs=1e-12)
+    peak = np.max(np.linalg.norm(ref[:, :2], axis=1))
+    slow = ref.copy()
+    slow[1::2, :2] *= 0.0  # every other knot stopped
+    kin.v_WE = slow
+    speed, rolling = p.chatter(x, kin)
+    s = np.linalg.norm(slow[:, :2], axis=1) - np.linalg.norm(ref[:, :2],
+                                                            axis=1)
+    assert speed == pytest.approx(
+        np.sqrt(np.mean(np.diff(s, 2) ** 2)) / peak, rel=1e-12)
+    assert speed > CHATTER_RATIO and rolling == 0.0
+    kin.v_WE = ref.copy()
+    kin.w_WT[1::2, 0] = peak / p.contact.radius  # rolls at the peak speed
+    speed, rolling = p.chatter(x, kin)
+    assert speed == pytest.approx(0.0, abs=1e-12) and rolling > 1.0
+    assert p.chatter_message(p.initial_guess()[0]) is None
+    p.chatter = lambda x, kin=None: (0.9, 0.1)
+    assert "tip-speed alternation 0.90" in p.chatter_message(x)
