@@ -340,7 +340,10 @@ class WeldedSoftContactProblem:
         (normal force state <= 0) at a knot in contact in ``x_bar``. Out
         of contact the normal law's force and derivatives are zero, so
         nothing in the local model leads back, and a force floor's rows
-        stay violated while their penalty grows (campaign case 098)."""
+        stay violated while their penalty grows (campaign case 098).
+        It forbids no feasible plan: every config's
+        ``task.min_normal_force`` is positive (checked on load), so a
+        knot out of contact violates the force floor anyway."""
         N = self.sets.normals(x.shape[0])
         before = np.einsum("ki,ki->k", N, x_bar[:, W.F])
         after = np.einsum("ki,ki->k", N, x[:, W.F])
