@@ -277,12 +277,12 @@ def plan(config: cfg.Config, solver: str = "admm", callback=None,
                         + "; ".join(kkt.failures()))
         if window.empty and status != "converged":
             message += f"; {window.message()}"
-        chatter = getattr(problem, "chatter_message", None)
-        if chatter is not None and status != "converged":
-            line = chatter(x)
+        metrics = problem.metrics(x, u)
+        if "tip_speed_chatter" in metrics and status != "converged":
+            line = problem.chatter_message(metrics["tip_speed_chatter"],
+                                           metrics["rolling_chatter"])
             if line is not None:
                 message += f"; {line}"
-        metrics = problem.metrics(x, u)
         model_x, model_u = x, u
         if hasattr(problem, "to_paper_layout"):
             # Every consumer of a plan reads the paper's layout.

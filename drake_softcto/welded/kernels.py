@@ -301,23 +301,20 @@ def step_hits(buf, ok, knots, x, u, hit):
     step from ``(x[i], u[i])`` (``ok`` where a row was written; the keys
     compared exactly, as :meth:`~drake_softcto.welded.dynamics.
     WeldedDynamics._hits` does)."""
-    nx, nu = x.shape[1], u.shape[1]
     for i in range(knots.shape[0]):
         k = knots[i]
-        h = 0 <= k < ok.shape[0] and ok[k]
-        if h:
-            row = buf[k]
-            for c in range(nx):
-                if not row[BUF_KEY_X + c] == x[i, c]:
-                    h = False
-                    break
-        if h:
-            row = buf[k]
-            for c in range(nu):
-                if not row[BUF_KEY_U + c] == u[i, c]:
-                    h = False
-                    break
-        hit[i] = h
+        hit[i] = (0 <= k < ok.shape[0] and ok[k]
+                  and _keys_equal(buf[k], BUF_KEY_X, x[i])
+                  and _keys_equal(buf[k], BUF_KEY_U, u[i]))
+
+
+@njit(cache=True)
+def _keys_equal(row, start, values):
+    """``row[start:start + n] == values`` exactly (n = ``values.size``)."""
+    for c in range(values.shape[0]):
+        if not row[start + c] == values[c]:
+            return False
+    return True
 
 
 @njit(cache=True)

@@ -344,10 +344,12 @@ class WeldedSoftContactProblem:
         It forbids no feasible plan: every config's
         ``task.min_normal_force`` is positive (checked on load), so a
         knot out of contact violates the force floor anyway."""
-        N = self.sets.normals(x.shape[0])
-        before = np.einsum("ki,ki->k", N, x_bar[:, W.F])
-        after = np.einsum("ki,ki->k", N, x[:, W.F])
+        before, after = self._normal_forces(x_bar), self._normal_forces(x)
         return not bool(np.any((before > 0.0) & (after <= 0.0)))
+
+    def _normal_forces(self, x: np.ndarray) -> np.ndarray:
+        """The normal component of the force state at each knot."""
+        return np.sum(x[:, W.F] * self.sets.normals(x.shape[0]), axis=1)
 
     def path_constraint_violation(self, x: np.ndarray,
                                   c: np.ndarray | None = None) -> float:
@@ -592,10 +594,11 @@ class WeldedSoftContactProblem:
         return (alternation(tangential(kin.v_WE) - v_ref),
                 alternation(self.contact.radius * tangential(kin.w_WT)))
 
-    def chatter_message(self, x: np.ndarray) -> str | None:
+    @staticmethod
+    def chatter_message(speed: float, rolling: float) -> str | None:
         """A line for a plan that did not converge and alternates knot to
-        knot (:meth:`chatter` above :data:`CHATTER_RATIO`), else None."""
-        speed, rolling = self.chatter(x)
+        knot (:meth:`chatter`'s ``speed`` or ``rolling`` above
+        :data:`CHATTER_RATIO`), else None."""
         if max(speed, rolling) <= CHATTER_RATIO:
             return None
         return (f"the plan alternates knot to knot (stick-slip: tip-speed "
@@ -610,7 +613,7 @@ class WeldedSoftContactProblem:
         alternation (:meth:`chatter`); on a curved surface also
         :func:`surface_metrics`."""
         ref = self.reference
-        F_z = np.sum(x[:, W.F] * self.sets.normals(x.shape[0]), axis=1)
+        F_z = self._normal_forces(x)
         kin = self.dynamics.kinematics(x)
         speed, rolling = self.chatter(x, kin)
         out = {

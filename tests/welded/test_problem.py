@@ -193,6 +193,5 @@ def test_chatter_measures_the_knot_rate_alternation_of_speed_and_roll():
     kin.w_WT[1::2, 0] = peak / p.contact.radius  # rolls at the peak speed
     speed, rolling = p.chatter(x, kin)
     assert speed == pytest.approx(0.0, abs=1e-12) and rolling > 1.0
-    assert p.chatter_message(p.initial_guess()[0]) is None
-    p.chatter = lambda x, kin=None: (0.9, 0.1)
-    assert "tip-speed alternation 0.90" in p.chatter_message(x)
+    assert p.chatter_message(*p.chatter(p.initial_guess()[0])) is None
+    assert "tip-speed alternation 0.90" in p.chatter_message(0.9, 0.1)
