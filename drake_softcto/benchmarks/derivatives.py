@@ -4,7 +4,10 @@ Measures, in one run on one trajectory:
 
 * ``models.{paper, welded, welded_pinocchio, welded_compiled}``: per
   knot, ``linearize_us_per_knot``, ``step_us_per_knot`` (float steps
-  from the trajectory's states) and ``backward_us_per_knot`` (one DDP
+  from the trajectory's states; the Pinocchio backends' linearization
+  timed after them, as DDP linearizes what it rolled out and reads the
+  steps' cached terms, and without them, ``linearize_cold_us_per_knot``)
+  and ``backward_us_per_knot`` (one DDP
   backward pass on the model's sizes, compiled or Python as ``backend``
   says) of the paper's 29-state model and of the welded 17-state model
   (:mod:`drake_softcto.welded.dynamics`) with each backend: Drake
@@ -85,9 +88,13 @@ def circle_trajectory(dynamics: DiscreteDynamics, knots: int,
     return x, u
 
 
-def _median_time(function, repeats: int) -> float:
+def _median_time(function, repeats: int, before=None) -> float:
+    """The median wall time of ``repeats`` calls of ``function``
+    (``before`` called untimed ahead of each)."""
     times = []
     for _ in range(repeats):
+        if before is not None:
+            before()
         start = time.perf_counter()
         function()
         times.append(time.perf_counter() - start)
@@ -153,12 +160,19 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
                     kappa=np.full(knots, 20.0))}
             for name, model in variants.items():
                 model.linearize(xw, uw)  # compile, warm caches
+                # The steps first: as in DDP, where a linearization
+                # follows the rollout that made its trajectory, the
+                # linearization reads their cached terms; the cold
+                # figure forgets them before each call.
+                step_time = _median_time(lambda m=model: [
+                    m.step(xw[i], uw[i], i) for i in range(knots)],
+                    repeats)
                 backends[name] = (
                     _median_time(lambda m=model: m.linearize(xw, uw),
                                  repeats),
-                    _median_time(lambda m=model: [
-                        m.step(xw[i], uw[i], i) for i in range(knots)],
-                        repeats))
+                    step_time,
+                    _median_time(lambda m=model: m.linearize(xw, uw),
+                                 repeats, before=model.forget_steps))
             compiled = variants["compiled"]
             rollout = _median_time(lambda: compiled.rollout(xw[0], uw),
                                    repeats)
@@ -193,9 +207,10 @@ def run(knots: int = 200, repeats: int = 5, naive_repeats: int = 3,
                            "pass",
               "compiled": "pinocchio + numba, 1 process; compiled backward "
                           "pass"}
-    for name, (lin_time, step_time) in backends.items():
+    for name, (lin_time, step_time, cold_time) in backends.items():
         models[f"welded_{name}"] = {
             "linearize_us_per_knot": lin_time * per,
+            "linearize_cold_us_per_knot": cold_time * per,
             "step_us_per_knot": step_time * per,
             "backward_us_per_knot": backward["welded"][
                 int(name == "compiled")] * per,
@@ -371,6 +386,10 @@ def format_table(section: dict) -> str:
         lines += [row.format(kind=kind, **data[kind])
                   for kind in MODEL_VARIANTS if kind in data]
     for kind in [k for k in MODEL_VARIANTS if k != "paper"]:
+        if models and "linearize_cold_us_per_knot" in models.get(kind, {}):
+            lines.append(
+                f"  {kind} linearization without cached steps: "
+                f"{models[kind]['linearize_cold_us_per_knot']:.1f} us")
         if models and kind in models:
             lines.append(
                 f"  {kind} vs paper linearization: "

@@ -44,7 +44,7 @@ from drake_softcto.welded.dynamics import (
     WeldedLinearization,
 )
 
-_NO_BOUND = np.zeros(W.NU)
+_NO_BOUNDS = np.zeros((2, W.NU))
 #: Whether this process has compiled (or loaded) the kernels.
 _WARM = False
 _NO_GAIN = np.zeros((1, W.NU, W.NX))
@@ -70,7 +70,11 @@ class CompiledWeldedDynamics(WeldedDynamics):
         self._surf = (np.zeros(surfaces.NUM_PARAMETERS)
                       if self.surface is None
                       else self.surface.parameters())
-        self._q_pred, self._p_pred = np.zeros(7), np.zeros(3)
+        #: The step's scratch (:data:`~drake_softcto.welded.kernels.
+        #: WORK_SIZE`), its predicted end posture and tip as views.
+        self._work = np.zeros(kernels.WORK_SIZE)
+        self._q_pred = self._work[kernels.W_Q_PRED:kernels.W_Q_PRED + 7]
+        self._p_pred = self._work[kernels.W_P_PRED:kernels.W_P_PRED + 3]
         self._one_x, self._one_u = np.zeros((2, W.NX)), np.zeros((1, W.NU))
         self._normal = np.array(self.N)
         pin = arm.pin
@@ -79,10 +83,9 @@ class CompiledWeldedDynamics(WeldedDynamics):
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._WORLD = pin.Convention.WORLD
         self._arm_damping = np.ascontiguousarray(arm.damping)
-        #: ``[dt, N (3), damping (7)]`` (:func:`~drake_softcto.welded.
-        #: kernels.step`).
-        self._consts = np.concatenate([[self.dt], self.N,
-                                       self._arm_damping])
+        self._params = kernels.step_params(self.dt, self.N,
+                                           self._arm_damping, self._prm,
+                                           self._surf)
         t = self.tool
         #: ``[m, p_CE_T, p_CB_T, I_T, g]`` (:func:`~drake_softcto.welded.
         #: kernels.tool_wrench`).
@@ -93,6 +96,9 @@ class CompiledWeldedDynamics(WeldedDynamics):
     def set_contact(self, contact) -> None:
         super().set_contact(contact)
         self._prm = law_parameters(contact)
+        self._params = kernels.step_params(self.dt, self.N,
+                                           self._arm_damping, self._prm,
+                                           self._surf)
 
     # -- the step buffer ------------------------------------------------------
     def _allocate_steps(self, n: int) -> None:
@@ -151,26 +157,31 @@ class CompiledWeldedDynamics(WeldedDynamics):
                    bounds) -> bool:
         """Step ``i`` of a rollout at ``knot``, in place (:func:`~drake_softcto.
         welded.kernels.step`): four Pinocchio calls, one compiled
-        call."""
+        call. ``bounds``: None or the (2, 7) array of input bounds."""
         pin, model, data = self._pin, self._model, self._data
         q = x_trj[i, :7]
         M = pin.crba(model, data, q, self._WORLD)
         J_pin = pin.getFrameJacobian(model, data, self._tip, self._LWA)
         X = pin.updateFramePlacement(model, data, self._tip).homogeneous
         nle = pin.nonLinearEffects(model, data, q, x_trj[i, 7:14])
-        lower, upper = bounds if bounds is not None else (_NO_BOUND,
-                                                          _NO_BOUND)
-        args = (M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar,
-                _NO_GAIN if K is None else K, K is not None, lower, upper,
-                bounds is not None, self._consts, self.kappa, self._prm,
-                self._buf, self._surf)
-        q_pred, p_pred = self._q_pred, self._p_pred
-        mode = 0
+        flags = 0
+        if K is None:
+            K = _NO_GAIN
+        else:
+            flags = kernels.FEEDBACK
+        if bounds is None:
+            bounds = _NO_BOUNDS
+        else:
+            flags |= kernels.BOUNDED
         if self.surface is not None:  # the tip at the predicted end
-            kernels.step(*args, 1, q_pred, p_pred)
-            p_pred[:] = self.arm.tip_point(q_pred)
-            mode = 2
-        ok = kernels.step(*args, mode, q_pred, p_pred)
+            kernels.step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff,
+                         x_bar, K, bounds, flags | 1 << kernels.MODE_SHIFT,
+                         self._params, self.kappa, self._buf, self._work)
+            self._p_pred[:] = self.arm.tip_point(self._q_pred)
+            flags |= 2 << kernels.MODE_SHIFT
+        ok = kernels.step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff,
+                          x_bar, K, bounds, flags, self._params, self.kappa,
+                          self._buf, self._work)
         self._stepped_ok[knot] = ok  # the kernel wrote the keys
         return ok
 
@@ -190,6 +201,19 @@ class CompiledWeldedDynamics(WeldedDynamics):
             raise ArithmeticError("the step is not finite (or the mass "
                                   "matrix not positive definite)")
         return x_trj[1].copy()
+
+    def _step_or_nan(self, x: np.ndarray, u: np.ndarray, knot: int
+                     ) -> None:
+        """Step ``knot`` from ``(x, u)`` into the step buffer; a step that
+        fails leaves NaN in its row's terms (and the linearization
+        built on them), as the derivatives of a non-finite state are."""
+        x_trj, u_trj = self._one_x, self._one_u
+        x_trj[0] = x
+        u_trj[0] = u
+        if not self._step_into(0, knot, x_trj, u_trj, u_trj, x_trj, None,
+                               None):
+            self._buf[knot, :kernels.BUF_KEY_X] = np.nan
+            self._buf[knot, kernels.BUF_L:] = np.nan
 
     def rollout(self, x0: np.ndarray, u_trj: np.ndarray) -> np.ndarray:
         x0 = L.check(x0, W.NX, "x0")
@@ -220,9 +244,38 @@ class CompiledWeldedDynamics(WeldedDynamics):
         else:
             x_bar = x
         if bounds is not None:
-            bounds = tuple(c(b, dtype=float) for b in bounds)
+            bounds = np.array(bounds, dtype=float).reshape(2, W.NU)
+        if self.surface is not None:
+            for i in range(n):
+                if not self._step_into(i, i, x, u, u_ff, x_bar, K, bounds):
+                    return None
+            return x, u
+        # On the plane, :meth:`_step_into`'s body with its lookups
+        # hoisted out of the loop (the MPC's rollouts are 25 steps).
+        flags = 0
+        if K is None:
+            K = _NO_GAIN
+        else:
+            flags = kernels.FEEDBACK
+        if bounds is None:
+            bounds = _NO_BOUNDS
+        else:
+            flags |= kernels.BOUNDED
+        pin, model, data, tip = self._pin, self._model, self._data, self._tip
+        crba, jacobian = pin.crba, pin.getFrameJacobian
+        placement, nle = pin.updateFramePlacement, pin.nonLinearEffects
+        world, lwa, step = self._WORLD, self._LWA, kernels.step
+        params, kappa, buf, work = (self._params, self.kappa, self._buf,
+                                    self._work)
+        ok = self._stepped_ok
         for i in range(n):
-            if not self._step_into(i, i, x, u, u_ff, x_bar, K, bounds):
+            q = x[i, :7]
+            ok[i] = step(crba(model, data, q, world),
+                         jacobian(model, data, tip, lwa),
+                         placement(model, data, tip).homogeneous,
+                         nle(model, data, q, x[i, 7:14]), i, i, x, u, u_ff,
+                         x_bar, K, bounds, flags, params, kappa, buf, work)
+            if not ok[i]:
                 return None
         return x, u
 
@@ -283,8 +336,8 @@ class CompiledWeldedDynamics(WeldedDynamics):
             m = max(n, 2 * ws.n if ws is not None else n)
             e, z = np.empty, np.zeros
             ws = SimpleNamespace(
-                n=m, terms=WeldedArmTerms.empty(m), ddq_dq=e((m, 7, 7)),
-                ddq_dv=e((m, 7, 7)), dtau_dq=e((m, 7, 7)),
+                n=m, terms=WeldedArmTerms.empty(m), dtau_dq0=e((m, 7, 7)),
+                dtau_dq=e((m, 7, 7)),
                 dtau_dv=e((m, 7, 7)), F_next=e((m, 3)),
                 qddot_next=e((m, 7)), B=e((m, 7, 3)), mob=e((m, 3, 3)),
                 w_pred=e((m, 7)), dF_dy=e((m, 3, 9)),
@@ -311,30 +364,23 @@ class CompiledWeldedDynamics(WeldedDynamics):
         D = self._arm_damping
         knots = first_knot + np.arange(n)
         x = x_trj[:n]
-        hit = self._hits(knots, x, u_trj)
-        if knots.size and knots[-1] >= self._step_F_next.shape[0]:
+        if knots.size and knots[-1] >= self._buf.shape[0]:
             self._allocate_steps(2 * (int(knots[-1]) + 1))
+        # Every knot's step terms from the step buffer: the rollout that
+        # made the trajectory wrote them (DDP linearizes what it rolled
+        # out); knots it did not visit with these states and inputs are
+        # stepped here first.
+        for i in np.flatnonzero(~self._hits(knots, x, u_trj)):
+            self._step_or_nan(x[i], u_trj[i], int(knots[i]))
         rows = self._step_rows
         ws = self._workspace(n)
         terms = WeldedArmTerms(*(getattr(ws.terms, f)[:n]
                                  for f in _TERM_FIELDS))
-        ddq_dq, ddq_dv = ws.ddq_dq[:n], ws.ddq_dv[:n]
-        if hit.any():
-            cached = knots[hit]
-            terms.J[hit] = rows.J[cached]
-            terms.p_WE[hit] = rows.p_WE[cached]
-            terms.R_WT[hit] = rows.R_WT[cached]
-        for i in np.flatnonzero(~hit):
-            self._frame_terms(x[i, :7], terms.J[i], terms.p_WE[i],
-                              terms.R_WT[i])
-        # The torques with the start force held fixed.
-        tau0 = u_trj - D * x[:, 7:14] + np.einsum(
-            "nrj,nr->nj", terms.J[:, 3:], x[:, 14:])
-        for i in range(n):
-            ddq_dq[i], ddq_dv[i], terms.M_inv[i] = \
-                pin.computeABADerivatives(model, data, x[i, :7],
-                                          x[i, 7:14], tau0[i])
-            terms.qddot[i] = data.ddq
+        terms.J[:] = rows.J[knots]
+        terms.p_WE[:] = rows.p_WE[knots]
+        terms.R_WT[:] = rows.R_WT[knots]
+        terms.qddot[:] = rows.qddot[knots]
+        kernels.inverse_from_cholesky(self._buf, knots, terms.M_inv)
         dt = self.dt
         F_next, qddot_next = ws.F_next[:n], ws.qddot_next[:n]
         B, mob, w_pred = ws.B[:n], ws.mob[:n], ws.w_pred[:n]
@@ -354,14 +400,21 @@ class CompiledWeldedDynamics(WeldedDynamics):
                               B, mob, w_pred, dF_dy, S_inv_phi, keep,
                               self._surf, terms.p_WE, p_pred, N_k, dN_k,
                               N_e, dN_e, dF_dd0, d0_part)
-        dtau_dq, dtau_dv = ws.dtau_dq[:n], ws.dtau_dv[:n]
+        # RNEA's derivatives at the start and the end accelerations (its
+        # velocity derivative does not depend on the acceleration: one
+        # copy serves both).
+        dtau_dq0, dtau_dq, dtau_dv = ws.dtau_dq0[:n], ws.dtau_dq[:n], \
+            ws.dtau_dv[:n]
+        rnea = pin.computeRNEADerivatives
         for i in range(n):
-            dtau_dq[i], dtau_dv[i], _ = pin.computeRNEADerivatives(
-                model, data, x[i, :7], x[i, 7:14], qddot_next[i])
+            q, v = x[i, :7], x[i, 7:14]
+            dtau_dq0[i], dtau_dv[i], _ = rnea(model, data, q, v,
+                                              terms.qddot[i])
+            dtau_dq[i] = rnea(model, data, q, v, qddot_next[i])[0]
         F_x, F_u = np.empty((n, W.NX, W.NX)), np.empty((n, W.NX, W.NU))
         d_qddot, dF_next = ws.d_qddot[:n], ws.dF_next[:n]
         J_q, bias_x = ws.J_q[:n + 1], ws.bias_x[:n]
-        kernels.chain_rule(x, terms.J, terms.M_inv, D, dt, ddq_dq, ddq_dv,
+        kernels.chain_rule(x, terms.J, terms.M_inv, D, dt, dtau_dq0,
                            dtau_dq, dtau_dv, F_next, qddot_next, B, mob,
                            w_pred, dF_dy, S_inv_phi, keep, F_x, F_u,
                            d_qddot, dF_next, J_q, terms.bias, bias_x,

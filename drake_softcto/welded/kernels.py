@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from drake_softcto.contact.compiled import NUM_PARAMETERS as LAW_SIZE
 from drake_softcto.contact.compiled import contact_step
 from drake_softcto.contact.surfaces import frame_at
 from drake_softcto.linalg import cho_solve, cholesky
@@ -123,7 +124,12 @@ def bias(J, v, b):
     revolute chain from ``J`` alone (:func:`jacobian_derivative`'s
     columns summed with :func:`_prefix_motion`'s ``Om``, ``U``): ``b =
     sum_j qdot_j (Om_j x w_j, Om_j x J_v,j + w_j x U_j)``."""
-    Om, U = np.empty((8, 3)), np.empty((8, 3))
+    _bias_into(J, v, b, np.empty((8, 3)), np.empty((8, 3)))
+
+
+@njit(cache=True)
+def _bias_into(J, v, b, Om, U):
+    """:func:`bias` with its scratch ``Om``, ``U`` (8, 3) given."""
     _prefix_motion(J, v, Om, U)
     for r in range(6):
         b[r] = 0.0
@@ -183,52 +189,79 @@ def bias_partials(J, J_q, v, b_x):
             b_x[r, 7 + m] = acc
 
 
-#: Columns of a knot's row in the step buffer (:func:`step`).
+#: Columns of a knot's row in the step buffer (:func:`step`); ``BUF_L``
+#: holds the lower Cholesky factor of ``M`` (7 x 7, row-major; the upper
+#: triangle is not written).
 BUF_J, BUF_QDDOT, BUF_QDDOT_NEXT, BUF_BIAS = 0, 42, 49, 56
 BUF_F_NEXT, BUF_P, BUF_R, BUF_KEY_X, BUF_KEY_U = 62, 65, 68, 77, 94
-BUF_WIDTH = 101
+BUF_L = 101
+BUF_WIDTH = 150
+
+#: Entries of the step's ``params`` (:func:`step_params`).
+P_DT, P_N, P_DAMPING, P_LAW = 0, 1, 4, 11
+#: Flags of :func:`step` (bits; the mode in the bits above them).
+FEEDBACK, BOUNDED, MODE_SHIFT = 1, 2, 2
+#: Entries of the step's scratch ``work`` (:data:`WORK_SIZE`); the
+#: predicted end posture and tip first (:func:`step`'s modes 1, 2).
+W_Q_PRED, W_P_PRED, W_RHS, W_VE, W_VP, W_MOB, W_DF, W_SP = (
+    0, 7, 10, 38, 41, 44, 53, 80)
+W_NK, W_NE, W_DNK, W_DNE, W_DD0, W_D0, W_X, W_OM, W_U = (
+    89, 92, 95, 104, 113, 116, 118, 121, 145)
+WORK_SIZE = 169
+
+
+def step_params(dt: float, N, damping, law: np.ndarray,
+                surf: np.ndarray) -> np.ndarray:
+    """``[dt, N (3), damping (7), law (:func:`~drake_softcto.contact.
+    compiled.law_parameters`), surface (:meth:`~drake_softcto.contact.
+    surfaces.Surface.parameters`)]``: :func:`step`'s constants in one
+    array (fewer arguments for numba's dispatch)."""
+    return np.concatenate([[float(dt)], np.asarray(N, dtype=float),
+                           np.asarray(damping, dtype=float), law, surf])
 
 
 @njit(cache=True)
-def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
-         feedback, lower, upper, bounded, consts, kappa, prm, buf, surf,
-         mode, q_pred, p_pred):
+def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K, bounds,
+         flags, params, kappa, buf, work):
     """Step ``i`` of a trajectory at ``knot`` (module doc): ``u_trj[i]``
-    (``u_ff[i] + K[i] (x_trj[i] - x_bar[i])`` with ``feedback``, then
-    clipped to ``[lower, upper]`` when ``bounded``; else ``u_ff[i]``)
-    and ``x_trj[i + 1]``; the knot's terms (tip Jacobian [J_w; J_v],
-    ``qddot`` at the start force, ``qddot+``, the bias ``Jdot qdot``,
-    ``F+``, ``p_WE``, ``R_WT``) and the step cache's keys (``x_trj[i]``,
-    ``u_trj[i]``) into row ``knot`` of ``buf`` (:data:`BUF_WIDTH`
-    columns). ``consts = [dt, N (3), damping (7)]``.
-    ``mode`` 0: the plane (normal ``N``); on a curved ``surf``
-    (:meth:`~drake_softcto.contact.surfaces.Surface.parameters`) mode 1
-    only writes the predicted end posture ``q + dt w_pred`` into
-    ``q_pred`` (for the caller's forward kinematics), mode 2 steps with
-    the tip's predicted end ``p_pred`` (:func:`surface_step_terms`).
-    False when ``M`` is not positive definite or the new state is not
-    finite."""
+    (``u_ff[i] + K[i] (x_trj[i] - x_bar[i])`` with the ``FEEDBACK``
+    flag, then clipped to ``[bounds[0], bounds[1]]`` with ``BOUNDED``;
+    else ``u_ff[i]``) and ``x_trj[i + 1]``; the knot's terms (tip
+    Jacobian [J_w; J_v], ``qddot`` at the start force, ``qddot+``, the
+    bias ``Jdot qdot``, ``F+``, ``p_WE``, ``R_WT``, the Cholesky factor
+    of ``M``) and the step cache's keys (``x_trj[i]``, ``u_trj[i]``) into
+    row ``knot`` of ``buf`` (:data:`BUF_WIDTH` columns). ``params``:
+    :func:`step_params`; ``work``: :data:`WORK_SIZE` scratch entries (no
+    allocation here). The mode (``flags >> MODE_SHIFT``) 0: the plane
+    (normal ``N``); on a curved surface mode 1 only writes the predicted
+    end posture ``q + dt w_pred`` into ``work[W_Q_PRED:]`` (for the
+    caller's forward kinematics), mode 2 steps with the tip's predicted
+    end in ``work[W_P_PRED:]`` (:func:`surface_step_terms`). False when
+    ``M`` is not positive definite or the new state is not finite."""
     x = x_trj[i]
     u = u_trj[i]
     nx = x.shape[0]
+    feedback = (flags & FEEDBACK) != 0
+    bounded = (flags & BOUNDED) != 0
+    mode = flags >> MODE_SHIFT
     for a in range(7):
         acc = u_ff[i, a]
         if feedback:
             for b in range(nx):
                 acc += K[i, a, b] * (x[b] - x_bar[i, b])
         if bounded:
-            acc = min(max(acc, lower[a]), upper[a])
+            acc = min(max(acc, bounds[0, a]), bounds[1, a])
         u[a] = acc
     row = buf[knot]
-    dt = consts[0]
-    J = np.empty((6, 7))
+    dt = params[P_DT]
+    J = row[BUF_J:BUF_J + 42].reshape((6, 7))
     angular_first(J_pin, J)
-    L = np.empty((7, 7))
+    L = row[BUF_L:BUF_L + 49].reshape((7, 7))
     if not cholesky(M, L):
         return False
-    rhs = np.empty((7, 4))
+    rhs = work[W_RHS:W_RHS + 28].reshape((7, 4))
     for a in range(7):
-        acc = u[a] - consts[4 + a] * x[7 + a] - nle[a]
+        acc = u[a] - params[P_DAMPING + a] * x[7 + a] - nle[a]
         for r in range(3):
             acc += J[3 + r, a] * x[14 + r]
             rhs[a, 1 + r] = J[3 + r, a]
@@ -236,10 +269,10 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
     cho_solve(L, rhs)  # [qddot_F, B]
     if mode == 1:
         for a in range(7):
-            q_pred[a] = x[a] + dt * (x[7 + a] + dt * rhs[a, 0])
+            work[W_Q_PRED + a] = x[a] + dt * (x[7 + a] + dt * rhs[a, 0])
         return True
-    v_E, v_p = np.empty(3), np.empty(3)
-    mob = np.empty((3, 3))
+    v_E, v_p = work[W_VE:W_VE + 3], work[W_VP:W_VP + 3]
+    mob = work[W_MOB:W_MOB + 9].reshape((3, 3))
     for r in range(3):
         e = 0.0
         c = 0.0
@@ -252,17 +285,24 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
             for a in range(7):
                 acc += J[3 + r, a] * rhs[a, 1 + s]
             mob[r, s] = dt * acc
-    dF = np.empty((3, 9))
-    Sp = np.empty((3, 3))
-    N_k, N_e = consts[1:4].copy(), consts[1:4].copy()
+    dF = work[W_DF:W_DF + 27].reshape((3, 9))
+    Sp = work[W_SP:W_SP + 9].reshape((3, 3))
+    N_k, N_e = work[W_NK:W_NK + 3], work[W_NE:W_NE + 3]
+    for r in range(3):
+        N_k[r] = N_e[r] = params[P_N + r]
     loss = 0.0
     if mode == 2:
-        loss = surface_step_terms(surf, X[:3, 3].copy(), p_pred, v_p, dt,
-                                  N_k, np.empty((3, 3)), N_e,
-                                  np.empty((3, 3)))
-    F_next, _ = contact_step(prm, x[14:17], v_E, v_p, mob, kappa[knot], dt,
-                             N_e, dF, Sp, False, N_k, loss, np.empty(3),
-                             np.empty(2))
+        p = work[W_X:W_X + 3]
+        for r in range(3):
+            p[r] = X[r, 3]
+        loss = surface_step_terms(
+            params[P_LAW + LAW_SIZE:], p, work[W_P_PRED:W_P_PRED + 3], v_p,
+            dt, N_k, work[W_DNK:W_DNK + 9].reshape((3, 3)), N_e,
+            work[W_DNE:W_DNE + 9].reshape((3, 3)))
+    F_next, _ = contact_step(params[P_LAW:P_LAW + LAW_SIZE], x[14:17], v_E,
+                             v_p, mob, kappa[knot], dt, N_e, dF, Sp, False,
+                             N_k, loss, work[W_DD0:W_DD0 + 3],
+                             work[W_D0:W_D0 + 2])
     x_next = x_trj[i + 1]
     finite = True
     for a in range(7):
@@ -281,18 +321,27 @@ def step(M, J_pin, X, nle, i, knot, x_trj, u_trj, u_ff, x_bar, K,
         row[BUF_P + r] = X[r, 3]
         for c in range(3):
             row[BUF_R + 3 * r + c] = X[r, c]
-    for r in range(6):
-        for c in range(7):
-            row[BUF_J + 7 * r + c] = J[r, c]
     for c in range(nx):
         row[BUF_KEY_X + c] = x[c]
     for a in range(7):
         row[BUF_KEY_U + a] = u[a]
-    b = np.empty(6)
-    bias(J, x[7:14], b)
-    for r in range(6):
-        row[BUF_BIAS + r] = b[r]
+    _bias_into(J, x[7:14], row[BUF_BIAS:BUF_BIAS + 6],
+               work[W_OM:W_OM + 24].reshape((8, 3)),
+               work[W_U:W_U + 24].reshape((8, 3)))
     return finite
+
+
+@njit(cache=True)
+def inverse_from_cholesky(buf, knots, M_inv):
+    """``M^-1`` (n, 7, 7) of the knots' rows of the step buffer (their
+    Cholesky factors, :data:`BUF_L`)."""
+    for i in range(knots.shape[0]):
+        L = buf[knots[i], BUF_L:BUF_L + 49].reshape((7, 7))
+        out = M_inv[i]
+        for a in range(7):
+            for c in range(7):
+                out[a, c] = 1.0 if a == c else 0.0
+        cho_solve(L, out)
 
 
 @njit(cache=True)
@@ -384,17 +433,17 @@ def contact_stage(M_inv, qddot0, J, x, kappa, dt, N, prm, F_next,
 
 
 @njit(cache=True)
-def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
-               dtau_dv, F_next, qddot_next, B, mob, w_pred, dF_dy,
+def chain_rule(x, J, M_inv, damping, dt, dtau_dq0, dtau_dq, dtau_dv,
+               F_next, qddot_next, B, mob, w_pred, dF_dy,
                S_inv_phi, keep, F_x, F_u, d_qddot, dF_next, J_q, b, b_x,
                curved, N_k, dN_k, N_e, dN_e, dF_dd0, d0_part, J_pred):
     """The step's Jacobians ``F_x = d x+ / dx`` (n, 17, 17) and ``F_u = d
     x+ / du`` (n, 17, 7), each contiguous for the backward pass, and its
     parts (:meth:`~drake_softcto.welded.dynamics.WeldedDynamics.
-    linearize`): ``d qddot0`` from ABA's derivatives at the torques ``tau
-    - D qdot + J_v^T F`` held fixed (plus ``M^-1 dJ_v^T F`` and ``-M^-1
-    D``), ``d qddot+`` from RNEA's at ``qddot+`` (``-M^-1 (dRNEA -
-    dJ_v^T F+, dRNEA/dqdot + D)``), the contact's partials, the
+    linearize`): ``d qddot0`` from RNEA's derivatives at ``qddot0`` and
+    ``d qddot+`` from RNEA's at ``qddot+`` (``-M^-1 (dRNEA - dJ_v^T F,
+    dRNEA/dqdot + D)`` with the start and the end force; RNEA's
+    ``dqdot`` part is the same at both), the contact's partials, the
     mobility's derivative contracted with ``F+ - F``; on a ``curved``
     surface the tips' (:func:`surface_partials`, through ``J_v`` and the
     predicted end's ``J_pred (dq + dt dw_pred)``); also ``dJ/dq`` and the
@@ -419,7 +468,7 @@ def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
                 for r in range(3):
                     s0 += Jq[3 + r, j, k] * x[i, 14 + r]
                     sn += Jq[3 + r, j, k] * F_next[i, r]
-                G0[j, k] = s0
+                G0[j, k] = dtau_dq0[i, j, k] - s0
                 Gn[j, k] = dtau_dq[i, j, k] - sn
         for a in range(7):
             for k in range(7):
@@ -431,8 +480,8 @@ def chain_rule(x, J, M_inv, damping, dt, ddq_dq0, ddq_dv0, dtau_dq,
                     sn += Mi[a, c] * Gn[c, k]
                     sv += Mi[a, c] * (dtau_dv[i, c, k]
                                       + (damping[c] if c == k else 0.0))
-                d_a0[a, k] = ddq_dq0[i, a, k] + s0
-                d_a0[a, 7 + k] = ddq_dv0[i, a, k] - Mi[a, k] * damping[k]
+                d_a0[a, k] = -s0
+                d_a0[a, 7 + k] = -sv
                 d_qn[a, k] = -sn
                 d_qn[a, 7 + k] = -sv
         # The contact step's inputs y = (v_E, F, v_p) w.r.t. z.

@@ -254,12 +254,21 @@ class WeldedSoftContactProblem:
                 h = self.config.pad.surface_height
                 p_WE[:, 2] = h + offset - (h - p_WE[:, 2]) * depth_scale
                 v_WE[:, 2] *= depth_scale
-        # Posture, rate and effort targets are constant along the task.
-        self.cost.ref = CostTargets(
-            at(full.force), p_WE, v_WE,
-            np.tile(full.q[0], (n + 1, 1)), np.tile(full.qdot[0], (n + 1, 1)),
-            np.tile(full.u[0], (n, 1)), R_WS, w_WS)
-        self.sets = dataclasses.replace(self._full.sets, kappa=self.kappa)
+        # Posture, rate and effort targets are constant along the task
+        # (tiled once; read-only).
+        constant = getattr(self, "_constant_targets", None)
+        if constant is None or constant[0].shape[0] != n + 1:
+            constant = tuple(np.tile(r[0], (m, 1)) for r, m in (
+                (full.q, n + 1), (full.qdot, n + 1), (full.u, n)))
+            for a in constant:
+                a.flags.writeable = False
+            self._constant_targets = constant
+        self.cost.ref = CostTargets(at(full.force), p_WE, v_WE, *constant,
+                                    R_WS, w_WS)
+        # The window's sets hold its kappa (updated in place above).
+        if getattr(self.sets, "kappa", None) is not self.kappa:
+            self.sets = dataclasses.replace(self._full.sets,
+                                            kappa=self.kappa)
         if curved:
             self.sets.normal = N
         self._linearized = self._calculated = self._converted = None
