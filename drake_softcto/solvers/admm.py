@@ -233,6 +233,21 @@ class ADMMOptions:
     #: bounds).
     polish_rounds: int = 15
     polish_penalty_factor: float = 1000.0
+    #: The penalty of the held box components (states, inputs) whose
+    #: multipliers lie in their normal cones grows by this factor after
+    #: a round whose gap did not fall below ``polish_gap_ratio`` of the
+    #: previous round's (the method of multipliers' usual rule), up to
+    #: ``polish_penalty_max`` times ``polish_penalty_factor``; 1: fixed
+    #: (:meth:`ADMMSolver._polish`). Measured (`certified.md`, "The
+    #: polish's penalty grows"): the joint-limit circle 470 -> 284 DDP
+    #: iterations at N = 50, 400 -> 234 at N = 100, the campaign 90 ->
+    #: 91 % certified. Not on the path rows: grown, their polishes
+    #: failed the judge's stationarity (the friction set at N = 50, 15
+    #: -> 40 ADMM iterations); nor on every held box: a case holding
+    #: one that should be released (campaign case 015) diverged.
+    polish_penalty_growth: float = 10.0
+    polish_gap_ratio: float = 0.25
+    polish_penalty_max: float = 100.0
     polish_cost_allowance: float = 1e-5
     #: Active-set steps of a polish: held components released because
     #: their multiplier has the wrong sign (each adds polish_rounds; 2
@@ -1044,6 +1059,14 @@ class ADMMSolver:
         = 100): path rows held with ``rho_c`` alone never met their
         bounds within the rounds (every polish refused for feasibility,
         200 ADMM iterations); held like the boxes, converged in 27.
+        After a round whose DDP converged and whose held boxes' gap fell
+        to no less than ``polish_gap_ratio`` of the round before, the
+        penalty of each held box component whose multiplier lies in its
+        normal cone grows by ``polish_penalty_growth`` (at most
+        ``polish_penalty_max`` times the first; the multipliers kept),
+        the usual rule of the method of multipliers; components the next
+        active-set step may release (multiplier outside the cone) and
+        the path rows keep theirs.
         Each DDP solve runs to ``polish_tolerance`` (``polish_iterations``
         at most); with an empty held set (a finishing DDP) to half the
         judge's stationarity tolerance instead (``finishing_iterations``
@@ -1075,10 +1098,12 @@ class ADMMSolver:
         # Held components: penalty factor * rho with the multiplier rho w
         # (scaled: target z_hat - m / factor).
         factor = o.polish_penalty_factor
+        # Per component (grown where the method of multipliers is slow).
+        fx, fu = np.full(hold_x.shape, factor), np.full(wu.shape, factor)
 
         def hold(active_x, active_u) -> None:
-            aug.wx = np.where(active_x, factor * rho[bx] * aug.dx**2, 0.0)
-            aug.wu = np.where(active_u, factor * rho[bu] * aug.du**2, 0.0)
+            aug.wx = np.where(active_x, fx[1:] * rho[bx] * aug.dx**2, 0.0)
+            aug.wu = np.where(active_u, fu * rho[bu] * aug.du**2, 0.0)
 
         hold(active_x, active_u)
         mx, mu_ = wx.copy(), wu.copy()
@@ -1112,6 +1137,7 @@ class ADMMSolver:
         spent, result = 0, None
         xp, up = x, u
         released, rounds, budget = 0, 0, max(1, o.polish_rounds)
+        last_gap = None  # the previous round's box gap
         if run.keep_x is None:
             run.keep_x = np.zeros_like(hold_x)
             run.keep_u = np.zeros_like(active_u)
@@ -1119,8 +1145,8 @@ class ADMMSolver:
         try:
             while rounds < budget:
                 rounds += 1
-                aug.target_x = zx_hat - mx / factor
-                aug.target_u = zu_hat - mu_ / factor
+                aug.target_x = zx_hat - mx / fx
+                aug.target_u = zu_hat - mu_ / fu
                 empty = not (hold_x.any() or active_u.any() or (
                     y is not None and held_c.any()))
                 ddp.options = finishing_options if empty else polish_options
@@ -1150,8 +1176,27 @@ class ADMMSolver:
                     c_gap = 0.0
                 ex = np.where(hold_x, xp[:, aug.sx] - zx_hat, 0.0)
                 eu = np.where(active_u, up[:, aug.su] - zu_hat, 0.0)
-                gap = max(_amax(ex * aug.dx), _amax(eu * aug.du), c_gap)
-                mx, mu_ = mx + factor * ex, mu_ + factor * eu
+                box_gap = max(_amax(ex * aug.dx), _amax(eu * aug.du))
+                gap = max(box_gap, c_gap)
+                mx, mu_ = mx + fx * ex, mu_ + fu * eu
+                if (o.polish_penalty_growth > 1.0 and last_gap is not None
+                        and result.status == "converged"
+                        and box_gap > o.polish_gap_ratio * last_gap):
+                    # A slow round: a larger penalty on the held boxes
+                    # whose multipliers lie in their normal cones (not on
+                    # those the next active-set step may release), their
+                    # multipliers rho m kept.
+                    excess_x, excess_u = _cone_excess(
+                        p, aug, zx_hat, zu_hat, mx, mu_, hold_x, active_u)
+                    cap = o.polish_penalty_max * factor
+                    fx = np.where(hold_x & (excess_x <= run.eps_pri),
+                                  np.minimum(fx * o.polish_penalty_growth,
+                                             cap), fx)
+                    fu = np.where(active_u & (excess_u <= run.eps_pri),
+                                  np.minimum(fu * o.polish_penalty_growth,
+                                             cap), fu)
+                    hold(hold_x[1:], active_u)
+                last_gap = box_gap
                 # Components the polished iterate pushes out of their sets
                 # join the held set, at their projections.
                 zx, zu = xp[:, aug.sx], up[:, aug.su]
@@ -1179,7 +1224,10 @@ class ADMMSolver:
                         active_u = active_u & ~free_u
                         mx = np.where(free_x, 0.0, mx)
                         mu_ = np.where(free_u, 0.0, mu_)
+                        fx = np.where(free_x, factor, fx)
+                        fu = np.where(free_u, factor, fu)
                         hold(hold_x[1:], active_u)
+                        last_gap = None
                         continue
                     if settled:
                         break

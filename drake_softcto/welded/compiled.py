@@ -9,13 +9,16 @@ per knot and the rest compiled by numba
   inertias, the joint placements and Jacobians), the tip's frame
   Jacobian and placement, ``nonLinearEffects``; one compiled call for
   the Cholesky solves, the contact step, the update and the bias
-  ``Jdot qdot`` the cost's wrench needs;
-* linearization: ``computeABADerivatives`` at the torques ``tau - D
-  qdot + J_v^T F`` (``d qddot0 / d(q, qdot)``, ``M^-1`` and ``qddot0`` in
-  one call), ``computeRNEADerivatives`` at ``qddot+`` (``d qddot+``);
-  ``dJ/dq``, ``db/d(q, qdot)``, the contact's partials and the chain
-  rule compiled. The tip Jacobian and placement come from the step's
-  cache when the rollout just visited the knot.
+  ``Jdot qdot`` the cost's wrench needs, writing the knot's terms (the
+  Cholesky factor of ``M`` among them) into the step buffer;
+* linearization: the step's terms from the buffer (DDP linearizes the
+  trajectory it just rolled out; a knot the rollout did not visit with
+  the same state and input is stepped first), ``M^-1`` from the
+  factor, and ``computeRNEADerivatives`` at ``qddot0`` and at ``qddot+``
+  (``d qddot = -M^-1 (dRNEA - dJ_v^T F, dRNEA/dqdot + D)`` with the
+  start and the end force; RNEA's ``qdot`` derivative does not depend
+  on the acceleration); ``dJ/dq``, ``db/d(q, qdot)``, the contact's
+  partials and the chain rule compiled.
 
 Equal to the Drake AutoDiff reference to round-off (values and
 derivatives, every normal law; ``tests/welded/test_compiled.py``).

@@ -221,3 +221,26 @@ def test_violation_tolerance_holds_converged_to_an_absolute_bound():
     assert loose.max_constraint_violation > 1e-4
     assert tight.max_constraint_violation <= 1e-7
     assert tight.iterations > loose.iterations
+
+
+def test_polish_penalty_growth_reaches_the_qp_in_fewer_rounds():
+    """The polish's method of multipliers with the held boxes' penalty
+    grown after slow rounds: the same answer as OSQP (state and input
+    bounds both binding), in fewer DDP iterations than with the penalty
+    fixed."""
+    u_max, x1_min = 1.2, -0.35
+    x_qp, u_qp = _program_solution(u_max, x1_min)
+    results = {}
+    for growth in (1.0, 10.0):
+        problem = LQProblem(u_max=u_max, x1_min=x1_min)
+        results[growth] = ADMMSolver(problem, ADMMOptions(
+            max_iterations=400, ddp_iterations=1, ddp_tolerance=1e-14,
+            absolute_tolerance=1e-6, relative_tolerance=1e-6, rho=10.0,
+            polish_penalty_growth=growth)).solve(np.zeros((N, 2)))
+    fixed, grown = results[1.0], results[10.0]
+    for result in (fixed, grown):
+        assert result.status == "converged", result.message
+        np.testing.assert_allclose(result.u_trj, u_qp, atol=1e-4)
+        np.testing.assert_allclose(result.x_trj, x_qp, atol=1e-4)
+        assert result.max_constraint_violation < 1e-6
+    assert grown.ddp_iterations < fixed.ddp_iterations
