@@ -248,37 +248,8 @@ class CompiledWeldedDynamics(WeldedDynamics):
             x_bar = x
         if bounds is not None:
             bounds = np.array(bounds, dtype=float).reshape(2, W.NU)
-        if self.surface is not None:
-            for i in range(n):
-                if not self._step_into(i, i, x, u, u_ff, x_bar, K, bounds):
-                    return None
-            return x, u
-        # On the plane, :meth:`_step_into`'s body with its lookups
-        # hoisted out of the loop (the MPC's rollouts are 25 steps).
-        flags = 0
-        if K is None:
-            K = _NO_GAIN
-        else:
-            flags = kernels.FEEDBACK
-        if bounds is None:
-            bounds = _NO_BOUNDS
-        else:
-            flags |= kernels.BOUNDED
-        pin, model, data, tip = self._pin, self._model, self._data, self._tip
-        crba, jacobian = pin.crba, pin.getFrameJacobian
-        placement, nle = pin.updateFramePlacement, pin.nonLinearEffects
-        world, lwa, step = self._WORLD, self._LWA, kernels.step
-        params, kappa, buf, work = (self._params, self.kappa, self._buf,
-                                    self._work)
-        ok = self._stepped_ok
         for i in range(n):
-            q = x[i, :7]
-            ok[i] = step(crba(model, data, q, world),
-                         jacobian(model, data, tip, lwa),
-                         placement(model, data, tip).homogeneous,
-                         nle(model, data, q, x[i, 7:14]), i, i, x, u, u_ff,
-                         x_bar, K, bounds, flags, params, kappa, buf, work)
-            if not ok[i]:
+            if not self._step_into(i, i, x, u, u_ff, x_bar, K, bounds):
                 return None
         return x, u
 
