@@ -86,9 +86,7 @@ class CompiledWeldedDynamics(WeldedDynamics):
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._WORLD = pin.Convention.WORLD
         self._arm_damping = np.ascontiguousarray(arm.damping)
-        self._params = kernels.step_params(self.dt, self.N,
-                                           self._arm_damping, self._prm,
-                                           self._surf)
+        self._set_step_params()
         t = self.tool
         #: ``[m, p_CE_T, p_CB_T, I_T, g]`` (:func:`~drake_softcto.welded.
         #: kernels.tool_wrench`).
@@ -99,6 +97,11 @@ class CompiledWeldedDynamics(WeldedDynamics):
     def set_contact(self, contact) -> None:
         super().set_contact(contact)
         self._prm = law_parameters(contact)
+        self._set_step_params()
+
+    def _set_step_params(self) -> None:
+        """The step kernel's constants (:func:`~drake_softcto.welded.
+        kernels.step_params`) from the model's and the contact law's."""
         self._params = kernels.step_params(self.dt, self.N,
                                            self._arm_damping, self._prm,
                                            self._surf)
@@ -196,25 +199,27 @@ class CompiledWeldedDynamics(WeldedDynamics):
                              f"(0..{self.kappa.shape[0] - 1})")
         if knot >= self._buf.shape[0]:
             self._allocate_steps(2 * (knot + 1))
-        x_trj, u_trj = self._one_x, self._one_u  # scratch, (2, NX), (1, NU)
-        x_trj[0] = x
-        u_trj[0] = u
-        if not self._step_into(0, knot, x_trj, u_trj, u_trj, x_trj, None,
-                               None):
+        if not self._step_one(x, u, knot):
             raise ArithmeticError("the step is not finite (or the mass "
                                   "matrix not positive definite)")
-        return x_trj[1].copy()
+        return self._one_x[1].copy()
+
+    def _step_one(self, x: np.ndarray, u: np.ndarray, knot: int) -> bool:
+        """One step from ``(x, u)`` at ``knot`` on the scratch rows
+        ``_one_x`` (2, NX) and ``_one_u`` (1, NU): its row of the step
+        buffer written, the new state in ``_one_x[1]``."""
+        x_trj, u_trj = self._one_x, self._one_u
+        x_trj[0] = x
+        u_trj[0] = u
+        return self._step_into(0, knot, x_trj, u_trj, u_trj, x_trj, None,
+                               None)
 
     def _step_or_nan(self, x: np.ndarray, u: np.ndarray, knot: int
                      ) -> None:
         """Step ``knot`` from ``(x, u)`` into the step buffer; a step that
         fails leaves NaN in its row's terms (and the linearization
         built on them), as the derivatives of a non-finite state are."""
-        x_trj, u_trj = self._one_x, self._one_u
-        x_trj[0] = x
-        u_trj[0] = u
-        if not self._step_into(0, knot, x_trj, u_trj, u_trj, x_trj, None,
-                               None):
+        if not self._step_one(x, u, knot):
             self._buf[knot, :kernels.BUF_KEY_X] = np.nan
             self._buf[knot, kernels.BUF_L:] = np.nan
 

@@ -189,25 +189,30 @@ def bias_partials(J, J_q, v, b_x):
             b_x[r, 7 + m] = acc
 
 
-#: Columns of a knot's row in the step buffer (:func:`step`); ``BUF_L``
-#: holds the lower Cholesky factor of ``M`` (7 x 7, row-major; the upper
-#: triangle is not written).
-BUF_J, BUF_QDDOT, BUF_QDDOT_NEXT, BUF_BIAS = 0, 42, 49, 56
-BUF_F_NEXT, BUF_P, BUF_R, BUF_KEY_X, BUF_KEY_U = 62, 65, 68, 77, 94
-BUF_L = 101
-BUF_WIDTH = 150
+def _offsets(*sizes: int) -> tuple[int, ...]:
+    """The start of each of consecutive fields of ``sizes`` entries, and
+    the total."""
+    return tuple(int(v) for v in np.cumsum((0,) + sizes))
 
-#: Entries of the step's ``params`` (:func:`step_params`).
-P_DT, P_N, P_DAMPING, P_LAW = 0, 1, 4, 11
+
+#: Columns of a knot's row in the step buffer (:func:`step`): ``J``
+#: (6 x 7), ``qddot``, ``qddot+``, the bias, ``F+``, ``p_WE``, ``R_WT``,
+#: the keys ``x`` (17) and ``u`` (7), and ``BUF_L`` the lower Cholesky
+#: factor of ``M`` (7 x 7, row-major; the upper triangle not written).
+(BUF_J, BUF_QDDOT, BUF_QDDOT_NEXT, BUF_BIAS, BUF_F_NEXT, BUF_P, BUF_R,
+ BUF_KEY_X, BUF_KEY_U, BUF_L, BUF_WIDTH) = _offsets(
+    42, 7, 7, 6, 3, 3, 9, 17, 7, 49)
+
+#: Entries of the step's ``params`` (:func:`step_params`): dt, N,
+#: the arm's damping, then the normal law's and the surface's.
+P_DT, P_N, P_DAMPING, P_LAW = _offsets(1, 3, 7)[:4]
 #: Flags of :func:`step` (bits; the mode in the bits above them).
 FEEDBACK, BOUNDED, MODE_SHIFT = 1, 2, 2
 #: Entries of the step's scratch ``work`` (:data:`WORK_SIZE`); the
 #: predicted end posture and tip first (:func:`step`'s modes 1, 2).
-W_Q_PRED, W_P_PRED, W_RHS, W_VE, W_VP, W_MOB, W_DF, W_SP = (
-    0, 7, 10, 38, 41, 44, 53, 80)
-W_NK, W_NE, W_DNK, W_DNE, W_DD0, W_D0, W_X, W_OM, W_U = (
-    89, 92, 95, 104, 113, 116, 118, 121, 145)
-WORK_SIZE = 169
+(W_Q_PRED, W_P_PRED, W_RHS, W_VE, W_VP, W_MOB, W_DF, W_SP, W_NK, W_NE,
+ W_DNK, W_DNE, W_DD0, W_D0, W_X, W_OM, W_U, WORK_SIZE) = _offsets(
+    7, 3, 28, 3, 3, 9, 27, 9, 3, 3, 9, 9, 3, 2, 3, 24, 24)
 
 
 def step_params(dt: float, N, damping, law: np.ndarray,
