@@ -117,6 +117,12 @@ def compare_modes(config: cfg.Config, world: cfg.Config, trajectory: dict,
                              m["simulation_wall_time_s"]}
         if mode == "mpc":
             metrics[mode].update(controller.record.plan_summary())
+            if controller.offsets:  # mpc.force_offset: the integral
+                d = np.array([row[1] for row in controller.offsets])
+                metrics[mode]["force_offset"] = {
+                    "time_constant_s": controller.offset_time_constant,
+                    "final_N": float(d[-1]),
+                    "range_N": [float(d.min()), float(d.max())]}
             if controller.estimator is not None:
                 metrics[mode]["estimate"] = estimate_summary(
                     controller, config, world)

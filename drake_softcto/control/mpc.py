@@ -48,6 +48,11 @@ the pad's stiffness and surface height
 (:meth:`~drake_softcto.welded.problem.WeldedSoftContactProblem.
 set_pad_belief`: the model's law and the reference's tip height).
 
+With ``mpc.force_offset`` the controller integrates the measured
+normal force's error against the reference during the task and each
+update plans that far below the reference and inside the force bounds
+(:meth:`MpcController._update_offset`: integral action, measured at 100
+Hz; docs/results/mpc.md).
 :class:`MpcController` (a Drake ``LeafSystem``) runs it in the station
 (:func:`~drake_softcto.simulation.station.make_station` with
 ``torque_source``: the same plant, pad and force sensor as ``softcto
@@ -143,6 +148,12 @@ class RecedingHorizonPlanner:
             w.path_lower[0] += m.force_margin
             w.path_upper[0] -= m.force_margin
         self.dt = self.full.dt
+        #: The window's path bounds without an offset (``force_offset``).
+        self._path_bounds = (self.window.path_lower.copy(),
+                             self.window.path_upper.copy())
+        #: The normal force's offset, measured less model [N]
+        #: (``mpc.force_offset``; :class:`MpcController` estimates it).
+        self.force_offset = 0.0
         self._converged_options = admm_options(config)
         self.options = dataclasses.replace(
             self._converged_options, max_iterations=m.iterations,
@@ -160,6 +171,7 @@ class RecedingHorizonPlanner:
         self._previous = None
         self._first_step = 1.0
         self._duals = None
+        self.force_offset = 0.0
         if self.window.pad_belief != (1.0, 0.0):
             self.window.set_pad_belief(1.0, 0.0)  # the config's pad
 
@@ -177,6 +189,21 @@ class RecedingHorizonPlanner:
             return F, False
         return F + (f_min - f_n) * N, True
 
+    def _offset_targets(self) -> None:
+        """The window's force target and its normal-force and friction
+        rows in the model's terms: the world's less :attr:`force_offset`
+        along the normal (``mpc.force_offset``)."""
+        w, d = self.window, self.force_offset
+        lower, upper = self._path_bounds
+        if d == 0.0:
+            w.path_lower, w.path_upper = lower, upper
+            return
+        w.cost.ref.force = w.cost.ref.force - d * self._normal
+        shift = np.zeros_like(lower)
+        shift[0] = d  # N.F in [F_min, F_max] (row 0, in newtons)
+        shift[1] = w.sets.friction_coefficient * d  # mu N.F + ... >= 0
+        w.path_lower, w.path_upper = lower - shift, upper - shift
+
     def _guess(self, x0: np.ndarray, times: np.ndarray):
         w = self.window
         if self._previous is None:
@@ -190,21 +217,25 @@ class RecedingHorizonPlanner:
 
     def _warm_start(self, x0: np.ndarray, x_bar: np.ndarray,
                     u_bar: np.ndarray, times: np.ndarray, hold: bool
-                    ) -> tuple[np.ndarray, np.ndarray]:
+                    ) -> tuple[np.ndarray, np.ndarray] | None:
         """The guess ``(x, u)`` from the measured ``x0`` and the last plan
         at the new knot times ``(x_bar, u_bar)`` (``mpc.warm_start``):
         ``u_bar`` rolled out, or ``u_bar + K (x - x_bar)`` with the last
         plan's gains ``K`` (of the knot interval each new knot falls in)
         during the task. The welded model has no unstable mode, so an
-        open-loop rollout stays finite; but its force state integrates
-        the inputs' error, and over the horizon the guess drifted from
-        the plan (the maximum-force case's settling plans reached 10 N at
-        their end)."""
+        open-loop rollout of a plan's own inputs stays finite; but its
+        force state integrates the inputs' error, and over the horizon
+        the guess drifted from the plan (the maximum-force case's
+        settling plans reached 10 N at their end). None when neither
+        rollout is finite (a loop that ran away from its plans: the
+        2 mm-lower circle with the force offset's integral too fast for
+        a 50 Hz loop ended in a traceback here); the caller then holds
+        the start."""
         w = self.window
         t_prev, _, _, K = self._previous
         if (self.config.mpc.warm_start == "open_loop" or hold
                 or K is None):
-            return w.dynamics.rollout(x0, u_bar), u_bar
+            return self._open_loop(x0, u_bar)
         knot = np.clip(np.searchsorted(t_prev[:K.shape[0]],
                                        times[:-1] + 1e-9, side="right") - 1,
                        0, K.shape[0] - 1)
@@ -220,8 +251,17 @@ class RecedingHorizonPlanner:
                 x[i + 1] = w.dynamics.step(x[i], u[i], i)
             out = (x, u) if np.all(np.isfinite(x)) else None
         if out is None:  # not finite: the inputs as they were
-            return w.dynamics.rollout(x0, u_bar), u_bar
+            return self._open_loop(x0, u_bar)
         return out
+
+    def _open_loop(self, x0: np.ndarray, u: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray] | None:
+        """``u`` rolled out from ``x0``, or None where a step is not
+        finite (a loop that ran away from its plans)."""
+        try:
+            return self.window.dynamics.rollout(x0, u), u
+        except ArithmeticError:
+            return None
 
     def plan_at(self, t: float, q: np.ndarray, v: np.ndarray,
                 F: np.ndarray, converge: bool = False, hold: bool = False
@@ -235,16 +275,24 @@ class RecedingHorizonPlanner:
         F, self.seeded = self._seeded(F)
         x0 = np.concatenate([q, v, F])
         w.retarget(x0, t, hold=hold)
+        self._offset_targets()
         times = t + self.dt * np.arange(w.horizon + 1)
         x, u = self._guess(x0, times)
         options = self._converged_options if converge else self.options
+        rollout = False
         if self._previous is not None:
-            x, u = self._warm_start(x0, x, u, times, hold)
+            guess = self._warm_start(x0, x, u, times, hold)
+            if guess is not None:
+                (x, u), rollout = guess, True
+            else:  # no finite rollout of the last plan: the start held
+                x = np.tile(x0, (w.horizon + 1, 1))
+                u = np.tile(w.dynamics.quasi_static_input(x0),
+                            (w.horizon, 1))
         duals = None
         if self._duals is not None and self.config.mpc.carry_duals:
             duals = self._duals[1].at_times(self._duals[0], times)
         result = ADMMSolver(w, options).solve(
-            u, x, initial_is_rollout=self._previous is not None,
+            u, x, initial_is_rollout=rollout,
             first_step=self._first_step, duals=duals, reproject=True)
         self._first_step = result.next_step
         if result.duals is not None:
@@ -355,6 +403,11 @@ class MpcController(LeafSystem):
         self.DeclarePeriodicPublishEvent(self.period, self.period,
                                          self._update)
         m = planner.config.mpc
+        #: Offset-free force (``mpc.force_offset``): the time constant of
+        #: the offset's estimate [s], or None.
+        self.offset_time_constant = (
+            float(m.force_offset_time_constant)
+            if m.force_offset and fixed_plan is None else None)
         #: The pad's online estimate (``mpc.estimate``), or None.
         self.estimator = None
         if m.estimate != "off" and fixed_plan is None:
@@ -387,6 +440,10 @@ class MpcController(LeafSystem):
             "centripetal_friction": tol})
         if self.estimator is not None:
             self.estimator.reset()
+        #: ``mpc.force_offset``: the station time of the last update and,
+        #: per update, station time and offset [N].
+        self._last_model: tuple | None = None
+        self.offsets: list = []
         #: Every sample: station time [s], the :class:`~drake_softcto.
         #: control.estimation.PadEstimate` after it, the tip's lowest point
         #: along the normal [m], the normal force [N], the depth rate
@@ -430,6 +487,8 @@ class MpcController(LeafSystem):
             return
         x = np.concatenate([self._state.Eval(context),
                             self._force.Eval(context)[:3]])
+        if self.offset_time_constant is not None:
+            self._update_offset(s, x)
         t_plan = max(t, 0.0)  # settling: the task's start, held
         if self.planner.config.mpc.compensate_delay:
             # The plan applies from s + period (without an overrun): plan
@@ -449,13 +508,52 @@ class MpcController(LeafSystem):
             self.record.overruns += 1
         r = self.record
         if t >= 0.0:  # the task's plans (the settling's hold the start)
+            # In the world's terms: the plan's force plus the offset
+            # (what the loop's integral action expects of it).
             r.plan_violations.append(self.planner.window.violations(
-                plan.model_x, plan.model_u))
+                self._world_states(plan.model_x), plan.model_u))
         r.times.append(s)
         r.compute_s.append(c)
         r.iterations.append(plan.iterations)
         r.statuses.append(plan.status)
         r.seeded += int(self.planner.seeded)
+
+    def _update_offset(self, s: float, x: np.ndarray) -> None:
+        """Integral action on the normal force (``mpc.force_offset``):
+        the offset ``d`` by which the planner's force target and bounds
+        are lowered (:meth:`RecedingHorizonPlanner._offset_targets`)
+        integrates the measured normal force's error against the limited
+        reference at plan time, ``d += min(1, (s - s_last) / tau) (F_n -
+        F_ref)``, while in contact (at least ``task.min_normal_force``):
+        a steady error of the loop (the station's pad law against the
+        belief, varying along the path) is removed, as the integral
+        action of offset-free MPC (Pannocchia and Rawlings 2003) removes
+        a constant disturbance. From the task's start only: the
+        settling's first contact (the tool landing, up to 8.5 N) is no
+        steady error."""
+        planner = self.planner
+        N = planner.window.normal_at(x[:7])
+        f_meas = float(N @ x[14:])
+        last, self._last_model = self._last_model, s
+        t = s - self.settle_time
+        if (last is not None and t >= 0.0
+                and f_meas >= planner.config.task.min_normal_force):
+            ref = planner.full.reference
+            t = min(t, float(ref.times[-1]))
+            f_ref = float(np.interp(t, ref.times, ref.normal_force))
+            gain = min(1.0, (s - last) / self.offset_time_constant)
+            planner.force_offset += gain * (f_meas - f_ref)
+        self.offsets.append((s, planner.force_offset))
+
+    def _world_states(self, x_model: np.ndarray) -> np.ndarray:
+        """Planned states with the force raised by the offset (``F + d
+        N``, ``mpc.force_offset``; unchanged without)."""
+        d = self.planner.force_offset
+        if d == 0.0:
+            return x_model
+        x = x_model.copy()
+        x[:, 14:] += d * self.planner._normal
+        return x
 
     def _predict(self, s: float, x: np.ndarray, horizon: float
                  ) -> np.ndarray:

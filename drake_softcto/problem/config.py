@@ -385,6 +385,14 @@ class MpcConfig:
     #: closed loop overshoots a plan that touches a bound; measured in
     #: ``mpc.json`` against the true bounds).
     force_margin: float = 0.0
+    #: Integral action on the normal force (:meth:`~drake_softcto.
+    #: control.mpc.MpcController._update_offset`): every update during
+    #: the task, in contact, ``d += (T / tau) (F_n - F_ref)`` (``T`` the
+    #: period, ``tau = force_offset_time_constant`` [s]), and the plans
+    #: aim ``d`` below the reference and keep ``d`` inside the force
+    #: bounds: a steady error of the loop is removed.
+    force_offset: bool = False
+    force_offset_time_constant: float = 0.1
     #: Each update's initial guess: the last plan shifted to the new knot
     #: times and rolled out from the measurement, its inputs as they were
     #: (``open_loop``) or with the last plan's DDP gains on the state's
@@ -632,6 +640,7 @@ def resolve(config: Config) -> Config:
             f"(valid [0, {0.5 * (k.max_normal_force - k.min_normal_force):g})"
             f" N; got {config.mpc.force_margin!r})")
     for name in ("estimate_time_constant", "estimate_force_noise",
+                 "force_offset_time_constant",
                  "estimate_prior_stiffness", "estimate_prior_height",
                  "estimate_min_force", "probe_period", "probe_duration"):
         _check(lambda name=name: require_finite_positive(

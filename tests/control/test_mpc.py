@@ -247,3 +247,78 @@ def test_mpc_warm_start_and_limited_reference_keys():
     assert planner.full.reference.normal_force.max() == pytest.approx(5.5)
     off = load_config(text="mpc: {limit_reference: false}", defaults=capped)
     assert RecedingHorizonPlanner(off).full.reference.normal_force.max() > 5.9
+
+
+def test_force_offset_shifts_the_plans_force_target_and_bounds(config):
+    """``mpc.force_offset``: the planner aims ``d`` below the reference
+    and keeps ``d`` inside the world's force bounds (the friction row
+    by ``mu d``); back to the config's at ``d = 0``."""
+    planner = RecedingHorizonPlanner(config)
+    x = planner.full.x0
+    planner.plan_at(0.0, x[:7], x[7:14], x[14:], converge=True)
+    w = planner.window
+    lower, upper = w.path_lower.copy(), w.path_upper.copy()
+    target = w.cost.ref.force.copy()
+    planner.force_offset = 0.3
+    planner.plan_at(0.0, x[:7], x[7:14], x[14:])
+    np.testing.assert_allclose(w.cost.ref.force[:, 2], target[:, 2] - 0.3)
+    np.testing.assert_array_equal(w.cost.ref.force[:, :2], target[:, :2])
+    mu = w.sets.friction_coefficient
+    np.testing.assert_allclose(w.path_upper[0], upper[0] - 0.3)
+    np.testing.assert_allclose(w.path_lower[:2],
+                               lower[:2] - [0.3, mu * 0.3])
+    np.testing.assert_array_equal(w.path_upper[2:], upper[2:])
+    planner.force_offset = 0.0
+    planner.plan_at(0.0, x[:7], x[7:14], x[14:])
+    np.testing.assert_array_equal(w.path_lower, lower)
+    np.testing.assert_array_equal(w.path_upper, upper)
+    np.testing.assert_array_equal(w.cost.ref.force, target)
+
+
+def test_force_offset_integrates_the_force_error_in_contact_only():
+    """The offset integrates the normal force's error against the
+    reference at ``period / tau`` a period: not in the settling, not
+    out of contact; reset with the controller."""
+    config = load_config(text=LINE + "mpc: {force_offset: true, "
+                         "force_offset_time_constant: 0.1}\n")
+    planner = RecedingHorizonPlanner(config)
+    controller = MpcController(planner, settle_time=0.5, duration=1.0)
+    T = controller.period
+    x = planner.full.x0.copy()
+    f_ref = config.task.desired_normal_force
+    x[16] = f_ref + 0.4  # the reference is constant on this line
+    for s in (0.3, 0.4, 0.5 - T):  # the settling: held at zero
+        controller._update_offset(s, x)
+    assert planner.force_offset == 0.0
+    for k in range(1, 4):  # from the task's start, one period apart
+        controller._update_offset(0.5 + (k - 1) * T, x)
+        assert planner.force_offset == pytest.approx(k * 0.4 * T / 0.1)
+    off = x.copy()
+    off[16] = 0.0  # off the pad: no error to integrate
+    controller._update_offset(0.5 + 3 * T, off)
+    assert planner.force_offset == pytest.approx(3 * 0.4 * T / 0.1)
+    assert [d for _, d in controller.offsets][-1] == planner.force_offset
+    controller.reset()
+    assert planner.force_offset == 0.0 and controller.offsets == []
+
+
+def test_force_offset_removes_the_loops_steady_force_error():
+    """In the station, a pad softer and higher than believed leaves the
+    100 Hz loop a steady normal-force error (measured 4.9 mN over the
+    line's second half); the integral action removes it (0.0 mN)."""
+    late = {}
+    for on in (False, True):
+        config = load_config(
+            text="task: {path: line, duration: 1.0}\n"
+                 "model: {kind: welded, derivatives: compiled}\n"
+                 f"mpc: {{period: 0.01, force_offset: {str(on).lower()}}}\n")
+        world = world_config(config, "pad: {hydroelastic_modulus: 1.4e5, "
+                                     "surface_height: 0.1015}\n")
+        rollout, controller = run_mpc(config, world)
+        m = rollout.during_plan()
+        t, F = rollout.times[m], rollout.F_W[m, 2]
+        error = F[t >= t[0] + 0.5] - config.task.desired_normal_force
+        late[on] = float(np.mean(error))
+        assert bool(controller.offsets) == on
+    assert late[False] > 2e-3  # the error the integral has to remove
+    assert abs(late[True]) < 0.2 * late[False]
