@@ -244,7 +244,25 @@ class ConstraintSets:
     # -- violations ---------------------------------------------------------
     def violation(self, x: np.ndarray, u: np.ndarray) -> dict:
         """Largest violation of each set over knots 1..N (inputs 0..N-1),
-        in natural units (rad, rad/s, N, N m)."""
+        in natural units (rad, rad/s, N, N m). Compiled
+        (:func:`violation_values`; :meth:`violation_numpy` is the
+        reference)."""
+        n = x.shape[0]
+        c = np.ascontiguousarray
+        out = np.empty(5)
+        violation_values(
+            c(x[1:, :self._n_q]), self._box_lower, self._box_upper,
+            c(x[1:, L.F]), c(x[1:, L.V_E]),
+            c(self.normals(n - 1, np.arange(1, n))),
+            c(self.kappa[1:n], dtype=float), float(self.tool_mass),
+            float(self.friction_coefficient), float(self.rolling_friction),
+            c(u, dtype=float), self._u_limit, float(self.min_normal_force),
+            float(self.max_normal_force), out)
+        return dict(zip(VIOLATION_SETS, (float(v) for v in out),
+                        strict=True))
+
+    def violation_numpy(self, x: np.ndarray, u: np.ndarray) -> dict:
+        """:meth:`violation` in numpy (the reference)."""
         z = x[1:, self.state_selection]
         n = self._n_q
         box = np.maximum(z[:, :n] - self._box_upper,
@@ -350,6 +368,48 @@ def _project_friction_set(s0, f0, a, mu, G, f_min, w_s, w_f,
     return best_s, best_f
 
 
+#: The sets of :meth:`ConstraintSets.violation`, in its order.
+VIOLATION_SETS = ("joint_limits", "input_limits", "min_normal_force",
+                  "max_normal_force", "centripetal_friction")
+
+
+@njit(cache=True)
+def _max_into(worst, value):
+    """``max(worst, value)`` that keeps a NaN (as ``np.max`` does)."""
+    if worst != worst or value != value:
+        return np.nan
+    return value if value > worst else worst
+
+
+@njit(cache=True)
+def violation_values(z, lower, upper, F, V, N, kappa, m, mu, G, u, u_limit,
+                     f_min, f_max, out):
+    """:meth:`ConstraintSets.violation` into ``out`` (5,), in the order of
+    :data:`VIOLATION_SETS`: ``z`` the boxed states at knots 1..N, ``F``
+    and ``V`` the force and tip velocity there, ``N`` their normals,
+    ``kappa`` their curvatures, ``u`` the inputs; each largest violation
+    floored at 0, NaN kept."""
+    box = inputs = low = high = margin = -np.inf
+    for i in range(z.shape[0]):
+        for j in range(z.shape[1]):
+            box = _max_into(box, max(z[i, j] - upper[j], lower[j] - z[i, j]))
+    for i in range(u.shape[0]):
+        for j in range(u.shape[1]):
+            inputs = _max_into(inputs, abs(u[i, j]) - u_limit[j])
+    for i in range(F.shape[0]):
+        N0, N1, N2 = N[i, 0], N[i, 1], N[i, 2]
+        f = F[i, 0] * N0 + F[i, 1] * N1 + F[i, 2] * N2
+        vn = V[i, 0] * N0 + V[i, 1] * N1 + V[i, 2] * N2
+        t0, t1, t2 = V[i, 0] - vn * N0, V[i, 1] - vn * N1, V[i, 2] - vn * N2
+        a = m * abs(kappa[i])
+        low = _max_into(low, f_min - f)
+        high = _max_into(high, f - f_max)
+        margin = _max_into(margin, -(mu * f + G - a * (t0 * t0 + t1 * t1
+                                                       + t2 * t2)))
+    for k, value in enumerate((box, inputs, low, high, margin)):
+        out[k] = value if value != value else max(value, 0.0)
+
+
 @njit(cache=True)
 def contact_rows(v, F, kappa, N, m, mu, G, g, g_v, g_F):
     """:meth:`ConstraintSets.contact_constraints` at n knots into ``g`` (n,
@@ -377,3 +437,6 @@ def warm_up() -> None:
     z = np.zeros
     contact_rows(z((2, 3)), z((2, 3)), z(2), z((2, 3)), 1.0, 0.5, 0.0,
                  z((2, 2)), z((2, 2, 3)), z((2, 2, 3)))
+    violation_values(z((2, 7)), z(7), z(7), z((2, 3)), z((2, 3)),
+                     z((2, 3)), z(2), 1.0, 0.5, 0.0, z((2, 13)), z(13), 0.0,
+                     1.0, z(5))

@@ -208,6 +208,47 @@ def test_compiled_contact_rows_equal_numpy_and_differences(per_knot):
                                    rtol=0, atol=1e-6)
 
 
+@pytest.mark.parametrize("per_knot", [False, True])
+def test_compiled_violation_equals_numpy(per_knot):
+    """Every set's largest violation, compiled, against the numpy
+    reference: random iterates that violate each set by different
+    amounts, one normal or one per knot, with and without joint-rate
+    limits, and a NaN that must stay NaN (as numpy's max keeps it)."""
+    import dataclasses
+
+    c = cfg.load_config(text="task: {duration: 1.5, size: 0.03, "
+                             "max_normal_force: 5.5}\n"
+                             "solver: {horizon: 20, workers: 1}")
+    problem = SoftContactProblem(c)
+    sets = problem.sets
+    x0, u0 = problem.initial_guess()
+    problem.close()
+    rng = np.random.default_rng(5)
+    n = x0.shape[0]
+    if per_knot:
+        normals = rng.standard_normal((n, 3)) + (0.0, 0.0, 3.0)
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        sets = dataclasses.replace(sets, normal=normals)
+    for variant in (sets, dataclasses.replace(sets, v_limit=None)):
+        seen = {name: False for name in variant.violation_numpy(x0, u0)}
+        for trial in range(60):
+            scale = (1e-3, 0.1, 3.0)[trial % 3]
+            x = x0 + scale * rng.standard_normal(x0.shape)
+            u = u0 + 30.0 * scale * rng.standard_normal(u0.shape)
+            if trial == 7:
+                x[3, L.F.start] = np.nan
+            got, ref = variant.violation(x, u), variant.violation_numpy(x, u)
+            assert list(got) == list(ref)
+            for name, value in ref.items():
+                if np.isnan(value):
+                    assert np.isnan(got[name]), name
+                    continue
+                assert got[name] == pytest.approx(value, rel=1e-12,
+                                                  abs=1e-14), name
+                seen[name] |= value > 0.0
+        assert all(seen.values()), seen  # every set violated somewhere
+
+
 @pytest.fixture(scope="module")
 def problem():
     c = cfg.load_config(text="task: {duration: 1.5, size: 0.03}\n"
