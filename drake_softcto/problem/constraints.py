@@ -374,6 +374,17 @@ VIOLATION_SETS = ("joint_limits", "input_limits", "min_normal_force",
 
 
 @njit(cache=True)
+def _contact_terms(v, F, kappa, N, m, i):
+    """At knot ``i``: the normal force ``N.F``, the tangential velocity
+    ``v_t = v - (N.v) N`` (three components) and ``m |kappa|``."""
+    N0, N1, N2 = N[i, 0], N[i, 1], N[i, 2]
+    f = F[i, 0] * N0 + F[i, 1] * N1 + F[i, 2] * N2
+    vn = v[i, 0] * N0 + v[i, 1] * N1 + v[i, 2] * N2
+    return (f, v[i, 0] - vn * N0, v[i, 1] - vn * N1, v[i, 2] - vn * N2,
+            m * abs(kappa[i]))
+
+
+@njit(cache=True)
 def _max_into(worst, value):
     """``max(worst, value)`` that keeps a NaN (as ``np.max`` does)."""
     if worst != worst or value != value:
@@ -397,11 +408,7 @@ def violation_values(z, lower, upper, F, V, N, kappa, m, mu, G, u, u_limit,
         for j in range(u.shape[1]):
             inputs = _max_into(inputs, abs(u[i, j]) - u_limit[j])
     for i in range(F.shape[0]):
-        N0, N1, N2 = N[i, 0], N[i, 1], N[i, 2]
-        f = F[i, 0] * N0 + F[i, 1] * N1 + F[i, 2] * N2
-        vn = V[i, 0] * N0 + V[i, 1] * N1 + V[i, 2] * N2
-        t0, t1, t2 = V[i, 0] - vn * N0, V[i, 1] - vn * N1, V[i, 2] - vn * N2
-        a = m * abs(kappa[i])
+        f, t0, t1, t2, a = _contact_terms(V, F, kappa, N, m, i)
         low = _max_into(low, f_min - f)
         high = _max_into(high, f - f_max)
         margin = _max_into(margin, -(mu * f + G - a * (t0 * t0 + t1 * t1
@@ -416,11 +423,8 @@ def contact_rows(v, F, kappa, N, m, mu, G, g, g_v, g_F):
     2), ``g_v`` and ``g_F`` (n, 2, 3), with the knots' normals ``N`` (n,
     3)."""
     for i in range(v.shape[0]):
+        f, t0, t1, t2, a = _contact_terms(v, F, kappa, N, m, i)
         N0, N1, N2 = N[i, 0], N[i, 1], N[i, 2]
-        f = F[i, 0] * N0 + F[i, 1] * N1 + F[i, 2] * N2
-        vn = v[i, 0] * N0 + v[i, 1] * N1 + v[i, 2] * N2
-        t0, t1, t2 = v[i, 0] - vn * N0, v[i, 1] - vn * N1, v[i, 2] - vn * N2
-        a = m * abs(kappa[i])
         g[i, 0] = f
         g[i, 1] = mu * f + G - a * (t0 * t0 + t1 * t1 + t2 * t2)
         g_v[i, 0, 0] = g_v[i, 0, 1] = g_v[i, 0, 2] = 0.0
