@@ -198,7 +198,8 @@ class RecedingHorizonPlanner:
         if d == 0.0:
             w.path_lower, w.path_upper = lower, upper
             return
-        w.cost.ref.force = w.cost.ref.force - d * self._normal
+        force = w.cost.ref.force  # along each knot's normal, as row 0
+        w.cost.ref.force = force - d * w.sets.normals(force.shape[0])
         shift = np.zeros_like(lower)
         shift[0] = d  # N.F in [F_min, F_max] (row 0, in newtons)
         shift[1] = w.sets.friction_coefficient * d  # mu N.F + ... >= 0
@@ -442,7 +443,7 @@ class MpcController(LeafSystem):
             self.estimator.reset()
         #: ``mpc.force_offset``: the station time of the last update and,
         #: per update, station time and offset [N].
-        self._last_model: tuple | None = None
+        self._last_offset_update: float | None = None
         self.offsets: list = []
         #: Every sample: station time [s], the :class:`~drake_softcto.
         #: control.estimation.PadEstimate` after it, the tip's lowest point
@@ -534,7 +535,7 @@ class MpcController(LeafSystem):
         planner = self.planner
         N = planner.window.normal_at(x[:7])
         f_meas = float(N @ x[14:])
-        last, self._last_model = self._last_model, s
+        last, self._last_offset_update = self._last_offset_update, s
         t = s - self.settle_time
         if (last is not None and t >= 0.0
                 and f_meas >= planner.config.task.min_normal_force):
@@ -552,7 +553,7 @@ class MpcController(LeafSystem):
         if d == 0.0:
             return x_model
         x = x_model.copy()
-        x[:, 14:] += d * self.planner._normal
+        x[:, 14:] += d * self.planner.window.sets.normals(x.shape[0])
         return x
 
     def _predict(self, s: float, x: np.ndarray, horizon: float
