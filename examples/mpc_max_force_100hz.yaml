@@ -1,9 +1,11 @@
 # The maximum-normal-force case (sine 5 +/- 1 N under a 5.5 N cap, the
 # circle) at 100 Hz with the integral action on the normal force
-# (mpc.force_offset): the configuration that keeps the closed loop within
-# 2 % of the cap (docs/results/mpc.md, "Integral action").
+# (mpc.force_offset) against the plan's prediction (force_offset_error:
+# plan): the closed loop within 2 % of the cap in every run measured
+# (5.601-5.609 N; docs/results/mpc.md, "The integral against the plan").
 model: {kind: welded, derivatives: compiled}
 task: {path: circle, force_profile: sine, force_amplitude: 1.0,
        max_normal_force: 5.5}
 mpc: {period: 0.01, horizon: 25, iterations: 1, ddp_iterations: 1,
-      force_offset: true, force_offset_time_constant: 0.1}
+      force_offset: true, force_offset_time_constant: 0.1,
+      force_offset_error: plan}

@@ -121,6 +121,7 @@ def compare_modes(config: cfg.Config, world: cfg.Config, trajectory: dict,
                 d = np.array([row[1] for row in controller.offsets])
                 metrics[mode]["force_offset"] = {
                     "time_constant_s": controller.offset_time_constant,
+                    "error": config.mpc.force_offset_error,
                     "final_N": float(d[-1]),
                     "range_N": [float(d.min()), float(d.max())]}
             if controller.estimator is not None:

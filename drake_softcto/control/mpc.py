@@ -107,6 +107,9 @@ class MpcPlan:
     compute_s: float
     to_paper_layout: object = None
     _paper: tuple | None = None
+    #: The planner's force offset ``d`` when it was made [N]
+    #: (``mpc.force_offset``: its world force is ``N.F + d``).
+    force_offset: float = 0.0
 
     def _converted(self) -> tuple:
         if self._paper is None:
@@ -306,7 +309,8 @@ class RecedingHorizonPlanner:
                        np.zeros((w.horizon, 7, 17)) if K is None else K,
                        result.status, result.iterations,
                        time.perf_counter() - start,
-                       w.dynamics.to_paper_layout)
+                       w.dynamics.to_paper_layout,
+                       force_offset=self.force_offset)
 
 
 @dataclass
@@ -523,15 +527,21 @@ class MpcController(LeafSystem):
         """Integral action on the normal force (``mpc.force_offset``):
         the offset ``d`` by which the planner's force target and bounds
         are lowered (:meth:`RecedingHorizonPlanner._offset_targets`)
-        integrates the measured normal force's error against the limited
-        reference at plan time, ``d += min(1, (s - s_last) / tau) (F_n -
-        F_ref)``, while in contact (at least ``task.min_normal_force``):
-        a steady error of the loop (the station's pad law against the
-        belief, varying along the path) is removed, as the integral
-        action of offset-free MPC (Pannocchia and Rawlings 2003) removes
-        a constant disturbance. From the task's start only: the
-        settling's first contact (the tool landing, up to 8.5 N) is no
-        steady error."""
+        integrates the measured normal force's error, ``d += min(1, (s -
+        s_last) / tau) e``, while in contact (at least
+        ``task.min_normal_force``): a steady error of the loop (the
+        station's pad law against the belief, varying along the path) is
+        removed, as the integral action of offset-free MPC (Pannocchia
+        and Rawlings 2003) removes a constant disturbance. ``e`` (``mpc.
+        force_offset_error``): against the limited reference at plan
+        time, ``F_n - F_ref``, or against the plan in force at ``s``,
+        ``F_n - (N.F_plan + d_plan)`` (its first-order hold, in the
+        world's terms), the disturbance observer's form: the loop's lag
+        behind a rising reference is no disturbance (against the
+        reference it wound ``d`` to -0.06 N on the maximum-force case's
+        first rise and the loop overshot the cap after it). From the
+        task's start only: the settling's first contact (the tool
+        landing, up to 8.5 N) is no steady error."""
         planner = self.planner
         N = planner.window.normal_at(x[:7])
         f_meas = float(N @ x[14:])
@@ -539,9 +549,16 @@ class MpcController(LeafSystem):
         t = s - self.settle_time
         if (last is not None and t >= 0.0
                 and f_meas >= planner.config.task.min_normal_force):
-            ref = planner.full.reference
-            t = min(t, float(ref.times[-1]))
-            f_ref = float(np.interp(t, ref.times, ref.normal_force))
+            if planner.config.mpc.force_offset_error == "plan":
+                plan = self._active(s)
+                k, a = self._interval(plan, s)
+                F_plan = ((1.0 - a) * plan.model_x[k, 14:]
+                          + a * plan.model_x[k + 1, 14:])
+                f_ref = float(N @ F_plan) + plan.force_offset
+            else:
+                ref = planner.full.reference
+                t = min(t, float(ref.times[-1]))
+                f_ref = float(np.interp(t, ref.times, ref.normal_force))
             gain = min(1.0, (s - last) / self.offset_time_constant)
             planner.force_offset += gain * (f_meas - f_ref)
         self.offsets.append((s, planner.force_offset))

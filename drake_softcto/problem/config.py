@@ -387,12 +387,17 @@ class MpcConfig:
     force_margin: float = 0.0
     #: Integral action on the normal force (:meth:`~drake_softcto.
     #: control.mpc.MpcController._update_offset`): every update during
-    #: the task, in contact, ``d += (T / tau) (F_n - F_ref)`` (``T`` the
-    #: period, ``tau = force_offset_time_constant`` [s]), and the plans
-    #: aim ``d`` below the reference and keep ``d`` inside the force
-    #: bounds: a steady error of the loop is removed.
+    #: the task, in contact, ``d += (T / tau) e`` (``T`` the period, ``tau
+    #: = force_offset_time_constant`` [s]), and the plans aim ``d`` below
+    #: the reference and keep ``d`` inside the force bounds: a steady
+    #: error of the loop is removed. ``force_offset_error``: ``e = F_n -
+    #: F_ref`` against the limited reference (``reference``), or against
+    #: what the plan in force predicts for now, ``F_n - (N.F_plan + d_plan)``
+    #: (``plan``, the disturbance observer of offset-free MPC: the loop's
+    #: lag behind a rising reference does not wind it up).
     force_offset: bool = False
     force_offset_time_constant: float = 0.1
+    force_offset_error: str = "reference"
     #: Each update's initial guess: the last plan shifted to the new knot
     #: times and rolled out from the measurement, its inputs as they were
     #: (``open_loop``) or with the last plan's DDP gains on the state's
@@ -411,6 +416,8 @@ class MpcConfig:
 ESTIMATES = ("off", "stiffness", "stiffness_height")
 #: Values of ``mpc.warm_start``.
 WARM_STARTS = ("open_loop", "closed_loop")
+#: Values of ``mpc.force_offset_error``.
+FORCE_OFFSET_ERRORS = ("reference", "plan")
 
 
 @dataclass
@@ -624,6 +631,10 @@ def resolve(config: Config) -> Config:
             raise ConfigError(f"mpc.{name} must be >= "
                               f"{2 if name == 'horizon' else 1} (got "
                               f"{value})")
+    if config.mpc.force_offset_error not in FORCE_OFFSET_ERRORS:
+        raise ConfigError(f"mpc.force_offset_error must be one of "
+                          f"{', '.join(FORCE_OFFSET_ERRORS)} (got "
+                          f"{config.mpc.force_offset_error!r})")
     if config.mpc.warm_start not in WARM_STARTS:
         raise ConfigError(f"mpc.warm_start must be one of "
                           f"{', '.join(WARM_STARTS)} (got "

@@ -50,6 +50,7 @@ whose exact Hessian is positive semidefinite.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,6 +118,15 @@ def fk_pose_cost_derivatives(kin: Kinematics, p_target: np.ndarray,
            else orientation_weight)
     return (g, H, w_R * np.einsum("kiq,ki->kq", J_theta, theta),
             w_R * (np.swapaxes(J_theta, 1, 2) @ J_theta))
+
+
+@functools.lru_cache(maxsize=8)
+def _identities(n: int) -> np.ndarray:
+    """``n`` identity rotations (n, 3, 3), read-only (the plane's local
+    frames; copied for the kernels, which take writable arrays)."""
+    R = np.repeat(np.eye(3)[None], n, axis=0)
+    R.flags.writeable = False
+    return R
 
 
 @dataclass
@@ -337,8 +347,7 @@ class WeldedTrackingCost(_KnotCost):
         ref, n1 = self.ref, x.shape[0]
         c = np.ascontiguousarray
         curved = ref.R_WS is not None
-        R_d = (ref.R_WS[k] if curved
-               else np.broadcast_to(np.eye(3), (n1, 3, 3)).copy())
+        R_d = ref.R_WS[k] if curved else _identities(n1).copy()
         w_t = ref.w_WS[k] if ref.w_WS is not None else np.zeros((n1, 3))
         return ((c(x), c(u), c(kin.p_WE), c(kin.v_WE), c(kin.w_WT),
                  c(kin.R_WT)),

@@ -159,6 +159,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_softcto.interpolation import RowInterpolant
+from drake_softcto.solvers import admm_kernels as K
 from drake_softcto.solvers.ddp import DDPOptions, DDPSolver, QuadraticModel
 from drake_softcto.solvers.kkt import (
     KKTReport,
@@ -392,6 +393,8 @@ class _AugmentedProblem:
         self.x0, self.horizon = problem.x0, problem.horizon
         self.nx, self.nu = problem.nx, problem.nu
         self.sx, self.su = problem.state_selection, problem.input_selection
+        self._sx = np.ascontiguousarray(self.sx, dtype=np.int64)
+        self._su = np.ascontiguousarray(self.su, dtype=np.int64)
         self.dx = 1.0 / np.asarray(problem.state_scale, dtype=float)
         self.du = 1.0 / np.asarray(problem.input_scale, dtype=float)
         self.target_x = self.target_u = self.target_c = None
@@ -430,28 +433,31 @@ class _AugmentedProblem:
         return cost + self._costs(x, u, c)
 
     def calc_diff(self, x, u) -> QuadraticModel:
+        """The problem's local model plus the proximal and path-penalty
+        terms (Gauss-Newton in ``c``; compiled, :mod:`.admm_kernels`)."""
         model, c, c_x = self.base.calc_diff(x, u)
         l_x, l_xx = model.l_x.copy(), model.l_xx.copy()
         l_u, l_uu = model.l_u.copy(), model.l_uu.copy()
-        l_x[1:, self.sx] += self.wx * (x[1:, self.sx] - self.target_x[1:])
-        l_xx[1:, self.sx, self.sx] += self.wx
-        l_u[:, self.su] += self.wu * (u[:, self.su] - self.target_u)
-        l_uu[:, self.su, self.su] += self.wu
+        f = np.ascontiguousarray
+        x, u = f(x, dtype=float), f(u, dtype=float)
+        # wx, wu: per component, or per knot and component in a polish.
+        K.add_proximal(l_x, l_xx, l_u, l_uu, x, u, self._sx, self._su,
+                       K.as_rows(self.wx, (u.shape[0], self._sx.size)),
+                       K.as_rows(self.wu, (u.shape[0], self._su.size)),
+                       f(self.target_x, dtype=float),
+                       f(self.target_u, dtype=float))
         l_ux = model.l_ux
         if c is not None:
             c_x, c_u = c_x if isinstance(c_x, tuple) else (c_x, None)
             # rho_c: a scalar, or per row (N+1, n_c) in a polish.
-            w = np.broadcast_to(self.rho_c, c.shape)
-            e = c - self.target_c
-            l_x += np.einsum("kcx,kc->kx", c_x, w * e)
-            wc_x = w[:, :, None] * c_x
-            l_xx += np.swapaxes(c_x, 1, 2) @ wc_x
+            w = K.as_rows(self.rho_c, c.shape)
+            e = f(c - self.target_c, dtype=float)
+            c_x = f(c_x, dtype=float)
+            K.add_path_penalty(l_x, l_xx, c_x, w, e)
             if c_u is not None:
-                n = c_u.shape[0]
-                l_u += np.einsum("kcu,kc->ku", c_u, (w * e)[:n])
-                wc_u = w[:n, :, None] * c_u
-                l_uu += np.swapaxes(c_u, 1, 2) @ wc_u
-                l_ux = l_ux + np.swapaxes(wc_u, 1, 2) @ c_x[:n]
+                l_ux = l_ux.copy()
+                K.add_path_penalty_inputs(l_u, l_uu, l_ux, c_x,
+                                          f(c_u, dtype=float), w, e)
         return QuadraticModel(model.F_x, model.F_u, l_x, l_u, l_xx, l_uu,
                               l_ux)
 
@@ -687,28 +693,26 @@ class ADMMSolver:
         dx, du, bx, bu = aug.dx, aug.du, st.bx, st.bu
         n_blocks = st.rho.size
         zx_prev, zu_prev, c_prev = previous
-        zx, zu = st.x[:, aug.sx], st.u[:, aug.su]
-        r_b = np.maximum(
-            _block_max((zx[1:] - st.zx_hat[1:]) * dx, bx, n_blocks),
-            _block_max((zu - st.zu_hat) * du, bu, n_blocks))
-        s_b = st.rho * np.maximum(
-            _block_max((st.zx_hat[1:] - zx_prev[1:]) * dx, bx, n_blocks),
-            _block_max((st.zu_hat - zu_prev) * du, bu, n_blocks))
-        level = max(_amax(zx[1:] * dx), _amax(zu * du),
-                    _amax(st.zx_hat[1:] * dx), _amax(st.zu_hat * du))
-        dual_level = float(np.max(np.concatenate([
-            np.max(np.abs(st.wx[1:] * dx), axis=0, initial=0.0)
-            * st.rho[bx],
-            np.max(np.abs(st.wu * du), axis=0, initial=0.0) * st.rho[bu]]),
-            initial=0.0))
+        f = np.ascontiguousarray
+        r_b, s_b = np.zeros(n_blocks), np.zeros(n_blocks)
+        level, dual_level = K.box_residuals(
+            f(st.x, dtype=float), f(st.u, dtype=float), aug._sx, aug._su,
+            f(st.zx_hat, dtype=float), f(st.zu_hat, dtype=float),
+            f(zx_prev, dtype=float), f(zu_prev, dtype=float),
+            f(st.wx, dtype=float), f(st.wu, dtype=float),
+            f(dx, dtype=float), f(du, dtype=float),
+            f(bx, dtype=np.int64), f(bu, dtype=np.int64),
+            f(st.rho, dtype=float), r_b, s_b)
         r_c = s_c = c_max = 0.0
         if st.y is not None:
             # All knots: a constraint on the first input is free.
-            r_c = _amax(st.c - st.c_hat)
-            s_c = st.rho_c * _amax(st.c_hat - c_prev)
+            r_c, s_c, c_level, y_level = K.path_residuals(
+                f(st.c, dtype=float), f(st.c_hat, dtype=float),
+                f(c_prev, dtype=float), f(st.y, dtype=float))
+            s_c *= st.rho_c
             c_max = float(p.path_constraint_violation(st.x, st.c))
-            level = max(level, _amax(st.c))
-            dual_level = max(dual_level, st.rho_c * _amax(st.y))
+            level = max(level, c_level)
+            dual_level = max(dual_level, st.rho_c * y_level)
         r_box, s_box = float(np.max(r_b)), float(np.max(s_b))
         return _Residuals(
             r_b=r_b, s_b=s_b, r_box=r_box, s_box=s_box, r_c=r_c, s_c=s_c,

@@ -358,7 +358,8 @@ class WeldedSoftContactProblem:
 
     def _normal_forces(self, x: np.ndarray) -> np.ndarray:
         """The normal component of the force state at each knot."""
-        return np.sum(x[:, W.F] * self.sets.normals(x.shape[0]), axis=1)
+        return np.einsum("ki,ki->k", x[:, W.F],
+                         self.sets.normals(x.shape[0]))
 
     def path_constraint_violation(self, x: np.ndarray,
                                   c: np.ndarray | None = None) -> float:

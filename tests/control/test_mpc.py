@@ -302,6 +302,42 @@ def test_force_offset_integrates_the_force_error_in_contact_only():
     assert planner.force_offset == 0.0 and controller.offsets == []
 
 
+def test_force_offset_against_the_plan_integrates_its_prediction_error():
+    """``mpc.force_offset_error: plan``: the error is the measured normal
+    force less what the plan in force predicts at that time (its
+    first-order hold, plus the offset it was planned with), not less the
+    reference: a loop on its rising plan integrates nothing, whatever
+    the reference; 0.3 N above it integrates 0.3 N at ``period / tau``."""
+    config = load_config(text=LINE + "mpc: {force_offset: true, "
+                         "force_offset_time_constant: 0.1, "
+                         "force_offset_error: plan}\n")
+    planner = RecedingHorizonPlanner(config)
+    controller = MpcController(planner, settle_time=0.5, duration=1.0)
+    T, dt = controller.period, planner.dt
+    H = planner.window.horizon
+    model_x = np.tile(planner.full.x0, (H + 1, 1))
+    f_plan = 3.0 + 0.5 * np.arange(H + 1)  # a rising plan, N = +z
+    model_x[:, 14:] = 0.0
+    model_x[:, 16] = f_plan
+    plan = controller.first_plan.__class__(
+        dt * np.arange(H + 1), model_x, np.zeros((H, 7)),
+        np.zeros((H, 7, 17)), "converged", 1, 0.0, force_offset=0.2)
+    controller.plans = [(-np.inf, plan)]
+    x = planner.full.x0.copy()
+    s = 0.5 + 1.5 * dt  # halfway between knots 1 and 2
+    x[14:] = 0.0
+    x[16] = 0.5 * (f_plan[1] + f_plan[2]) + 0.2  # on the plan
+    controller._update_offset(s - T, x)
+    controller._update_offset(s, x)
+    assert planner.force_offset == pytest.approx(0.0, abs=1e-12)
+    k, a = controller._interval(plan, s + T)
+    x[16] = (1 - a) * f_plan[k] + a * f_plan[k + 1] + 0.2 + 0.3
+    controller._update_offset(s + T, x)
+    assert planner.force_offset == pytest.approx(0.3 * T / 0.1, rel=1e-9)
+    with pytest.raises(Exception, match="mpc.force_offset_error"):
+        load_config(text=LINE + "mpc: {force_offset_error: model}\n")
+
+
 def test_force_offset_removes_the_loops_steady_force_error():
     """In the station, a pad softer and higher than believed leaves the
     100 Hz loop a steady normal-force error (measured 4.9 mN over the

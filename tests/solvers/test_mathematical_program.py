@@ -90,22 +90,27 @@ def test_snopt_and_admm_reach_the_same_optimum_from_the_same_guess(small,
 
 def test_admm_optimum_is_a_kkt_point_of_the_nlp_for_ipopt(small):
     """IPOPT started at the ADMM solution stays there: the two
-    formulations (costs, constraints, derivatives) agree."""
+    formulations (costs, constraints, derivatives) agree.
+
+    IPOPT as a warm start at a solution is run: a monotone barrier from
+    a small ``mu_init``. With the adaptive barrier (the transcription's
+    default, for far guesses) it leaves the optimum and its
+    limited-memory Hessian brings it back slowly: from an ADMM answer
+    and five copies perturbed by 1e-10 in the inputs, 2 of 6 ended
+    "Error in step computation" (after up to 152 iterations; also with
+    a small ``mu_init``), the others took 48-63; with this setup all 6
+    converged in 3 iterations, 5e-10 (relative) from the ADMM's cost."""
     problem, _, _, admm = small
     ipopt = solve_with_mathematical_program(
         problem, "ipopt", admm.x_trj, admm.u_trj,
-        options=TranscriptionOptions(optimality_tolerance=1e-6,
-                                     feasibility_tolerance=1e-7,
-                                     time_limit=120.0))
+        options=TranscriptionOptions(
+            optimality_tolerance=1e-6, feasibility_tolerance=1e-7,
+            time_limit=120.0,
+            ipopt_options={"mu_strategy": "monotone", "mu_init": 1e-6}))
     assert ipopt.status == "converged", ipopt.message
-    # Neither lower (a certificate) nor far above (IPOPT stops at its
-    # own tolerance, 1e-6 of the cost seen).
-    assert ipopt.cost == pytest.approx(admm.cost, rel=1e-5)
-    # IPOPT's adaptive barrier leaves an exact optimum and comes back:
-    # 91 iterations from one ADMM answer, 121 from the same answer 4e-15
-    # (relative) away in cost (the compiled backward pass's round-off).
-    # The count is no measure of agreement; the cost and the states are.
-    assert ipopt.iterations < 200
+    # Neither lower (a certificate) nor far above.
+    assert ipopt.cost == pytest.approx(admm.cost, rel=1e-7)
+    assert ipopt.iterations <= 10
     dx = np.abs(ipopt.x_trj - admm.x_trj)
     assert dx[:, L.P_E].max() < 1e-6
     assert dx[:, L.F].max() < 1e-3
