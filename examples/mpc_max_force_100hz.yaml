@@ -1,7 +1,7 @@
 # The maximum-normal-force case (sine 5 +/- 1 N under a 5.5 N cap, the
 # circle) at 100 Hz with the integral action on the normal force
 # (mpc.force_offset) against the plan's prediction (force_offset_error:
-# plan): the closed loop within 2 % of the cap in every run measured
+# plan): the closed loop within 2 % of the cap in every run of it
 # (5.601-5.609 N; docs/results/mpc.md, "The integral against the plan").
 model: {kind: welded, derivatives: compiled}
 task: {path: circle, force_profile: sine, force_amplitude: 1.0,
