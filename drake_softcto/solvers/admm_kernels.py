@@ -73,21 +73,33 @@ def add_path_penalty_inputs(l_u, l_uu, l_ux, c_x, c_u, w, e):
     read the knot's input (``c_u`` (N, n_c, nu)), in place: ``l_u += c_u'
     (w e)``, ``l_uu += c_u' diag(w) c_u``, ``l_ux += c_u' diag(w) c_x``."""
     n, nc, nu = c_u.shape
+    add_path_penalty(l_u, l_uu, c_u, w[:n], e[:n])
     nx = c_x.shape[2]
     for k in range(n):
         for r in range(nc):
-            wr = w[k, r]
-            g = wr * e[k, r]
             for a in range(nu):
-                ca = c_u[k, r, a]
-                if ca == 0.0:
+                wca = w[k, r] * c_u[k, r, a]
+                if wca == 0.0:
                     continue
-                l_u[k, a] += ca * g
-                wca = wr * ca
-                for b in range(nu):
-                    l_uu[k, a, b] += wca * c_u[k, r, b]
                 for b in range(nx):
                     l_ux[k, a, b] += wca * c_x[k, r, b]
+
+
+@njit(cache=True)
+def _block_pass(v, first, sel, hat, prev, w, d, blocks, rho, r_b, s_b,
+                level, dual_level):
+    """:func:`box_residuals` over the rows ``first..`` of one of ``x``,
+    ``u`` (``v``), the maxima carried in and returned."""
+    for k in range(first, v.shape[0]):
+        for j in range(sel.shape[0]):
+            z = v[k, sel[j]] * d[j]
+            h = hat[k, j] * d[j]
+            b = blocks[j]
+            r_b[b] = _max_nan(r_b[b], abs(z - h))
+            s_b[b] = _max_nan(s_b[b], abs(h - prev[k, j] * d[j]))
+            level = _max_nan(level, _max_nan(abs(z), abs(h)))
+            dual_level = _max_nan(dual_level, abs(w[k, j] * d[j]) * rho[b])
+    return level, dual_level
 
 
 @njit(cache=True)
@@ -100,28 +112,10 @@ def box_residuals(x, u, sx, su, zx_hat, zu_hat, zx_prev, zu_prev, wx, wu,
     |D z_hat|)`` and ``max rho |D w|`` (the tolerances' scales)."""
     r_b[:] = 0.0
     s_b[:] = 0.0
-    level = 0.0
-    dual_level = 0.0
-    for k in range(1, x.shape[0]):
-        for j in range(sx.shape[0]):
-            z = x[k, sx[j]] * dx[j]
-            h = zx_hat[k, j] * dx[j]
-            b = bx[j]
-            r_b[b] = _max_nan(r_b[b], abs(z - h))
-            s_b[b] = _max_nan(s_b[b], abs(h - zx_prev[k, j] * dx[j]))
-            level = _max_nan(level, _max_nan(abs(z), abs(h)))
-            dual_level = _max_nan(dual_level,
-                                  abs(wx[k, j] * dx[j]) * rho[b])
-    for k in range(u.shape[0]):
-        for j in range(su.shape[0]):
-            z = u[k, su[j]] * du[j]
-            h = zu_hat[k, j] * du[j]
-            b = bu[j]
-            r_b[b] = _max_nan(r_b[b], abs(z - h))
-            s_b[b] = _max_nan(s_b[b], abs(h - zu_prev[k, j] * du[j]))
-            level = _max_nan(level, _max_nan(abs(z), abs(h)))
-            dual_level = _max_nan(dual_level,
-                                  abs(wu[k, j] * du[j]) * rho[b])
+    level, dual_level = _block_pass(x, 1, sx, zx_hat, zx_prev, wx, dx, bx,
+                                    rho, r_b, s_b, 0.0, 0.0)
+    level, dual_level = _block_pass(u, 0, su, zu_hat, zu_prev, wu, du, bu,
+                                    rho, r_b, s_b, level, dual_level)
     for b in range(rho.shape[0]):
         s_b[b] *= rho[b]
     return level, dual_level
