@@ -554,13 +554,14 @@ class MpcController(LeafSystem):
                 k, a = self._interval(plan, s)
                 F_plan = ((1.0 - a) * plan.model_x[k, 14:]
                           + a * plan.model_x[k + 1, 14:])
-                f_ref = float(N @ F_plan) + plan.force_offset
+                f_expected = float(N @ F_plan) + plan.force_offset
             else:
                 ref = planner.full.reference
                 t = min(t, float(ref.times[-1]))
-                f_ref = float(np.interp(t, ref.times, ref.normal_force))
+                f_expected = float(np.interp(t, ref.times,
+                                             ref.normal_force))
             gain = min(1.0, (s - last) / self.offset_time_constant)
-            planner.force_offset += gain * (f_meas - f_ref)
+            planner.force_offset += gain * (f_meas - f_expected)
         self.offsets.append((s, planner.force_offset))
 
     def _world_states(self, x_model: np.ndarray) -> np.ndarray:
