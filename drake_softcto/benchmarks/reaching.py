@@ -238,18 +238,28 @@ class PinocchioArmReachingProblem(ArmReachingProblem):
 class CompiledArmReachingProblem(PinocchioArmReachingProblem):
     """The Pinocchio problem with the hot paths of the welded model's
     compiled core: each forward pass in one call (``crba``,
-    ``nonLinearEffects`` and the tip's placement per knot from Pinocchio,
-    the solve and the feedback compiled: :func:`~drake_softcto.welded.
-    kernels.arm_step`), the cost reading the tips that pass
-    computed, the linearization one ``computeABADerivatives`` and one
-    frame Jacobian per knot. Its Drake twin (``joint_damping`` on) is
+    ``nonLinearEffects``, the tip's placement and frame Jacobian per
+    knot from Pinocchio, the solve and the feedback compiled:
+    :func:`~drake_softcto.welded.kernels.arm_step`), the cost reading the
+    tips that pass computed. The linearization of a trajectory that
+    pass rolled out (DDP linearizes the one it accepted) is one
+    ``computeRNEADerivatives`` per knot at the pass's acceleration
+    (``qddot = (qdot+ - qdot) / dt``): ``d qddot / d(q, qdot) = -M^-1
+    (dRNEA/dq, dRNEA/dqdot + D)``, ``M`` from the same call and inverted
+    for all knots at once, the tip's terms from the pass (7.8 us a
+    knot against 9.8 for ``computeABADerivatives`` alone, measured);
+    any other trajectory, one ``computeABADerivatives`` and one frame
+    Jacobian per knot. Its Drake twin (``joint_damping`` on) is
     :class:`ArmReachingProblem`; the Drake-side problem only supplies
     the start, goal and gravity torques."""
 
     def __init__(self, task: ReachingTask, horizon: int):
         super().__init__(task, horizon)
         self._tips: tuple | None = None  # (x bytes, tips)
+        #: The last forward pass: ``(x bytes, u bytes, tip Jacobians)``.
+        self._rolled: tuple | None = None
         self._world = self.pin.Convention.WORLD
+        self._lwa = self.pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._no_gain = np.zeros((1, 7, 14))
 
     def rollout_closed_loop(self, x0, u_ff, x_bar=None, K=None,
@@ -265,6 +275,7 @@ class CompiledArmReachingProblem(PinocchioArmReachingProblem):
         u = np.empty((n, 7))
         x[0] = x0
         tips = np.empty((n + 1, 3))
+        J = np.empty((n + 1, 3, 7))
         c = np.ascontiguousarray
         u_ff = c(u_ff, dtype=float)
         feedback = K is not None
@@ -277,14 +288,26 @@ class CompiledArmReachingProblem(PinocchioArmReachingProblem):
             M = pin.crba(model, data, q, self._world)
             tips[i] = pin.updateFramePlacement(model, data,
                                                frame).translation
+            J[i] = pin.getFrameJacobian(model, data, frame, self._lwa)[:3]
             nle = pin.nonLinearEffects(model, data, q, x[i, 7:])
             if not arm_step(M, nle, i, x, u, u_ff, x_bar, K, feedback,
                             self.damping, self.task.dt):
                 return None
-        pin.framesForwardKinematics(model, data, x[n, :7])
+        J[n] = pin.computeFrameJacobian(model, data, x[n, :7], frame,
+                                        self._lwa)[:3]
         tips[n] = data.oMf[frame].translation
         self._tips = (x.tobytes(), tips)
+        self._rolled = (self._tips[0], u.tobytes(), J)
         return x, u
+
+    def initial_guess(self) -> tuple[np.ndarray, np.ndarray]:
+        """The parent's guess (gravity torques held) in one forward pass,
+        so that DDP's first linearization is of a pass's trajectory."""
+        out = self.rollout_closed_loop(
+            self.x0, np.tile(self.u_ref, (self.horizon, 1)))
+        if out is None:
+            raise ArithmeticError("the initial rollout is not finite")
+        return out
 
     def step(self, x, u, i):
         out = self.rollout_closed_loop(x, np.asarray(u)[None])
@@ -298,10 +321,14 @@ class CompiledArmReachingProblem(PinocchioArmReachingProblem):
         return super()._tip(x)
 
     def calc_diff(self, x: np.ndarray, u: np.ndarray) -> QuadraticModel:
+        rolled = self._rolled
+        if (rolled is not None and x.shape[0] == self.horizon + 1
+                and rolled[0] == x.tobytes() and rolled[1] == u.tobytes()):
+            return self._calc_diff_rolled(x, u, rolled[2])
         pin, model, data = self.pin, self.model, self.data
         n = self.horizon
         qddot_x, M_inv, p, J = self._model_arrays()
-        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        world = self._lwa
         tau = u - self.damping * x[:n, 7:]
         for k in range(n):
             a_q, a_v, M_inv[k] = pin.computeABADerivatives(
@@ -317,6 +344,26 @@ class CompiledArmReachingProblem(PinocchioArmReachingProblem):
                                                self.frame, world)[:3]
         p[n] = pin.updateFramePlacement(model, data, self.frame).translation
         return self._model(x, u, qddot_x, M_inv, p, J)
+
+    def _calc_diff_rolled(self, x: np.ndarray, u: np.ndarray,
+                          J_tip: np.ndarray) -> QuadraticModel:
+        """The local model of the last forward pass's trajectory (class
+        docstring): RNEA's derivatives at the pass's accelerations."""
+        pin, model, data = self.pin, self.model, self.data
+        n = self.horizon
+        qddot = (x[1:, 7:] - x[:-1, 7:]) / self.task.dt
+        dtau = np.empty((n, 7, 14))
+        M = np.empty((n, 7, 7))
+        for k in range(n):
+            dq, dv, M[k] = pin.computeRNEADerivatives(
+                model, data, x[k, :7], x[k, 7:], qddot[k])
+            dtau[k, :, :7] = dq
+            dtau[k, :, 7:] = dv
+        dtau[:, :, 7:] += self._D
+        M_inv = np.linalg.inv(M)
+        J = np.zeros((n + 1, 3, 14))
+        J[:, :, :7] = J_tip
+        return self._model(x, u, -M_inv @ dtau, M_inv, self._tips[1], J)
 
 
 #: Our DDP with Crocoddyl's FDDP settings (its ``reg_min`` 1e-9 as the

@@ -10,7 +10,8 @@ from drake_softcto.benchmarks.reaching import (
 
 
 def test_compiled_reaching_problem_equals_the_pinocchio_one():
-    """Rollouts (with feedback), cost and local model to round-off."""
+    """Rollouts (with feedback), cost and local model to round-off, the
+    model both of the last forward pass's trajectory and of another."""
     task = ReachingTask()
     ref = PinocchioArmReachingProblem(task, 8)
     fast = CompiledArmReachingProblem(task, 8)
@@ -29,10 +30,17 @@ def test_compiled_reaching_problem_equals_the_pinocchio_one():
             xr[i + 1] = ref.step(xr[i], ui, i)
         assert np.max(np.abs(xf - xr)) < 1e-12
         assert abs(fast.calc(xf, uf) - ref.calc(xf, uf)) < 1e-14
-        a, b = ref.calc_diff(xf, uf), fast.calc_diff(xf, uf)
-        for name in ("F_x", "F_u", "l_x", "l_u", "l_xx", "l_uu", "l_ux"):
-            A, B = getattr(a, name), getattr(b, name)
-            assert np.max(np.abs(A - B)) <= 1e-11 * (1 + np.max(np.abs(A)))
+        # The rolled-out trajectory (RNEA's derivatives at the pass's
+        # accelerations) and another one (ABA's derivatives).
+        assert fast._rolled is not None
+        x_other = xf + rng.normal(0.0, 1e-2, xf.shape)
+        for xs, us in ((xf, uf), (x_other, uf)):
+            a, b = ref.calc_diff(xs, us), fast.calc_diff(xs, us)
+            for name in ("F_x", "F_u", "l_x", "l_u", "l_xx", "l_uu",
+                         "l_ux"):
+                A, B = getattr(a, name), getattr(b, name)
+                assert np.max(np.abs(A - B)) <= 1e-11 * (
+                    1 + np.max(np.abs(A))), name
     finally:
         ref.close()
         fast.close()
