@@ -126,17 +126,7 @@ tests below only say *when* to ask the judge:
   18 / 26 iterations instead of 56 / 56, the joint limit in 18 / 16
   instead of 46 / 45, the normal-force cap in 17 / 26 instead of 22 /
   25; at 10^4 and above polishes are tried before the active set is
-  found and most are refused. After a refused early polish the factor
-  is multiplied by ``early_polish_backoff`` (0.1; not below 1): the next
-  one waits until the splitting is that much nearer. Measured on the
-  binding sets (default model, N = 50 / 100 / 200): the wrench limit
-  490 / 308 / 362 -> 304 / 165 / 206 DDP iterations, the wrench and
-  force sets 673 / 292 / 255 -> 457 / 168 / 165, the joint-position box
-  at N = 200 2701 -> 712, the minimum force at N = 200 264 -> 361 (53 ->
-  99 ADMM); every other case unchanged (no refused polish). 0.3 left the
-  N = 50 wrench cases at 475 / 660, 0.01 raised the ADMM iterations of
-  eight cases (to 38-83 at N = 100; measurements in
-  ``docs/results/certified.md``);
+  found and most are refused;
 * ``max_iterations``: ``max_iterations`` ADMM iterations done;
 * ``infeasible`` and ``stalled`` (rule ``infeasible``): some block's
   ``rho`` is at its maximum, ``r`` has not decreased for
@@ -266,7 +256,6 @@ class ADMMOptions:
     polish_releases: int = 4
     early_polish_factor: float = 1000.0
     early_polish_interval: int = 5
-    early_polish_backoff: float = 0.1
     #: The DDP block's line search starts from twice its last accepted
     #: step, kept across ADMM iterations (:class:`~.ddp.DDPOptions`
     #: ``step_growth``; 0: from 1). Measured at N = 50 from ``hold``:
@@ -633,8 +622,7 @@ class ADMMSolver:
             last_changed=np.full(n_blocks, -(10**9)),
             first_is_rollout=initial_is_rollout,
             next_polish=o.early_polish_interval,
-            path_balancing=hasattr(p, "path_lower"),
-            polish_factor=o.early_polish_factor)
+            path_balancing=hasattr(p, "path_lower"))
         _, c = p.calc(x, u)
         if c is not None:
             st.c_lower, st.c_upper = path_bounds(p)
@@ -771,7 +759,7 @@ class ADMMSolver:
         to go on (the ADMM then may go on from a finishing DDP's
         iterate)."""
         o, p = self.options, self.problem
-        factor = st.polish_factor
+        factor = o.early_polish_factor
         near = (res.r_pri <= factor * res.eps_pri
                 and res.s_dual <= factor * res.eps_dual
                 and res.c_max <= factor * o.coupling_tolerance)
@@ -809,13 +797,10 @@ class ADMMSolver:
         polished = self._polish(aug, ddp, st.x, st.u, st.zx_hat, st.zu_hat,
                                 st.wx, st.wu, st.rho, st.bx, st.bu, start,
                                 run, st.y)
-        backoff = max(1.0, factor * o.early_polish_backoff)
         if not polished.accepted:
-            st.polish_factor = backoff
             return None
         kkt = self._judge(polished.x, polished.u)
         if kkt is not None and not kkt.passed:
-            st.polish_factor = backoff
             run.last_refusal = ("early polish refused by the KKT judge: "
                                 + "; ".join(kkt.failures()))
             return None
@@ -1444,8 +1429,6 @@ class _Splitting:
     r_c_prev: float = math.inf
     best_primal: float = math.inf
     stalled: int = 0
-    #: The early polish's factor, lowered after each refused one.
-    polish_factor: float = 1000.0
 
 
 @dataclass
