@@ -126,7 +126,19 @@ tests below only say *when* to ask the judge:
   18 / 26 iterations instead of 56 / 56, the joint limit in 18 / 16
   instead of 46 / 45, the normal-force cap in 17 / 26 instead of 22 /
   25; at 10^4 and above polishes are tried before the active set is
-  found and most are refused;
+  found and most are refused. After a refused early polish the factor
+  is multiplied by ``early_polish_backoff`` (0.1; not below 1), so that
+  the next one waits until the splitting is that much nearer, unless
+  ``early_polish_wait`` (40) iterations passed since the last polish:
+  then the full factor again (with the polish's penalty fixed, the LQ
+  problem of the tests plateaued between the two factors and was never
+  polished again). Measured on the binding sets (default model, N = 50
+  / 100): the wrench limit 490 / 308 -> 304 / 165 DDP iterations, the
+  wrench and force sets 673 / 292 -> 457 / 168, every case without a
+  refused polish unchanged; the campaign 368 -> 178 s at the same
+  converged fraction. 0.3 left the N = 50 wrench cases at 475 / 660,
+  0.01 raised the ADMM iterations of eight cases to 38-83, doubling the
+  interval instead gave 455 / 713 (``docs/results/certified.md``);
 * ``max_iterations``: ``max_iterations`` ADMM iterations done;
 * ``infeasible`` and ``stalled`` (rule ``infeasible``): some block's
   ``rho`` is at its maximum, ``r`` has not decreased for
@@ -256,6 +268,8 @@ class ADMMOptions:
     polish_releases: int = 4
     early_polish_factor: float = 1000.0
     early_polish_interval: int = 5
+    early_polish_backoff: float = 0.1
+    early_polish_wait: int = 40
     #: The DDP block's line search starts from twice its last accepted
     #: step, kept across ADMM iterations (:class:`~.ddp.DDPOptions`
     #: ``step_growth``; 0: from 1). Measured at N = 50 from ``hold``:
@@ -622,7 +636,8 @@ class ADMMSolver:
             last_changed=np.full(n_blocks, -(10**9)),
             first_is_rollout=initial_is_rollout,
             next_polish=o.early_polish_interval,
-            path_balancing=hasattr(p, "path_lower"))
+            path_balancing=hasattr(p, "path_lower"),
+            polish_factor=o.early_polish_factor)
         _, c = p.calc(x, u)
         if c is not None:
             st.c_lower, st.c_upper = path_bounds(p)
@@ -760,6 +775,8 @@ class ADMMSolver:
         iterate)."""
         o, p = self.options, self.problem
         factor = o.early_polish_factor
+        if iteration - st.last_polish < o.early_polish_wait:
+            factor = st.polish_factor  # lowered after a refused polish
         near = (res.r_pri <= factor * res.eps_pri
                 and res.s_dual <= factor * res.eps_dual
                 and res.c_max <= factor * o.coupling_tolerance)
@@ -794,13 +811,18 @@ class ADMMSolver:
         if not (polish_due and factor > 0.0 and near and active):
             return None
         st.next_polish = iteration + o.early_polish_interval
+        st.last_polish = iteration
         polished = self._polish(aug, ddp, st.x, st.u, st.zx_hat, st.zu_hat,
                                 st.wx, st.wu, st.rho, st.bx, st.bu, start,
                                 run, st.y)
+        # Refused: the next one waits until the splitting is nearer.
+        backoff = max(1.0, factor * o.early_polish_backoff)
         if not polished.accepted:
+            st.polish_factor = backoff
             return None
         kkt = self._judge(polished.x, polished.u)
         if kkt is not None and not kkt.passed:
+            st.polish_factor = backoff
             run.last_refusal = ("early polish refused by the KKT judge: "
                                 + "; ".join(kkt.failures()))
             return None
@@ -1429,6 +1451,10 @@ class _Splitting:
     r_c_prev: float = math.inf
     best_primal: float = math.inf
     stalled: int = 0
+    #: The early polish's factor (lowered after a refused one) and the
+    #: iteration of the last early polish.
+    polish_factor: float = 1000.0
+    last_polish: int = 0
 
 
 @dataclass

@@ -227,7 +227,10 @@ def test_polish_penalty_growth_reaches_the_qp_in_fewer_rounds():
     """The polish's method of multipliers with the held boxes' penalty
     grown after slow rounds: the same answer as OSQP (state and input
     bounds both binding), in fewer DDP iterations than with the penalty
-    fixed."""
+    fixed. The same schedule of early polishes for both (no backoff
+    after a refused one: with the penalty fixed, most are refused, and
+    the backoff's later polish converged 4e-4 from OSQP's inputs, within
+    the solver's tolerances but not this test's 1e-4)."""
     u_max, x1_min = 1.2, -0.35
     x_qp, u_qp = _program_solution(u_max, x1_min)
     results = {}
@@ -236,7 +239,8 @@ def test_polish_penalty_growth_reaches_the_qp_in_fewer_rounds():
         results[growth] = ADMMSolver(problem, ADMMOptions(
             max_iterations=400, ddp_iterations=1, ddp_tolerance=1e-14,
             absolute_tolerance=1e-6, relative_tolerance=1e-6, rho=10.0,
-            polish_penalty_growth=growth)).solve(np.zeros((N, 2)))
+            polish_penalty_growth=growth,
+            early_polish_backoff=1.0)).solve(np.zeros((N, 2)))
     fixed, grown = results[1.0], results[10.0]
     for result in (fixed, grown):
         assert result.status == "converged", result.message

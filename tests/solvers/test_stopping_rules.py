@@ -270,3 +270,39 @@ def test_a_small_cost_change_stops_only_when_asked():
     assert late.message == "expected reduction below tolerance"
     assert late.iterations > early.iterations
     assert late.cost < early.cost
+
+
+@pytest.mark.parametrize("backoff", [0.1, 1.0])
+def test_a_refused_early_polish_lowers_the_next_ones_factor(backoff,
+                                                            monkeypatch):
+    """After a refused early polish the next waits until the residuals
+    are within ``early_polish_factor * early_polish_backoff`` of their
+    tolerances, or ``early_polish_wait`` iterations (without the
+    backoff, the second polish comes while they are farther)."""
+    from drake_softcto.solvers import admm
+
+    seen = []
+    original = admm.ADMMSolver._polish
+
+    def polish(self, aug, ddp, x, u, *args, **kwargs):
+        run = args[-2] if len(args) >= 2 else kwargs["run"]
+        t = run.trace
+        seen.append(max(t.primal_residual[-1] / t.primal_tolerance[-1],
+                        t.dual_residual[-1] / t.dual_tolerance[-1]))
+        if len(seen) == 1:  # the first one refused
+            return admm._Polish(False, x, u, 0, "refused by the test")
+        return original(self, aug, ddp, x, u, *args, **kwargs)
+
+    monkeypatch.setattr(admm.ADMMSolver, "_polish", polish)
+    problem = LQProblem(u_max=1.2)
+    solver = ADMMSolver(problem, ADMMOptions(
+        ddp_iterations=1, ddp_tolerance=1e-12, absolute_tolerance=1e-7,
+        relative_tolerance=1e-7, rho=10.0, max_iterations=2000,
+        early_polish_backoff=backoff))
+    result = solver.solve(np.zeros((N, 2)))
+    assert result.status == "converged"
+    assert len(seen) >= 2 and seen[0] <= 1000.0
+    if backoff < 1.0:
+        assert max(seen[1:]) <= 100.0
+    else:
+        assert max(seen[1:]) > 100.0
