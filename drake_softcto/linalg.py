@@ -3,7 +3,8 @@
 Cholesky factorization and solves of the 7x7 (or any small) positive
 definite matrices of the arm's mass matrix and DDP's ``Q_uu``: called
 from other compiled code, where LAPACK's per-call overhead would dominate
-at these sizes.
+at these sizes. Also the maximum the kernels' reductions share
+(:func:`max_keep_nan`, NaN kept as ``np.max`` keeps it).
 """
 
 from __future__ import annotations
@@ -49,3 +50,12 @@ def cho_solve(Lf, B):
             for j in range(i + 1, n):
                 acc -= Lf[j, i] * B[j, c]
             B[i, c] = acc / Lf[i, i]
+
+
+@njit(cache=True)
+def max_keep_nan(worst, value):
+    """``max(worst, value)``, NaN if either is NaN (as ``np.max``
+    propagates it)."""
+    if worst != worst or value != value:
+        return np.nan
+    return value if value > worst else worst

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from drake_softcto.linalg import max_keep_nan
 from drake_softcto.paper import layout as L
 
 #: Root-solve iterations of the friction-boundary projection (bisection
@@ -385,14 +386,6 @@ def _contact_terms(v, F, kappa, N, m, i):
 
 
 @njit(cache=True)
-def _max_into(worst, value):
-    """``max(worst, value)`` that keeps a NaN (as ``np.max`` does)."""
-    if worst != worst or value != value:
-        return np.nan
-    return value if value > worst else worst
-
-
-@njit(cache=True)
 def violation_values(z, lower, upper, F, V, N, kappa, m, mu, G, u, u_limit,
                      f_min, f_max, out):
     """:meth:`ConstraintSets.violation` into ``out`` (5,), in the order of
@@ -403,16 +396,17 @@ def violation_values(z, lower, upper, F, V, N, kappa, m, mu, G, u, u_limit,
     box = inputs = low = high = margin = -np.inf
     for i in range(z.shape[0]):
         for j in range(z.shape[1]):
-            box = _max_into(box, max(z[i, j] - upper[j], lower[j] - z[i, j]))
+            box = max_keep_nan(box, max(z[i, j] - upper[j],
+                                        lower[j] - z[i, j]))
     for i in range(u.shape[0]):
         for j in range(u.shape[1]):
-            inputs = _max_into(inputs, abs(u[i, j]) - u_limit[j])
+            inputs = max_keep_nan(inputs, abs(u[i, j]) - u_limit[j])
     for i in range(F.shape[0]):
         f, t0, t1, t2, a = _contact_terms(V, F, kappa, N, m, i)
-        low = _max_into(low, f_min - f)
-        high = _max_into(high, f - f_max)
-        margin = _max_into(margin, -(mu * f + G - a * (t0 * t0 + t1 * t1
-                                                       + t2 * t2)))
+        low = max_keep_nan(low, f_min - f)
+        high = max_keep_nan(high, f - f_max)
+        margin = max_keep_nan(
+            margin, -(mu * f + G - a * (t0 * t0 + t1 * t1 + t2 * t2)))
     for k, value in enumerate((box, inputs, low, high, margin)):
         out[k] = value if value != value else max(value, 0.0)
 

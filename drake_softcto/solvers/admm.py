@@ -494,16 +494,6 @@ def _amax(values: np.ndarray) -> float:
     return float(np.max(np.abs(values), initial=0.0))
 
 
-def _block_max(values: np.ndarray, ids: np.ndarray, n_blocks: int
-               ) -> np.ndarray:
-    """Max of ``|values|`` (knots x components) per block."""
-    per_component = np.max(np.abs(values), axis=0) if values.size else (
-        np.zeros(ids.size))
-    out = np.zeros(n_blocks)
-    np.maximum.at(out, ids, per_component)
-    return out
-
-
 class ADMMSolver:
     """DDP-ADMM (module docstring for the algorithm and stopping rules).
 

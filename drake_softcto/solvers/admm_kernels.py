@@ -14,13 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True, inline="always")
-def _max_nan(m, v):
-    """``max(m, v)`` with a NaN sticky, as ``np.max`` propagates it."""
-    if v > m or v != v:
-        return v
-    return m
+from drake_softcto.linalg import max_keep_nan
 
 
 @njit(cache=True)
@@ -95,10 +89,10 @@ def _block_pass(v, first, sel, hat, prev, w, d, blocks, rho, r_b, s_b,
             z = v[k, sel[j]] * d[j]
             h = hat[k, j] * d[j]
             b = blocks[j]
-            r_b[b] = _max_nan(r_b[b], abs(z - h))
-            s_b[b] = _max_nan(s_b[b], abs(h - prev[k, j] * d[j]))
-            level = _max_nan(level, _max_nan(abs(z), abs(h)))
-            dual_level = _max_nan(dual_level, abs(w[k, j] * d[j]) * rho[b])
+            r_b[b] = max_keep_nan(r_b[b], abs(z - h))
+            s_b[b] = max_keep_nan(s_b[b], abs(h - prev[k, j] * d[j]))
+            level = max_keep_nan(level, max_keep_nan(abs(z), abs(h)))
+            dual_level = max_keep_nan(dual_level, abs(w[k, j] * d[j]) * rho[b])
     return level, dual_level
 
 
@@ -129,10 +123,10 @@ def path_residuals(c, c_hat, c_prev, y):
     r = s = level = dual = 0.0
     for k in range(c.shape[0]):
         for j in range(c.shape[1]):
-            r = _max_nan(r, abs(c[k, j] - c_hat[k, j]))
-            s = _max_nan(s, abs(c_hat[k, j] - c_prev[k, j]))
-            level = _max_nan(level, abs(c[k, j]))
-            dual = _max_nan(dual, abs(y[k, j]))
+            r = max_keep_nan(r, abs(c[k, j] - c_hat[k, j]))
+            s = max_keep_nan(s, abs(c_hat[k, j] - c_prev[k, j]))
+            level = max_keep_nan(level, abs(c[k, j]))
+            dual = max_keep_nan(dual, abs(y[k, j]))
     return r, s, level, dual
 
 
