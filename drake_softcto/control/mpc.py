@@ -49,7 +49,8 @@ the pad's stiffness and surface height
 set_pad_belief`: the model's law and the reference's tip height).
 
 With ``mpc.force_offset`` the controller integrates the measured
-normal force's error against the reference during the task and each
+normal force's error during the task (against the reference, or against
+the plan in force's prediction: ``mpc.force_offset_error``) and each
 update plans that far below the reference and inside the force bounds
 (:meth:`MpcController._update_offset`: integral action, measured at 100
 Hz; docs/results/mpc.md).
