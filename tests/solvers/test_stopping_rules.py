@@ -279,13 +279,16 @@ def test_a_refused_early_polish_lowers_the_next_ones_factor(backoff,
     are within ``early_polish_factor * early_polish_backoff`` of their
     tolerances, or ``early_polish_wait`` iterations (without the
     backoff, the second polish comes while they are farther)."""
+    import inspect
+
     from drake_softcto.solvers import admm
 
     seen = []
     original = admm.ADMMSolver._polish
 
     def polish(self, aug, ddp, x, u, *args, **kwargs):
-        run = args[-2] if len(args) >= 2 else kwargs["run"]
+        run = inspect.signature(original).bind(
+            self, aug, ddp, x, u, *args, **kwargs).arguments["run"]
         t = run.trace
         seen.append(max(t.primal_residual[-1] / t.primal_tolerance[-1],
                         t.dual_residual[-1] / t.dual_tolerance[-1]))
