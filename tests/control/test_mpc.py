@@ -5,8 +5,12 @@ import numpy as np
 import pytest
 
 from drake_softcto.control.evaluation import run_mpc, world_config
-from drake_softcto.control.mpc import MpcController, RecedingHorizonPlanner
-from drake_softcto.problem.config import load_config
+from drake_softcto.control.mpc import (
+    MpcController,
+    MpcPlan,
+    RecedingHorizonPlanner,
+)
+from drake_softcto.problem.config import ConfigError, load_config
 
 LINE = ("task: {path: line, duration: 1.0}\n"
         "model: {kind: welded, derivatives: pinocchio}\n")
@@ -319,7 +323,7 @@ def test_force_offset_against_the_plan_integrates_its_prediction_error():
     f_plan = 3.0 + 0.5 * np.arange(H + 1)  # a rising plan, N = +z
     model_x[:, 14:] = 0.0
     model_x[:, 16] = f_plan
-    plan = controller.first_plan.__class__(
+    plan = MpcPlan(
         dt * np.arange(H + 1), model_x, np.zeros((H, 7)),
         np.zeros((H, 7, 17)), "converged", 1, 0.0, force_offset=0.2)
     controller.plans = [(-np.inf, plan)]
@@ -334,7 +338,7 @@ def test_force_offset_against_the_plan_integrates_its_prediction_error():
     x[16] = (1 - a) * f_plan[k] + a * f_plan[k + 1] + 0.2 + 0.3
     controller._update_offset(s + T, x)
     assert planner.force_offset == pytest.approx(0.3 * T / 0.1, rel=1e-9)
-    with pytest.raises(Exception, match="mpc.force_offset_error"):
+    with pytest.raises(ConfigError, match="mpc.force_offset_error"):
         load_config(text=LINE + "mpc: {force_offset_error: model}\n")
 
 
