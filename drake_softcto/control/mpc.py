@@ -333,6 +333,10 @@ class MpcRecord:
     #: The violation a plan may have and still count as feasible: the
     #: KKT judge's feasibility tolerance in each set's unit.
     plan_tolerances: dict = field(default_factory=dict)
+    #: Per plan, whether its first knot (the measured or predicted state,
+    #: not the plan's to choose) is outside the normal-force bounds by
+    #: more than their tolerance.
+    plan_starts_outside: list = field(default_factory=list)
 
     def plan_summary(self) -> dict:
         """``plans_violating_fraction`` (plans with any set beyond its
@@ -345,10 +349,20 @@ class MpcRecord:
         def over(v, name):
             return v[name] > tol.get(name, 0.0)
 
+        violating = np.array([any(over(v, n) for n in names)
+                              for v in self.plan_violations])
+        outside = np.array(self.plan_starts_outside, dtype=bool)
+        inside = ~outside if outside.size == violating.size else None
         return {
-            "plans_violating_fraction": float(np.mean([
-                any(over(v, n) for n in names)
-                for v in self.plan_violations])),
+            "plans_violating_fraction": float(np.mean(violating)),
+            # The plans whose start admits a plan within the force
+            # bounds at knot 0, and of those the ones that still exceed
+            # a set: what the planner chose, not what it measured.
+            "plans_starting_outside_fraction": (
+                None if inside is None else float(np.mean(outside))),
+            "plans_violating_fraction_of_inside_starts": (
+                None if inside is None or not inside.any()
+                else float(np.mean(violating[inside]))),
             "plans_violating_fraction_per_set": {
                 n: float(np.mean([over(v, n) for v in self.plan_violations]))
                 for n in names},
@@ -516,8 +530,10 @@ class MpcController(LeafSystem):
         if t >= 0.0:  # the task's plans (the settling's hold the start)
             # In the world's terms: the plan's force plus the offset
             # (what the loop's integral action expects of it).
+            x_world = self._world_states(plan.model_x)
             r.plan_violations.append(self.planner.window.violations(
-                self._world_states(plan.model_x), plan.model_u))
+                x_world, plan.model_u))
+            r.plan_starts_outside.append(self._start_outside(x_world[0]))
         r.times.append(s)
         r.compute_s.append(c)
         r.iterations.append(plan.iterations)
@@ -564,6 +580,16 @@ class MpcController(LeafSystem):
             gain = min(1.0, (s - last) / self.offset_time_constant)
             planner.force_offset += gain * (f_meas - f_expected)
         self.offsets.append((s, planner.force_offset))
+
+    def _start_outside(self, x0: np.ndarray) -> bool:
+        """Whether the normal force of a plan's first knot (world terms)
+        is outside the task's force bounds by more than the judge's
+        tolerance."""
+        sets = self.planner.window.sets
+        f = float(sets.normals(1, np.array([0]))[0] @ x0[14:17])
+        tol = self.record.plan_tolerances["max_normal_force"]
+        return bool(f > sets.max_normal_force + tol
+                    or f < sets.min_normal_force - tol)
 
     def _world_states(self, x_model: np.ndarray) -> np.ndarray:
         """Planned states with the force raised by the offset (``F + d

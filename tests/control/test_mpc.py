@@ -196,6 +196,33 @@ def test_force_margin_tightens_the_plans_normal_force_bounds():
         load_config(text="mpc: {force_margin: 3.0}\n")
 
 
+def test_plans_starting_outside_the_force_bounds_are_counted_apart():
+    """A plan whose first knot (the measured state) is over the cap is
+    counted in ``plans_starting_outside_fraction``; the violating
+    fraction of the others is of the plans that started inside."""
+    config = load_config(text=LINE.replace(
+        "duration: 1.0", "duration: 1.0, max_normal_force: 5.5"))
+    planner = RecedingHorizonPlanner(config)
+    controller = MpcController(planner, settle_time=0.5, duration=1.0)
+    x0 = planner.full.x0.copy()
+    x0[14:] = 0.0
+    tol = controller.record.plan_tolerances["max_normal_force"]
+    for f, expected in ((5.5, False), (5.5 + 2 * tol, True),
+                        (5.5 + 0.5 * tol, False)):
+        x0[16] = f
+        assert controller._start_outside(x0) is expected
+    r = controller.record
+    clean = dict.fromkeys(r.plan_tolerances, 0.0)
+    over = dict(clean, max_normal_force=1e-2)
+    r.plan_violations = [over, over, clean, over, clean]
+    r.plan_starts_outside = [True, False, False, False, True]
+    summary = r.plan_summary()
+    assert summary["plans_violating_fraction"] == pytest.approx(0.6)
+    assert summary["plans_starting_outside_fraction"] == pytest.approx(0.4)
+    assert summary["plans_violating_fraction_of_inside_starts"] == (
+        pytest.approx(2 / 3))
+
+
 @pytest.mark.parametrize("derivatives", ["pinocchio", "compiled"])
 def test_warm_start_closes_the_loop_with_the_last_plans_gains(derivatives):
     """``mpc.warm_start: closed_loop``: the shifted guess rolled out from
