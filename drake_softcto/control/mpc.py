@@ -355,9 +355,9 @@ class MpcRecord:
         inside = ~outside if outside.size == violating.size else None
         return {
             "plans_violating_fraction": float(np.mean(violating)),
-            # The plans whose start admits a plan within the force
-            # bounds at knot 0, and of those the ones that still exceed
-            # a set: what the planner chose, not what it measured.
+            # The plans whose first knot (the measured state) is outside
+            # the force bounds, and of the others the fraction that still
+            # exceeds a set: what the planner chose, not what it measured.
             "plans_starting_outside_fraction": (
                 None if inside is None else float(np.mean(outside))),
             "plans_violating_fraction_of_inside_starts": (
