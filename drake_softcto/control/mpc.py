@@ -585,8 +585,9 @@ class MpcController(LeafSystem):
         """Whether the normal force of a plan's first knot (world terms)
         is outside the task's force bounds by more than the judge's
         tolerance."""
-        sets = self.planner.window.sets
-        f = float(sets.normals(1, np.array([0]))[0] @ x0[14:17])
+        window = self.planner.window
+        sets = window.sets
+        f = float(window.normal_forces(x0[None])[0])
         tol = self.record.plan_tolerances["max_normal_force"]
         return bool(f > sets.max_normal_force + tol
                     or f < sets.min_normal_force - tol)

@@ -353,10 +353,10 @@ class WeldedSoftContactProblem:
         It forbids no feasible plan: every config's
         ``task.min_normal_force`` is positive (checked on load), so a
         knot out of contact violates the force floor anyway."""
-        before, after = self._normal_forces(x_bar), self._normal_forces(x)
+        before, after = self.normal_forces(x_bar), self.normal_forces(x)
         return not bool(np.any((before > 0.0) & (after <= 0.0)))
 
-    def _normal_forces(self, x: np.ndarray) -> np.ndarray:
+    def normal_forces(self, x: np.ndarray) -> np.ndarray:
         """The normal component of the force state at each knot."""
         return np.einsum("ki,ki->k", x[:, W.F],
                          self.sets.normals(x.shape[0]))
@@ -623,7 +623,7 @@ class WeldedSoftContactProblem:
         alternation (:meth:`chatter`); on a curved surface also
         :func:`surface_metrics`."""
         ref = self.reference
-        F_z = self._normal_forces(x)
+        F_z = self.normal_forces(x)
         kin = self.dynamics.kinematics(x)
         speed, rolling = self.chatter(x, kin)
         out = {
