@@ -11,7 +11,14 @@ measurement with that solution's DDP gains, ``mpc.warm_start``:
 :meth:`RecedingHorizonPlanner._warm_start`), with at most
 ``mpc.iterations`` ADMM iterations of ``mpc.ddp_iterations`` DDP
 iterations (no polish, no stationarity test:
-the budget, not a tolerance, ends the solve), its splitting (scaled
+the budget, not a tolerance, ends the solve; with
+``mpc.feasibility_iterations`` a plan still outside a set beyond the KKT
+judge's feasibility tolerance continues its splitting one ADMM iteration
+at a time while the update's time, one more iteration as long as the
+last included, stays within ``mpc.feasibility_budget`` of the period:
+with the profile limited to the tightened force window, the
+maximum-force case at 100 Hz went from 8 plans in 401 over its cap to
+0-1, docs/results/mpc.md), its splitting (scaled
 duals, projections, penalties) carried from the last update to the new
 knot times (:meth:`~drake_softcto.solvers.admm.ADMMDuals.at_times`):
 fresh zero duals at every update made each bound a weak quadratic pull
@@ -141,7 +148,7 @@ class RecedingHorizonPlanner:
         m = config.mpc
         self.full = problem or WeldedSoftContactProblem(
             config, limit_reference=m.limit_reference,
-            probe=m.probe_amplitude > 0.0)
+            probe=m.probe_amplitude > 0.0, reference_margin=m.force_margin)
         self.window = self.full.window(m.horizon)
         if m.force_margin > 0.0:
             # Constraint tightening of the normal-force row (row 0 of the
@@ -268,6 +275,34 @@ class RecedingHorizonPlanner:
         except ArithmeticError:
             return None
 
+    def plan_tolerances(self) -> dict:
+        """The violation a plan may have in each set and still count as
+        feasible: the KKT judge's feasibility tolerance in the set's unit
+        (1 rad, 1 N; 10 N m for the torques, as the judge's)."""
+        tol = self.config.solver.kkt_feasibility_tolerance
+        return {"joint_limits": tol, "input_limits": 10.0 * tol,
+                "min_normal_force": tol, "max_normal_force": tol,
+                "centripetal_friction": tol}
+
+    def world_states(self, x_model: np.ndarray) -> np.ndarray:
+        """Planned states with the force raised by the offset (``F + d
+        N``, ``mpc.force_offset``; unchanged without)."""
+        d = self.force_offset
+        if d == 0.0:
+            return x_model
+        x = x_model.copy()
+        x[:, 14:] += d * self.window.sets.normals(x.shape[0])
+        return x
+
+    def plan_outside(self, x: np.ndarray, u: np.ndarray) -> bool:
+        """Whether a plan (model terms) is outside a set by more than
+        :meth:`plan_tolerances` in the world's terms (its force plus
+        the offset), at a knot after the first (the first is the
+        measurement's)."""
+        tol = self.plan_tolerances()
+        violations = self.window.violations(self.world_states(x), u)
+        return any(v > tol.get(name, 0.0) for name, v in violations.items())
+
     def plan_at(self, t: float, q: np.ndarray, v: np.ndarray,
                 F: np.ndarray, converge: bool = False, hold: bool = False
                 ) -> MpcPlan:
@@ -296,9 +331,29 @@ class RecedingHorizonPlanner:
         duals = None
         if self._duals is not None and self.config.mpc.carry_duals:
             duals = self._duals[1].at_times(self._duals[0], times)
-        result = ADMMSolver(w, options).solve(
+        solver = ADMMSolver(w, options)
+        result = solver.solve(
             u, x, initial_is_rollout=rollout,
             first_step=self._first_step, duals=duals, reproject=True)
+        iterations = result.iterations
+        m = self.config.mpc
+        extra = 0
+        # One more iteration takes about what the last one took.
+        last = result.solve_time / max(result.iterations, 1)
+        while (not converge and extra < m.feasibility_iterations
+               and time.perf_counter() - start + last
+               <= m.feasibility_budget * m.period
+               and result.x_trj is not None
+               and self.plan_outside(result.x_trj, result.u_trj)):
+            # The splitting continued (module docstring): DDP's iterate
+            # is its own rollout, the duals and penalties as they are.
+            began = time.perf_counter()
+            result = solver.solve(
+                result.u_trj, result.x_trj, initial_is_rollout=True,
+                first_step=result.next_step, duals=result.duals)
+            last = time.perf_counter() - began
+            iterations += result.iterations
+            extra += 1
         self._first_step = result.next_step
         if result.duals is not None:
             self._duals = (times, result.duals)
@@ -308,7 +363,7 @@ class RecedingHorizonPlanner:
         self._previous = (times, x, u, K)
         return MpcPlan(times, x, u,
                        np.zeros((w.horizon, 7, 17)) if K is None else K,
-                       result.status, result.iterations,
+                       result.status, iterations,
                        time.perf_counter() - start,
                        w.dynamics.to_paper_layout,
                        force_offset=self.force_offset)
@@ -452,12 +507,8 @@ class MpcController(LeafSystem):
         self.first_plan = first
         self.plans = [(-np.inf, first)]
         self.busy_until = -np.inf
-        tol = self.planner.config.solver.kkt_feasibility_tolerance
-        # Units: 1 rad, 1 N; 10 N m for the torques (the judge's).
-        self.record = MpcRecord(plan_tolerances={
-            "joint_limits": tol, "input_limits": 10.0 * tol,
-            "min_normal_force": tol, "max_normal_force": tol,
-            "centripetal_friction": tol})
+        self.record = MpcRecord(
+            plan_tolerances=self.planner.plan_tolerances())
         if self.estimator is not None:
             self.estimator.reset()
         #: ``mpc.force_offset``: the station time of the last update and,
@@ -530,7 +581,7 @@ class MpcController(LeafSystem):
         if t >= 0.0:  # the task's plans (the settling's hold the start)
             # In the world's terms: the plan's force plus the offset
             # (what the loop's integral action expects of it).
-            x_world = self._world_states(plan.model_x)
+            x_world = self.planner.world_states(plan.model_x)
             r.plan_violations.append(self.planner.window.violations(
                 x_world, plan.model_u))
             r.plan_starts_outside.append(self._start_outside(x_world[0]))
@@ -591,16 +642,6 @@ class MpcController(LeafSystem):
         tol = self.record.plan_tolerances["max_normal_force"]
         return bool(f > sets.max_normal_force + tol
                     or f < sets.min_normal_force - tol)
-
-    def _world_states(self, x_model: np.ndarray) -> np.ndarray:
-        """Planned states with the force raised by the offset (``F + d
-        N``, ``mpc.force_offset``; unchanged without)."""
-        d = self.planner.force_offset
-        if d == 0.0:
-            return x_model
-        x = x_model.copy()
-        x[:, 14:] += d * self.planner.window.sets.normals(x.shape[0])
-        return x
 
     def _predict(self, s: float, x: np.ndarray, horizon: float
                  ) -> np.ndarray:

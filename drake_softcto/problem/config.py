@@ -383,8 +383,20 @@ class MpcConfig:
     #: Constraint tightening [N]: the plans keep the normal force this far
     #: inside ``[task.min_normal_force, task.max_normal_force]`` (the
     #: closed loop overshoots a plan that touches a bound; measured in
-    #: ``mpc.json`` against the true bounds).
+    #: ``mpc.json`` against the true bounds); with ``limit_reference``
+    #: the profile they track is limited to the tightened window too (a
+    #: target on the bound, beyond the tightened row, pulled 2 % of the
+    #: maximum-force case's plans over the cap; 0-0.5 % with it).
     force_margin: float = 0.0
+    #: Extra ADMM iterations (each of ``ddp_iterations`` DDP iterations,
+    #: the splitting continued) an update may take while its plan is
+    #: outside a set beyond the KKT judge's feasibility tolerance at a
+    #: knot after the first (world terms: with the force offset), and
+    #: while the update's compute time, with one more iteration as long
+    #: as the last, stays within ``feasibility_budget`` x ``period`` (0:
+    #: the budget of ``iterations`` alone).
+    feasibility_iterations: int = 0
+    feasibility_budget: float = 0.8
     #: Integral action on the normal force (:meth:`~drake_softcto.
     #: control.mpc.MpcController._update_offset`): every update during
     #: the task, in contact, ``d += (T / tau) e`` (``T`` the period, ``tau
@@ -625,6 +637,11 @@ def resolve(config: Config) -> Config:
                               f"(got {value!r})")
     _check(lambda: require_in_range("mpc.period", config.mpc.period, 1e-3,
                                     1.0, low_inclusive=True))
+    if not config.mpc.feasibility_iterations >= 0:
+        raise ConfigError(f"mpc.feasibility_iterations must be >= 0 (got "
+                          f"{config.mpc.feasibility_iterations})")
+    _check(lambda: require_in_range(
+        "mpc.feasibility_budget", config.mpc.feasibility_budget, 0.0, 1.0))
     for name in ("horizon", "iterations", "ddp_iterations"):
         value = getattr(config.mpc, name)
         if value < (2 if name == "horizon" else 1):

@@ -19,16 +19,18 @@ from drake_softcto.robot.models import joint_limits
 
 
 def task_reference(config: cfg.Config, robot, contact, pad,
-                   limited: bool = False, probe: bool = False
-                   ) -> Reference:
+                   limited: bool = False, probe: bool = False,
+                   margin: float = 0.0) -> Reference:
     """The reference of ``config.task`` (path, force profile, waypoints
     file) on ``robot``'s tool tip, for either model; ``limited``: the
-    force profile limited to ``[task.min_normal_force,
-    task.max_normal_force]``; ``probe``: with the MPC's probe
+    force profile limited to ``[task.min_normal_force + margin,
+    task.max_normal_force - margin]`` (the MPC's tightened window,
+    ``mpc.force_margin``); ``probe``: with the MPC's probe
     (``mpc.probe_amplitude``, ``probe_period``, ``probe_duration``;
     :class:`~drake_softcto.problem.references.ForceProfile`)."""
     task = config.task
-    bounds = ((task.min_normal_force, task.max_normal_force) if limited
+    bounds = ((task.min_normal_force + margin,
+               task.max_normal_force - margin) if limited
               else (-math.inf, math.inf))
     m = config.mpc
     profile = ForceProfile(task.force_profile, task.desired_normal_force,

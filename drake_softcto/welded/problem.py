@@ -73,11 +73,13 @@ class WeldedSoftContactProblem:
     model_kind = "welded"
 
     def __init__(self, config: cfg.Config, workers: int | None = None,
-                 limit_reference: bool = False, probe: bool = False):
+                 limit_reference: bool = False, probe: bool = False,
+                 reference_margin: float = 0.0):
         """``limit_reference``: track the force profile limited to the
-        task's force bounds; ``probe``: with the MPC's force probe
-        (:func:`~drake_softcto.problem.task.task_reference`; the MPC's
-        ``mpc.limit_reference`` and ``mpc.probe_*``)."""
+        task's force bounds, tightened by ``reference_margin`` [N];
+        ``probe``: with the MPC's force probe (:func:`~drake_softcto.
+        problem.task.task_reference`; the MPC's ``mpc.limit_reference``,
+        ``mpc.force_margin`` and ``mpc.probe_*``)."""
         self.config = config
         solver = config.solver
         if config.cost.objective != "task_space":
@@ -95,7 +97,7 @@ class WeldedSoftContactProblem:
         self.dt = float(solver.dt)
         self.reference: Reference = task_reference(
             config, self.robot, self.contact, self.pad, limit_reference,
-            probe)
+            probe, reference_margin)
         self.backend = (config.model.derivatives
                         or cfg.DEFAULT_DERIVATIVES["welded"])
         self.kappa = self.reference.kappa

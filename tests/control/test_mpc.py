@@ -278,6 +278,50 @@ def test_mpc_warm_start_and_limited_reference_keys():
     assert planner.full.reference.normal_force.max() == pytest.approx(5.5)
     off = load_config(text="mpc: {limit_reference: false}", defaults=capped)
     assert RecedingHorizonPlanner(off).full.reference.normal_force.max() > 5.9
+    # With a margin the profile is limited to the tightened window.
+    tight = load_config(text="mpc: {force_margin: 0.02}", defaults=capped)
+    reference = RecedingHorizonPlanner(tight).full.reference
+    assert reference.normal_force.max() == pytest.approx(5.48)
+
+
+def test_feasibility_iterations_continue_a_plan_over_its_bounds():
+    """``mpc.feasibility_iterations``: an update whose plan is over the
+    cap (beyond the judge's tolerance, world terms) continues its
+    splitting, one ADMM iteration at a time, until the plan is inside
+    or the iterations or the budget are spent; a plan inside takes
+    none."""
+    text = LINE.replace("duration: 1.0", "duration: 1.0, max_normal_force: "
+                        "5.02") + "mpc: {period: 1.0, feasibility_budget: 1.0"
+    base = RecedingHorizonPlanner(load_config(text=text + "}\n"))
+    more = RecedingHorizonPlanner(load_config(
+        text=text + ", feasibility_iterations: 3}\n"))
+    x0 = base.full.x0.copy()
+    x0[16] = 5.3  # pressing 0.28 N over the cap
+    plans = []
+    for planner in (base, more):
+        planner.plan_at(0.0, x0[:7], x0[7:14], x0[14:], converge=True)
+        plans.append(planner.plan_at(0.02, x0[:7], x0[7:14], x0[14:]))
+    first, continued = plans
+    assert first.iterations == 1
+    assert base.plan_outside(first.model_x, first.model_u)
+    assert 2 <= continued.iterations <= 4
+    assert (continued.iterations == 4
+            or not more.plan_outside(continued.model_x, continued.model_u))
+    excess = [p.window.violations(q.model_x, q.model_u)["max_normal_force"]
+              for p, q in ((base, first), (more, continued))]
+    assert excess[1] < excess[0]
+    # A plan inside its bounds takes no extra iteration.
+    free = RecedingHorizonPlanner(load_config(text=text.replace(
+        "5.02", "6.5") + ", feasibility_iterations: 3}\n"))
+    x0 = free.full.x0
+    free.plan_at(0.0, x0[:7], x0[7:14], x0[14:], converge=True)
+    plan = free.plan_at(0.02, x0[:7], x0[7:14], x0[14:])
+    assert not free.plan_outside(plan.model_x, plan.model_u)
+    assert plan.iterations == 1
+    with pytest.raises(ConfigError, match="mpc.feasibility_iterations"):
+        load_config(text="mpc: {feasibility_iterations: -1}")
+    with pytest.raises(ConfigError, match="mpc.feasibility_budget"):
+        load_config(text="mpc: {feasibility_budget: 1.5}")
 
 
 def test_force_offset_shifts_the_plans_force_target_and_bounds(config):
