@@ -177,6 +177,11 @@ def run(args: argparse.Namespace) -> int:
               f"{1e3 * e['surface_offset_std_m']:.3f} mm (world: modulus x"
               f"{e['world_modulus_ratio']:g}, surface "
               f"{1e3 * e['world_surface_offset_m']:+g} mm)")
+        law = e.get("world_law")
+        if law:
+            print(f"the belief's law fitted to the world with its surface "
+                  f"known: stiffness x{law['stiffness_ratio']:.3f} "
+                  f"({law['samples']} samples)")
     print(f"wrote {args.out}")
     return EXIT_OK
 

@@ -141,7 +141,7 @@ def estimate_traces(controller: MpcController) -> dict:
         out[name] = np.array([getattr(row[1], name) for row in e],
                              dtype=float)
     for i, name in ((2, "tip_height_m"), (3, "normal_force_N"),
-                    (4, "depth_rate_m_s")):
+                    (4, "depth_rate_m_s"), (5, "normal_z")):
         out[name] = np.array([row[i] for row in e], dtype=float)
     return out
 
@@ -175,6 +175,38 @@ def tip_height_check(controller: MpcController, config: cfg.Config,
             "error_m": float(predicted - measured)}
 
 
+def world_law_fit(controller: MpcController, surface_offset: float,
+                  until: float | None = None) -> dict | None:
+    """The stiffness the estimate should find: the belief's law ``s K
+    d^n`` fitted (least squares in ``y = (F / K)^(1/n) = s^(1/n) d``) to
+    the samples the estimator used (in contact, below its depth rate),
+    with the depth measured from the simulated world's surface
+    (``surface_offset`` [m] above the belief, along the normal), up to
+    station time ``until``. The planner's law is not the station's (the
+    identified one is fitted to an indentation over 0-6 mm): this ratio,
+    not the world's modulus ratio, is the estimate's true value, for the
+    law's shape at the depths the task presses to."""
+    est = controller.estimator
+    if est is None or not controller.estimates:
+        return None
+    tr = estimate_traces(controller)
+    used = ((tr["normal_force_N"] >= est.min_force)
+            & (np.abs(tr["depth_rate_m_s"]) <= est.max_rate)
+            & np.isfinite(tr["tip_height_m"]))
+    if until is not None:
+        used &= tr["times"] <= until + 1e-9
+    if np.count_nonzero(used) < 2:
+        return None
+    y = (tr["normal_force_N"][used] / est.K) ** (1.0 / est.n)
+    d = (est.h_b - tr["tip_height_m"][used]
+         + surface_offset * tr["normal_z"][used])
+    a = float(np.dot(y, d) / np.dot(d, d))
+    return {"stiffness_ratio": a**est.n,
+            "samples": int(np.count_nonzero(used)),
+            "rms_residual_m": float(np.sqrt(np.mean((y - a * d) ** 2))),
+            "depth_range_m": [float(d.min()), float(d.max())]}
+
+
 def estimate_summary(controller: MpcController, config: cfg.Config,
                      world: cfg.Config, after: float = 1.0) -> dict:
     """``mpc.json``'s ``estimate``: the final values and ``after`` seconds
@@ -194,6 +226,8 @@ def estimate_summary(controller: MpcController, config: cfg.Config,
         if k < tr["times"].size:
             early = controller.estimates[k][1].as_dict()
             early["time_s"] = float(tr["times"][k])
+    offset = float(cfg.surface_of(world).top[2]
+                   - cfg.surface_of(config).top[2])
     return {
         "mode": config.mpc.estimate,
         **(final or {}),
@@ -201,8 +235,13 @@ def estimate_summary(controller: MpcController, config: cfg.Config,
         "tip_height_at_desired_force": tip_height_check(controller, config),
         "world_modulus_ratio": float(world.pad.hydroelastic_modulus
                                      / config.pad.hydroelastic_modulus),
-        "world_surface_offset_m": float(cfg.surface_of(world).top[2]
-                                        - cfg.surface_of(config).top[2]),
+        "world_surface_offset_m": offset,
+        # The belief's law fitted to the world with its surface known:
+        # over the run, and over the samples up to the early estimate.
+        "world_law": world_law_fit(controller, offset),
+        f"world_law_after_{after:g}s_of_contact": (
+            None if early is None else world_law_fit(
+                controller, offset, early["time_s"])),
     }
 
 

@@ -518,7 +518,7 @@ class MpcController(LeafSystem):
         #: Every sample: station time [s], the :class:`~drake_softcto.
         #: control.estimation.PadEstimate` after it, the tip's lowest point
         #: along the normal [m], the normal force [N], the depth rate
-        #: [m/s].
+        #: [m/s], the normal's vertical component.
         self.estimates: list = []
 
     def _sample(self, context) -> None:
@@ -544,7 +544,8 @@ class MpcController(LeafSystem):
         f_n = float(N @ F)
         self.estimator.update(z, f_n, rate, float(N[2]))
         self.estimates.append((context.get_time(),
-                               self.estimator.estimate(), z, f_n, rate))
+                               self.estimator.estimate(), z, f_n, rate,
+                               float(N[2])))
 
     def _update(self, context) -> None:
         if self.fixed_plan is not None:

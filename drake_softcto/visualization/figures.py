@@ -510,6 +510,11 @@ def mpc_estimate_figure(traces: dict, estimate: dict, path: str | Path
         ax.axhline(scale * estimate[world], color="k", ls="--",
                    label="world" + (" (hydroelastic modulus ratio)"
                                     if key == "stiffness_ratio" else ""))
+        law = estimate.get("world_law")
+        if key == "stiffness_ratio" and law:
+            ax.axhline(law["stiffness_ratio"], color="C3", ls=":",
+                       label="world (the belief's law fitted, surface "
+                             "known)")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")

@@ -241,3 +241,33 @@ def test_the_probe_is_the_mpc_s_only_and_its_keys_are_checked():
         body = bad if bad.startswith("{") else "{" + bad + "}"
         with pytest.raises(ConfigError, match=key):
             load_config(text=f"mpc: {body}\n")
+
+
+def test_world_law_fit_recovers_the_law_with_the_surface_known():
+    """``mpc.json``'s ``world_law``: the belief's law fitted to the
+    samples with the world's surface known gives the world's stiffness
+    ratio, over the samples the estimator used (the fast and the
+    out-of-contact ones left out), up to a time if asked."""
+    from types import SimpleNamespace
+
+    from drake_softcto.control.estimation import PadEstimate
+    from drake_softcto.control.evaluation import world_law_fit
+
+    est = _estimator(max_rate=0.005)
+    s, dh = 0.634, 0.0015
+    rows = []
+    for i, z in enumerate(H_B + dh - np.linspace(2e-3, 3.5e-3, 40)):
+        rate = 0.02 if i % 7 == 3 else 0.001  # too fast: not used
+        F = _world_force(est, s, dh, z)
+        if i % 7 == 3:
+            F *= 1.5  # a dynamic sample, off the law
+        rows.append((0.02 * i, PadEstimate(), z, F, rate, 1.0))
+    rows.append((0.8, PadEstimate(), H_B + 0.01, 0.0, 0.0, 1.0))  # off
+    controller = SimpleNamespace(estimator=est, estimates=rows)
+    fit = world_law_fit(controller, dh)
+    assert fit["stiffness_ratio"] == pytest.approx(s, rel=1e-9)
+    assert fit["samples"] == 40 - 6
+    assert fit["rms_residual_m"] < 1e-12
+    # Measured from the belief's surface instead, the ratio is not s.
+    assert abs(world_law_fit(controller, 0.0)["stiffness_ratio"] - s) > 0.1
+    assert world_law_fit(controller, dh, until=0.1)["samples"] == 5
