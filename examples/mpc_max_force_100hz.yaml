@@ -5,10 +5,10 @@
 # 0.02 N (force_margin), two DDP iterations an update and, while a plan
 # is still over a force bound, up to six more ADMM iterations within 80 %
 # of the period (feasibility_iterations): the closed loop within 2 % of
-# the cap (5.598 N) and no plan over it by more than 1e-4 N in two runs
-# of three (one, the task's first plan, in the third; 68 % with one
-# iteration and no margin; docs/results/mpc.md, "The plans within the
-# cap").
+# the cap (5.598 N) and no plan over it by more than 1e-4 N in three runs
+# of five (one, among the task's first plans, in the other two; 68 % with
+# one iteration and no margin; docs/results/mpc.md, "The plans within
+# the cap").
 model: {kind: welded, derivatives: compiled}
 task: {path: circle, force_profile: sine, force_amplitude: 1.0,
        max_normal_force: 5.5}
