@@ -206,6 +206,11 @@ class CostConfig:
     orientation_tracking: float = 20.0
     joint_posture: float = 0.1
     joint_velocity: float = 1e-2
+    #: The arm's self-motion rate (the joint rates along the null space
+    #: of the tool's Jacobian at each knot's reference posture; welded
+    #: model): the one motion the task's terms do not see
+    #: (``problem/costs.py``, :class:`WeldedTrackingCost`).
+    self_motion_velocity: float = 1.0
     wrench_force: float = 1e-3
     wrench_torque: float = 1e-1
     joint_torque: float = 1e-5

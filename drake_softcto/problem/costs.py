@@ -145,6 +145,10 @@ class CostTargets:
     R_WS: np.ndarray | None = None
     #: Their angular velocity (N+1, 3), the tool's target (None: 0).
     w_WS: np.ndarray | None = None
+    #: The arm's self-motion direction at each knot (N+1, 7; unit, the
+    #: null space of the tool's Jacobian at the reference posture; None:
+    #: no self-motion term).
+    self_motion: np.ndarray | None = None
 
     @classmethod
     def of(cls, objective: str, reference: Reference,
@@ -337,7 +341,29 @@ class WeldedTrackingCost(_KnotCost):
                          else kin.w_WT - ref.w_WS[k],
                          w.tool_angular_velocity,
                          fk(kin.V_WE_x[:, :3]) if jacobians else None))
+        motion = self._self_motion(x, k)
+        if motion is not None:
+            terms.append(motion)
         return terms
+
+    def _self_motion(self, x: np.ndarray, k: np.ndarray):
+        """(residual, weight, Jacobian) of the self-motion term, ``r_k =
+        n_k' (qdot_k - qdot_ref)`` with ``n_k`` the null space of the
+        tool's Jacobian at knot ``k``'s reference posture (constant per
+        knot: the term is an exact quadratic), or None without it. The
+        task's terms see the tool only, the posture and joint-rate terms
+        are weak; without this one the DDP gains put a force error's
+        torque into the self-motion, where it is cheapest, and the arm
+        swings along its null space in the station (docs/results/
+        mpc.md, "The plan's own gains and the arm's self-motion")."""
+        n = self.ref.self_motion
+        if n is None or self.w.self_motion_velocity == 0.0:
+            return None
+        n = n[k]
+        r = np.einsum("ki,ki->k", n, x[:, 7:14] - self.ref.qdot[k])
+        J = np.zeros((x.shape[0], 1, 17))
+        J[:, 0, 7:14] = n
+        return r[:, None], self.w.self_motion_velocity, J
 
     def _kernel_arguments(self, x: np.ndarray, u: np.ndarray,
                           kin: Kinematics, k: np.ndarray) -> tuple:
@@ -371,6 +397,10 @@ class WeldedTrackingCost(_KnotCost):
                 cost):
             raise ValueError("rotation error too close to pi for the SO(3) "
                              "log")
+        motion = self._self_motion(x, k)
+        if motion is not None:  # (outside the kernel: one dot a knot)
+            r, weight, _ = motion
+            cost += 0.5 * weight * self.knot_weight[k] * r[:, 0] ** 2
         return cost
 
     def calc_diff(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
@@ -395,6 +425,14 @@ class WeldedTrackingCost(_KnotCost):
                 c(wrench_u, dtype=float), *rest, *out):
             raise ValueError("rotation error too close to pi for the SO(3) "
                              "log")
+        motion = self._self_motion(x, k)
+        if motion is not None:
+            r, weight, _ = motion
+            n_k = self.ref.self_motion[k]
+            scale = weight * self.knot_weight[k]
+            out[0][:, 7:14] += (scale * r[:, 0])[:, None] * n_k
+            out[2][:, 7:14, 7:14] += scale[:, None, None] * np.einsum(
+                "ki,kj->kij", n_k, n_k)
         return out
 
     def calc_numpy(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,

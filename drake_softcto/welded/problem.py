@@ -108,9 +108,10 @@ class WeldedSoftContactProblem:
         self.u_hold = self.dynamics.quasi_static_input(self.x0)
         self.wrench_hold = self.dynamics.wrench(
             np.tile(self.x0, (2, 1)), self.u_hold[None])[0]
-        targets = CostTargets.of("task_space", self.reference,
-                                 np.concatenate([self.wrench_hold,
-                                                 self.u_hold]))
+        targets = dataclasses.replace(
+            CostTargets.of("task_space", self.reference,
+                           np.concatenate([self.wrench_hold, self.u_hold])),
+            self_motion=self._self_motion_directions(self.reference.q))
         self.cost = WeldedTrackingCost(config.cost, self.reference, targets)
         # The paper's sets, for reports on the plan in the paper's layout.
         self.sets = constraint_sets(config, self.robot, self.tool.mass,
@@ -164,6 +165,18 @@ class WeldedSoftContactProblem:
             arm = PinocchioWeldedArm(self.robot, horizon + 1)
         return WeldedDynamics(self.robot, self.contact, self.dt, horizon,
                               kappa=kappa, arm=arm, surface=self.surface)
+
+    def _self_motion_directions(self, q: np.ndarray) -> np.ndarray:
+        """Unit null-space directions of the tool's Jacobian at postures
+        ``q`` (n, 7), signs kept continuous along the knots (the cost's
+        self-motion term; a window interpolates them)."""
+        J = self.dynamics.arm.terms([0] * q.shape[0], q,
+                                    np.zeros_like(q)).J
+        n = np.linalg.svd(J)[2][:, -1, :]
+        for i in range(1, n.shape[0]):
+            if n[i] @ n[i - 1] < 0.0:
+                n[i] = -n[i]
+        return n
 
     def close(self) -> None:
         pass
@@ -265,8 +278,12 @@ class WeldedSoftContactProblem:
             for a in constant:
                 a.flags.writeable = False
             self._constant_targets = constant
+        motion = None
+        if full.self_motion is not None:
+            motion = at(full.self_motion)
+            motion /= np.linalg.norm(motion, axis=1)[:, None]
         self.cost.ref = CostTargets(at(full.force), p_WE, v_WE, *constant,
-                                    R_WS, w_WS)
+                                    R_WS, w_WS, motion)
         # The window's sets hold its kappa (updated in place above).
         if getattr(self.sets, "kappa", None) is not self.kappa:
             self.sets = dataclasses.replace(self._full.sets,

@@ -313,3 +313,50 @@ def test_compiled_cost_equals_the_numpy_cost(surface):
     for a, b in zip(cost.calc_diff(*d_sub, knots),
                     cost.calc_diff_numpy(*d_sub, knots), strict=True):
         assert np.max(np.abs(a - b)) <= 1e-12 * (1.0 + np.max(np.abs(b)))
+
+
+def test_self_motion_term_prices_the_null_space_rate_only():
+    """``cost.self_motion_velocity``: ``0.5 w (n_k' qdot_k)^2`` with
+    ``n_k`` the unit null space of the tool's Jacobian at knot ``k``'s
+    reference posture: a joint rate along ``n_k`` moves no tool
+    coordinate and costs exactly that; its derivatives match central
+    differences of the cost; at weight 0 the term is gone."""
+    from drake_softcto.planning import make_problem
+    from drake_softcto.problem.config import load_config
+
+    text = "task: {path: circle, size: 0.02}\nsolver: {horizon: 12}\n"
+    problem = make_problem(load_config(text=text))
+    off = make_problem(load_config(
+        text=text + "cost: {self_motion_velocity: 0.0}\n"))
+    n = problem.cost.ref.self_motion
+    assert off.cost.ref.self_motion is not None
+    J = problem.dynamics.arm.terms([0] * n.shape[0], problem.reference.q,
+                                   np.zeros_like(n)).J
+    assert np.max(np.abs(np.einsum("kij,kj->ki", J, n))) < 1e-12
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-12)
+    x, u = problem.initial_guess()
+    rng = np.random.default_rng(3)
+    x = x + 1e-3 * rng.standard_normal(x.shape)
+
+    def costs(p, x):
+        lin = p.dynamics.linearize(x, u)
+        return p.cost.calc(x, u, lin.kinematics, lin.wrench), lin
+
+    c_on, lin = costs(problem, x)
+    c_off, _ = costs(off, x)
+    w = problem.config.cost.self_motion_velocity
+    r = np.einsum("ki,ki->k", n, x[:, 7:14])
+    np.testing.assert_allclose(
+        c_on - c_off, 0.5 * w * problem.cost.knot_weight * r**2,
+        rtol=1e-10, atol=1e-14)
+    l_x = problem.cost.calc_diff(x, u, lin.kinematics, lin.wrench,
+                                 lin.wrench_x, lin.wrench_u)[0]
+    l_x_off = off.cost.calc_diff(x, u, lin.kinematics, lin.wrench,
+                                 lin.wrench_x, lin.wrench_u)[0]
+    d = np.zeros_like(x)
+    d[:, 7:14] = rng.standard_normal((x.shape[0], 7))
+    h = 1e-6
+    fd = (np.sum(costs(problem, x + h * d)[0] - costs(off, x + h * d)[0])
+          - np.sum(costs(problem, x - h * d)[0]
+                   - costs(off, x - h * d)[0])) / (2 * h)
+    assert np.sum((l_x - l_x_off) * d) == pytest.approx(fd, rel=1e-6)
