@@ -6,9 +6,9 @@
 # is still over a force bound, up to six more ADMM iterations within 80 %
 # of the period (feasibility_iterations): the closed loop within 2 % of
 # the cap (5.598 N) and no plan over it by more than 1e-4 N in three runs
-# of five (one, among the task's first plans, in the other two; 68 % with
-# one iteration and no margin; docs/results/mpc.md, "The plans within
-# the cap").
+# of five on a fast hour (one or two of the task's first plans in the
+# others, up to 47 mN; 68 % with one iteration and no margin;
+# docs/results/mpc.md, "The plans within the cap" and after).
 model: {kind: welded, derivatives: compiled}
 task: {path: circle, force_profile: sine, force_amplitude: 1.0,
        max_normal_force: 5.5}
