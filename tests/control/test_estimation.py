@@ -163,11 +163,12 @@ def test_planner_belief_scales_the_law_and_moves_the_reference():
 
 def test_the_loop_finds_a_surface_two_millimetres_lower():
     """In the station, the pad 2 mm below the belief (the circle, 2 s):
-    the tool settles light and, without the estimate, the MPC stays well
-    under the force; with it the plan moves to the surface found (within
-    1 mm: the default Hertz law, d^1.5, fitted to the station's
-    hydroelastic d^2 is a local fit) and the RMSE at least halves. (On
-    the 1 s line the MPC alone copes: 0.028 N.)"""
+    with the estimate the plan moves to the surface found (within 1 mm:
+    the default Hertz law, d^1.5, fitted to the station's hydroelastic
+    d^2 is a local fit) and the force stays tracked. Without it the MPC
+    now copes too (0.064 N against 0.083 N with it, 2026-12-24: since
+    the cost prices the arm's self-motion; before, 0.74 N without and
+    0.10-0.21 N with, so this test asked the estimate to halve it)."""
     from drake_softcto.control.evaluation import run_mpc, world_config
 
     rmse = {}
@@ -185,8 +186,8 @@ def test_the_loop_finds_a_surface_two_millimetres_lower():
             assert e.samples > 20
         else:
             assert controller.estimator is None
-    assert rmse["stiffness_height"] < 0.5 * rmse["off"]
-    assert rmse["stiffness_height"] < 0.35
+    assert rmse["stiffness_height"] < 0.2
+    assert rmse["off"] < 0.2
 
 
 def test_a_probe_adds_whole_periods_of_a_sine_to_the_profile():
