@@ -343,11 +343,14 @@ class WeldedTrackingCost(_KnotCost):
                          fk(kin.V_WE_x[:, :3]) if jacobians else None))
         motion = self._self_motion(x, k)
         if motion is not None:
-            terms.append(motion)
+            r, n_k, weight = motion
+            J = np.zeros((x.shape[0], 1, 17))
+            J[:, 0, 7:14] = n_k
+            terms.append((r[:, None], weight, J))
         return terms
 
     def _self_motion(self, x: np.ndarray, k: np.ndarray):
-        """(residual, weight, Jacobian) of the self-motion term, ``r_k =
+        """(residual, ``n_k``, weight) of the self-motion term, ``r_k =
         n_k' (qdot_k - qdot_ref)`` with ``n_k`` the null space of the
         tool's Jacobian at knot ``k``'s reference posture (constant per
         knot: the term is an exact quadratic), or None without it. The
@@ -361,9 +364,7 @@ class WeldedTrackingCost(_KnotCost):
             return None
         n = n[k]
         r = np.einsum("ki,ki->k", n, x[:, 7:14] - self.ref.qdot[k])
-        J = np.zeros((x.shape[0], 1, 17))
-        J[:, 0, 7:14] = n
-        return r[:, None], self.w.self_motion_velocity, J
+        return r, n, self.w.self_motion_velocity
 
     def _kernel_arguments(self, x: np.ndarray, u: np.ndarray,
                           kin: Kinematics, k: np.ndarray) -> tuple:
@@ -399,8 +400,8 @@ class WeldedTrackingCost(_KnotCost):
                              "log")
         motion = self._self_motion(x, k)
         if motion is not None:  # (outside the kernel: one dot a knot)
-            r, weight, _ = motion
-            cost += 0.5 * weight * self.knot_weight[k] * r[:, 0] ** 2
+            r, _, weight = motion
+            cost += 0.5 * weight * self.knot_weight[k] * r**2
         return cost
 
     def calc_diff(self, x: np.ndarray, u: np.ndarray, kin: Kinematics,
@@ -427,10 +428,9 @@ class WeldedTrackingCost(_KnotCost):
                              "log")
         motion = self._self_motion(x, k)
         if motion is not None:
-            r, weight, _ = motion
-            n_k = self.ref.self_motion[k]
+            r, n_k, weight = motion
             scale = weight * self.knot_weight[k]
-            out[0][:, 7:14] += (scale * r[:, 0])[:, None] * n_k
+            out[0][:, 7:14] += (scale * r)[:, None] * n_k
             out[2][:, 7:14, 7:14] += scale[:, None, None] * np.einsum(
                 "ki,kj->kij", n_k, n_k)
         return out
